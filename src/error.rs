@@ -1,0 +1,27 @@
+//! The crate's error type. Every variant says what is wrong in words a user can act on.
+
+/// Errors raised by rotorgym.
+#[derive(Debug, thiserror::Error, Clone, PartialEq)]
+pub enum Error {
+    /// A physical or configuration parameter is out of its valid range.
+    #[error("invalid parameter: {0}")]
+    InvalidParameter(String),
+    /// An action is malformed (wrong length, NaN or infinite).
+    #[error("invalid action: {0}")]
+    InvalidAction(String),
+    /// A state vector is malformed (wrong length or non-finite).
+    #[error("invalid state: {0}")]
+    InvalidState(String),
+    /// The scenario name is not one of the known scenarios.
+    #[error("unknown scenario {0:?}: expected one of smooth, helix, lines, spiral, random")]
+    UnknownScenario(String),
+    /// `step` was called before the first `reset`.
+    #[error("step() called before reset(): call reset() first")]
+    NotReset,
+    /// A numerical routine (Riccati equation, QP) failed.
+    #[error("numerical failure: {0}")]
+    Numerical(String),
+}
+
+/// Result alias using [`Error`].
+pub type Result<T> = std::result::Result<T, Error>;
