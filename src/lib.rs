@@ -12,5 +12,6 @@
 
 pub mod error;
 pub mod model;
+pub mod scenario;
 
 pub use error::{Error, Result};
