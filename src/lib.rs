@@ -12,6 +12,7 @@
 
 pub mod error;
 pub mod model;
+pub mod physics;
 pub mod scenario;
 
 pub use error::{Error, Result};

@@ -1,0 +1,9 @@
+//! Rigid-body physics of the environment: rapier3d (f64) worlds holding quadrotor bodies,
+//! rotor forces, the ground and contacts. [`convert`] is the only place where rapier's glam
+//! types meet the crate's nalgebra types.
+
+pub mod convert;
+pub mod maneuvers;
+mod world;
+
+pub use world::{PhysicsConfig, QuadWorld};

@@ -1,0 +1,240 @@
+//! A rapier world holding one or more quadrotor rigid bodies above a fixed ground.
+//!
+//! Frames: rapier's world frame is the NED world of DESIGN §1 (gravity `+g` along z, ground
+//! the plane z = 0 with the air at z < 0). Each quadrotor body is a dynamic rigid body whose
+//! local frame is the FRD body frame, with a cuboid collider of the frame size and mass and
+//! principal inertia set explicitly from [`QuadParams`]. Quadrotors sharing a world never
+//! collide with each other (collision groups); each one collides with the ground only.
+//!
+//! Rotor forces are applied at the rotor positions along −z_body, the yaw reaction as a body
+//! torque. The thrusts are held over a control period (zero-order hold) while the body-frame
+//! directions are re-evaluated at every physics substep.
+
+use ::nalgebra::{UnitQuaternion, Vector3};
+use rapier3d_f64::prelude::*;
+
+use super::convert::{
+    from_rapier_rotation, from_rapier_vector, to_rapier_rotation, to_rapier_vector,
+};
+use crate::error::{Error, Result};
+use crate::model::state::{body_to_world, euler_from_matrix, idx};
+use crate::model::{QuadParams, State, Thrust};
+
+const QUAD_GROUP: Group = Group::GROUP_1;
+const GROUND_GROUP: Group = Group::GROUP_2;
+
+/// Time-stepping of the rapier world.
+///
+/// rapier integrates with a first-order (semi-implicit Euler) scheme, so its error against
+/// the analytic model falls linearly with the step. Each of the `substeps` rapier steps per
+/// control period re-evaluates the body-frame rotor force directions; each of rapier's
+/// `solver_iterations` inside a step integrates positions again with the forces of that
+/// step, at a fraction of the cost of a full step. The README's substep table measures
+/// both; the default (2 substeps × 2 solver iterations) keeps every standard manoeuvre
+/// within 1 cm and 0.5° of the fine-step RK4 model after 1.5 s.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PhysicsConfig {
+    /// rapier steps per control period (1..=1000).
+    pub substeps: usize,
+    /// rapier solver iterations (internal substeps) per rapier step (1..=100).
+    pub solver_iterations: usize,
+}
+
+impl Default for PhysicsConfig {
+    fn default() -> Self {
+        Self {
+            substeps: 2,
+            solver_iterations: 2,
+        }
+    }
+}
+
+impl PhysicsConfig {
+    /// Refuses zero or absurd step counts.
+    pub fn validate(&self) -> Result<()> {
+        if self.substeps == 0 || self.substeps > 1000 {
+            return Err(Error::InvalidParameter(format!(
+                "substeps must be in 1..=1000, got {}",
+                self.substeps
+            )));
+        }
+        if self.solver_iterations == 0 || self.solver_iterations > 100 {
+            return Err(Error::InvalidParameter(format!(
+                "solver_iterations must be in 1..=100, got {}",
+                self.solver_iterations
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Handles of one quadrotor in the world.
+#[derive(Clone, Copy, Debug)]
+struct QuadHandles {
+    body: RigidBodyHandle,
+    collider: ColliderHandle,
+}
+
+/// A rapier world with `n` quadrotors and the ground.
+pub struct QuadWorld {
+    world: PhysicsWorld,
+    quads: Vec<QuadHandles>,
+    ground: ColliderHandle,
+    params: QuadParams,
+    substeps: usize,
+    rotor_arms: [Vector3<f64>; 4],
+}
+
+impl QuadWorld {
+    /// Builds a world with `count` quadrotors, all at hover at the origin until set.
+    ///
+    /// The number of rapier steps per control period `params.dt` and rapier's internal
+    /// solver iterations come from `config`.
+    pub fn new(params: &QuadParams, config: &PhysicsConfig, count: usize) -> Result<Self> {
+        params.validate()?;
+        config.validate()?;
+        let substeps = config.substeps;
+        let mut world = PhysicsWorld {
+            gravity: Vector::new(0.0, 0.0, params.gravity),
+            ..PhysicsWorld::default()
+        };
+        world.integration_parameters.dt = params.dt / substeps as f64;
+        world.integration_parameters.num_solver_iterations = config.solver_iterations;
+
+        let ground_body = world.insert_body(RigidBodyBuilder::fixed());
+        let ground = world.insert_collider(
+            ColliderBuilder::halfspace(rapier3d_f64::na::Unit::new_unchecked(Vector::new(
+                0.0, 0.0, -1.0,
+            )))
+            .collision_groups(InteractionGroups::new(
+                GROUND_GROUP,
+                QUAD_GROUP,
+                InteractionTestMode::And,
+            )),
+            Some(ground_body),
+        );
+        let [lx, ly, lz] = params.frame;
+        let mut quads = Vec::with_capacity(count);
+        for _ in 0..count {
+            let mass_props = MassProperties::new(
+                Vector::ZERO,
+                params.mass,
+                Vector::new(params.inertia[0], params.inertia[1], params.inertia[2]),
+            );
+            let body = world.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .additional_mass_properties(mass_props)
+                    .can_sleep(false),
+            );
+            let collider = world.insert_collider(
+                ColliderBuilder::cuboid(lx / 2.0, ly / 2.0, lz / 2.0)
+                    .density(0.0)
+                    .collision_groups(InteractionGroups::new(
+                        QUAD_GROUP,
+                        GROUND_GROUP,
+                        InteractionTestMode::And,
+                    )),
+                Some(body),
+            );
+            quads.push(QuadHandles { body, collider });
+        }
+        let rotor_arms = params.rotor_positions().map(Vector3::from);
+        Ok(Self {
+            world,
+            quads,
+            ground,
+            params: params.clone(),
+            substeps,
+            rotor_arms,
+        })
+    }
+
+    /// Number of quadrotors in the world.
+    pub fn len(&self) -> usize {
+        self.quads.len()
+    }
+
+    /// Whether the world holds no quadrotor.
+    pub fn is_empty(&self) -> bool {
+        self.quads.is_empty()
+    }
+
+    /// Physics substeps per control period.
+    pub fn substeps(&self) -> usize {
+        self.substeps
+    }
+
+    /// The parameters the bodies were built with.
+    pub fn params(&self) -> &QuadParams {
+        &self.params
+    }
+
+    /// Places quadrotor `i` exactly at the public state `s` (pose, body velocities, rates)
+    /// and clears its forces.
+    pub fn set_state(&mut self, i: usize, s: &State) {
+        let r = body_to_world(s[idx::PHI], s[idx::THETA], s[idx::PSI]);
+        let q = UnitQuaternion::from_matrix(&r);
+        let v_world = r * Vector3::new(s[idx::U], s[idx::V], s[idx::W]);
+        let w_world = r * Vector3::new(s[idx::P], s[idx::Q], s[idx::R]);
+        let body = &mut self.world.bodies[self.quads[i].body];
+        body.set_translation(Vector::new(s[idx::X], s[idx::Y], s[idx::Z]), true);
+        body.set_rotation(to_rapier_rotation(&q), true);
+        body.set_linvel(to_rapier_vector(&v_world), true);
+        body.set_angvel(to_rapier_vector(&w_world), true);
+        body.reset_forces(true);
+        body.reset_torques(true);
+    }
+
+    /// The public state of quadrotor `i` read off its rigid body.
+    pub fn state(&self, i: usize) -> State {
+        let body = &self.world.bodies[self.quads[i].body];
+        let q = from_rapier_rotation(body.rotation());
+        let r = q.to_rotation_matrix().into_inner();
+        let euler = euler_from_matrix(&r);
+        let p = from_rapier_vector(body.translation());
+        let v_body = r.transpose() * from_rapier_vector(body.linvel());
+        let w_body = r.transpose() * from_rapier_vector(body.angvel());
+        let mut s = State::zeros();
+        s.fixed_rows_mut::<3>(idx::X).copy_from(&p);
+        s.fixed_rows_mut::<3>(idx::PHI).copy_from(&euler);
+        s.fixed_rows_mut::<3>(idx::U).copy_from(&v_body);
+        s.fixed_rows_mut::<3>(idx::P).copy_from(&w_body);
+        s
+    }
+
+    fn apply_rotor_forces(&mut self, i: usize, thrust: &Thrust) {
+        let body = &mut self.world.bodies[self.quads[i].body];
+        let q = from_rapier_rotation(body.rotation());
+        let com = from_rapier_vector(body.translation());
+        body.reset_forces(false);
+        body.reset_torques(false);
+        let down = q * Vector3::z();
+        let mut yaw = 0.0;
+        for (k, arm) in self.rotor_arms.iter().enumerate() {
+            let force = -thrust[k] * down;
+            let point = com + q * arm;
+            body.add_force_at_point(to_rapier_vector(&force), to_rapier_vector(&point), false);
+            yaw += QuadParams::YAW_SIGNS[k] * self.params.yaw_coeff * thrust[k];
+        }
+        body.add_torque(to_rapier_vector(&(yaw * down)), false);
+    }
+
+    /// Advances the world by one control period with rotor thrusts `thrusts[i]` (N) held on
+    /// quadrotor `i`. `thrusts.len()` must equal [`Self::len`].
+    pub fn step(&mut self, thrusts: &[Thrust]) {
+        debug_assert_eq!(thrusts.len(), self.quads.len());
+        for _ in 0..self.substeps {
+            for (i, thrust) in thrusts.iter().enumerate() {
+                self.apply_rotor_forces(i, thrust);
+            }
+            self.world.step();
+        }
+    }
+
+    /// Whether quadrotor `i` touches the ground (an active rapier contact).
+    pub fn ground_contact(&self, i: usize) -> bool {
+        self.world
+            .contact_pair(self.ground, self.quads[i].collider)
+            .is_some_and(|pair| pair.has_any_active_contact())
+    }
+}
