@@ -2,9 +2,41 @@
 //! reference, and the Hover set-point task.
 //!
 //! All positions are NED world coordinates in metres (altitude is −z); velocities in m/s,
-//! accelerations in m/s². The reference yaw is 0 throughout.
+//! accelerations in m/s². The reference yaw is 0 throughout. Times are in seconds from the
+//! episode start. Every scenario starts at p0 = (0, 0, −1) ([`start_position`]); the curved
+//! ones (and `random`) start at rest through the time warp of [`time_warp`]. Beyond its
+//! duration every scenario holds its final point at rest.
+//!
+//! Build one by name with [`make`] or [`from_name`], or use the types directly.
 
+mod helix;
+mod hover;
+mod lines;
+mod random;
+mod smooth;
+mod spiral;
+#[cfg(test)]
+mod testutil;
+mod warp;
+
+pub use helix::Helix;
+pub use hover::{sample_hover, HoverTask};
+pub use lines::{Lines, LINES_WAYPOINTS};
+pub use random::RandomSmooth;
+pub use smooth::Smooth;
+pub use spiral::Spiral;
+pub use warp::{time_warp, WARP_TAU};
+
+use crate::error::{Error, Result};
 use nalgebra::Vector3;
+use std::fmt;
+use std::str::FromStr;
+
+/// The common start position p0 = (0, 0, −1) of every tracking scenario, NED, m
+/// (1 m altitude).
+pub fn start_position() -> Vector3<f64> {
+    Vector3::new(0.0, 0.0, -1.0)
+}
 
 /// One sample of a reference trajectory at a given time, NED world frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -39,4 +71,161 @@ pub trait Scenario: Send + Sync {
     fn duration(&self) -> f64;
     /// Reference position, velocity and acceleration at time `t` (s, from the episode start).
     fn reference(&self, t: f64) -> RefPoint;
+}
+
+/// The tracking scenarios by name: the four thesis scenarios of DESIGN §3 and `random`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ScenarioName {
+    /// [`Smooth`], 10 s.
+    Smooth,
+    /// [`Helix`], 10 s.
+    Helix,
+    /// [`Lines`], 20 s.
+    Lines,
+    /// [`Spiral`], 20 s.
+    Spiral,
+    /// [`RandomSmooth`], 10 s, drawn from a seeded generator.
+    Random,
+}
+
+impl ScenarioName {
+    /// The four thesis scenarios, in the order of DESIGN §3.
+    pub const ALL_THESIS: [ScenarioName; 4] = [
+        ScenarioName::Smooth,
+        ScenarioName::Helix,
+        ScenarioName::Lines,
+        ScenarioName::Spiral,
+    ];
+    /// Every tracking scenario: the thesis four, then `random`.
+    pub const ALL: [ScenarioName; 5] = [
+        ScenarioName::Smooth,
+        ScenarioName::Helix,
+        ScenarioName::Lines,
+        ScenarioName::Spiral,
+        ScenarioName::Random,
+    ];
+
+    /// The lowercase name, e.g. `"helix"`; what [`Scenario::name`] returns and what
+    /// [`FromStr`] accepts.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ScenarioName::Smooth => "smooth",
+            ScenarioName::Helix => "helix",
+            ScenarioName::Lines => "lines",
+            ScenarioName::Spiral => "spiral",
+            ScenarioName::Random => "random",
+        }
+    }
+}
+
+impl fmt::Display for ScenarioName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl FromStr for ScenarioName {
+    type Err = Error;
+
+    /// Parses an exact lowercase name; anything else is [`Error::UnknownScenario`].
+    fn from_str(s: &str) -> Result<Self> {
+        ScenarioName::ALL
+            .into_iter()
+            .find(|n| n.as_str() == s)
+            .ok_or_else(|| Error::UnknownScenario(s.to_string()))
+    }
+}
+
+/// Builds the named scenario. `rng` is drawn from only for [`ScenarioName::Random`].
+pub fn make(name: ScenarioName, rng: &mut impl rand::Rng) -> Box<dyn Scenario> {
+    match name {
+        ScenarioName::Smooth => Box::new(Smooth),
+        ScenarioName::Helix => Box::new(Helix),
+        ScenarioName::Lines => Box::new(Lines),
+        ScenarioName::Spiral => Box::new(Spiral),
+        ScenarioName::Random => Box::new(RandomSmooth::new(rng)),
+    }
+}
+
+/// Parses `name` and builds the scenario, see [`make`]; an unknown name is
+/// [`Error::UnknownScenario`].
+pub fn from_name(name: &str, rng: &mut impl rand::Rng) -> Result<Box<dyn Scenario>> {
+    Ok(make(name.parse()?, rng))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn names_round_trip_and_match_the_built_scenario() {
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        for n in ScenarioName::ALL {
+            assert_eq!(n.as_str().parse::<ScenarioName>(), Ok(n));
+            assert_eq!(n.to_string(), n.as_str());
+            assert_eq!(make(n, &mut rng).name(), n.as_str());
+        }
+        let want = ["smooth", "helix", "lines", "spiral"];
+        let got: Vec<_> = ScenarioName::ALL_THESIS
+            .iter()
+            .map(|n| n.as_str())
+            .collect();
+        assert_eq!(got, want);
+    }
+
+    #[test]
+    fn durations_are_10_10_20_20_and_10() {
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let got: Vec<f64> = ScenarioName::ALL
+            .iter()
+            .map(|&n| make(n, &mut rng).duration())
+            .collect();
+        assert_eq!(got, [10.0, 10.0, 20.0, 20.0, 10.0]);
+    }
+
+    #[test]
+    fn every_scenario_starts_at_p0_and_curved_ones_at_rest() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        for n in ScenarioName::ALL {
+            let sc = make(n, &mut rng);
+            let r = sc.reference(0.0);
+            assert!(
+                (r.position - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-12,
+                "{n}"
+            );
+            if n != ScenarioName::Lines {
+                assert!(r.velocity.norm() < 1e-12, "{n}");
+            }
+        }
+    }
+
+    #[test]
+    fn unknown_name_is_refused_with_the_valid_names() {
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let err = "bogus".parse::<ScenarioName>().unwrap_err();
+        assert_eq!(err, Error::UnknownScenario("bogus".into()));
+        let msg = err.to_string();
+        assert!(msg.contains("bogus"), "{msg}");
+        for n in ScenarioName::ALL {
+            assert!(msg.contains(n.as_str()), "{msg} does not name {n}");
+        }
+        assert!(from_name("Helix ", &mut rng).is_err());
+        assert!(from_name("", &mut rng).is_err());
+        assert_eq!(
+            from_name("spiral", &mut rng).map(|s| s.duration()),
+            Ok(20.0)
+        );
+    }
+
+    #[test]
+    fn only_random_draws_from_the_rng() {
+        let mut a = ChaCha8Rng::seed_from_u64(5);
+        let b = ChaCha8Rng::seed_from_u64(5);
+        for n in ScenarioName::ALL_THESIS {
+            make(n, &mut a);
+        }
+        assert_eq!(a, b);
+    }
 }

@@ -1,0 +1,204 @@
+//! The `random` scenario: a seeded, smooth, feasible random reference.
+
+use super::warp::{lift, time_warp};
+use super::{start_position, RefPoint, Scenario};
+use nalgebra::Vector3;
+use rand::{Rng, SeedableRng};
+use std::f64::consts::{FRAC_PI_2, PI};
+
+/// Sinusoids per axis.
+const TERMS: usize = 3;
+/// Safety margin applied to every bound below.
+const MARGIN: f64 = 0.95;
+
+/// One sinusoid a (sin(ω s + φ) − sin φ), zero at s = 0. Amplitude m, frequency rad/s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Term {
+    amp: f64,
+    omega: f64,
+    phase: f64,
+}
+
+impl Term {
+    /// Value and first two derivatives with respect to s.
+    fn eval(&self, s: f64) -> [f64; 3] {
+        let (sn, cs) = (self.omega * s + self.phase).sin_cos();
+        let aw = self.amp * self.omega;
+        [
+            self.amp * (sn - self.phase.sin()),
+            aw * cs,
+            -aw * self.omega * sn,
+        ]
+    }
+}
+
+/// `random`: p(s) = p0 + Σₖ aₖ (sin(ωₖ s + φₖ) − sin φₖ) per axis (NED, m), three sinusoids
+/// per axis with random amplitudes, frequencies and phases, through the warped time s(t)
+/// ([`super::time_warp`]), so it starts at rest at p0 = (0, 0, −1). The vertical sinusoids
+/// have φ = −π/2, i.e. altitude 1 + Σ aₖ(1 − cos ωₖ s): the reference never descends below
+/// its 1 m start.
+///
+/// Feasible by construction, for all t: |x|, |y| ≤ 3 m; altitude in [1, 4] m; per-axis
+/// |velocity| ≤ [`RandomSmooth::MAX_SPEED`] and |acceleration| ≤ [`RandomSmooth::MAX_ACCEL`].
+/// Amplitudes are scaled so that, per axis, 2Σ|a| fits the position range,
+/// Σ|a|ω² ≤ the acceleration bound and 2Σ|a|ω ≤ it too (the bound on q'·s̈ in the warp
+/// transient, where s̈ ≤ 1/τ = 2/s); then |v| ≤ Σ|a|ω ≤ 1.5 m/s. Since
+/// |p̈| ≤ Σ|a|ω²·ṡ² + Σ|a|ω·s̈ is convex in e^(−t/τ), it is bounded by the larger endpoint.
+///
+/// Lasts 10 s; after that the reference holds the final point at rest. Same generator
+/// state → identical trajectory.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RandomSmooth {
+    axes: [[Term; TERMS]; 3],
+}
+
+impl RandomSmooth {
+    /// Duration, s.
+    pub const DURATION: f64 = 10.0;
+    /// Per-axis speed bound, m/s.
+    pub const MAX_SPEED: f64 = 2.0;
+    /// Per-axis acceleration bound, m/s².
+    pub const MAX_ACCEL: f64 = 3.0;
+    /// Horizontal bound, m: |x|, |y| ≤ this.
+    pub const MAX_HORIZONTAL: f64 = 3.0;
+    /// Altitude range (−z), m.
+    pub const ALTITUDE: (f64, f64) = (0.5, 4.0);
+
+    /// Draws a reference from `rng` (9 terms × 3 numbers, plus one scale per axis).
+    pub fn new(rng: &mut impl Rng) -> Self {
+        let p0 = start_position();
+        let mut axes = [[Term {
+            amp: 0.0,
+            omega: 0.0,
+            phase: 0.0,
+        }; TERMS]; 3];
+        for (axis, terms) in axes.iter_mut().enumerate() {
+            for term in terms.iter_mut() {
+                term.amp = rng.random_range(0.2..1.0);
+                term.omega = rng.random_range(0.3..1.6);
+                term.phase = rng.random_range(0.0..2.0 * PI);
+            }
+            // Position budget: half the excursion allowed on this axis.
+            let half_range = if axis < 2 {
+                Self::MAX_HORIZONTAL
+            } else {
+                Self::ALTITUDE.1 - (-p0.z)
+            } / 2.0;
+            let sum_a: f64 = terms.iter().map(|t| t.amp).sum();
+            let sum_aw: f64 = terms.iter().map(|t| t.amp * t.omega).sum();
+            let sum_aw2: f64 = terms.iter().map(|t| t.amp * t.omega * t.omega).sum();
+            let limit = (half_range / sum_a)
+                .min(Self::MAX_SPEED / sum_aw)
+                .min(Self::MAX_ACCEL / sum_aw2)
+                .min(Self::MAX_ACCEL * super::WARP_TAU / sum_aw);
+            let scale = MARGIN * limit * rng.random_range(0.5..1.0);
+            for term in terms.iter_mut() {
+                term.amp *= scale;
+                if axis == 2 {
+                    // z = −1 − Σ a(1 − cos ωs): climbs only.
+                    term.amp = -term.amp;
+                    term.phase = -FRAC_PI_2;
+                }
+            }
+        }
+        Self { axes }
+    }
+
+    /// Draws a reference from a `ChaCha8Rng` seeded with `seed`.
+    pub fn from_seed(seed: u64) -> Self {
+        Self::new(&mut rand_chacha::ChaCha8Rng::seed_from_u64(seed))
+    }
+
+    fn at(&self, t: f64) -> RefPoint {
+        let w = time_warp(t);
+        let mut q = start_position();
+        let mut dq = Vector3::zeros();
+        let mut ddq = Vector3::zeros();
+        for (i, terms) in self.axes.iter().enumerate() {
+            for term in terms {
+                let [v, d, dd] = term.eval(w[0]);
+                q[i] += v;
+                dq[i] += d;
+                ddq[i] += dd;
+            }
+        }
+        lift(q, dq, ddq, w)
+    }
+}
+
+impl Scenario for RandomSmooth {
+    fn name(&self) -> &str {
+        "random"
+    }
+    fn duration(&self) -> f64 {
+        Self::DURATION
+    }
+    fn reference(&self, t: f64) -> RefPoint {
+        if t > Self::DURATION {
+            RefPoint::at_rest(self.at(Self::DURATION).position)
+        } else {
+            self.at(t)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::testutil::*;
+
+    #[test]
+    fn derivatives_match_finite_differences() {
+        for seed in 0..20 {
+            let sc = RandomSmooth::from_seed(seed);
+            check_derivatives(&sc, sample_times(RandomSmooth::DURATION));
+        }
+    }
+
+    #[test]
+    fn starts_at_rest_and_lasts_10_s() {
+        for seed in 0..20 {
+            let sc = RandomSmooth::from_seed(seed);
+            check_starts_at_rest(&sc);
+            assert_eq!(sc.duration(), 10.0);
+            assert_eq!(sc.name(), "random");
+        }
+    }
+
+    #[test]
+    fn same_seed_same_trajectory_other_seed_differs() {
+        let (a, b, c) = (
+            RandomSmooth::from_seed(7),
+            RandomSmooth::from_seed(7),
+            RandomSmooth::from_seed(8),
+        );
+        let mut max_diff: f64 = 0.0;
+        for i in 0..=100 {
+            let t = i as f64 * 0.1;
+            assert_eq!(a.reference(t), b.reference(t));
+            max_diff = max_diff.max((a.reference(t).position - c.reference(t).position).norm());
+        }
+        assert!(max_diff > 1e-3, "seeds 7 and 8 gave the same reference");
+    }
+
+    #[test]
+    fn feasible_and_inside_flight_volume_over_many_seeds() {
+        let mut max_speed: f64 = 0.0;
+        for seed in 0..300 {
+            let sc = RandomSmooth::from_seed(seed);
+            for i in 0..=2000 {
+                let t = i as f64 * 0.0055;
+                let r = sc.reference(t);
+                let alt = -r.position.z;
+                assert!(r.position.x.abs() <= 3.0, "seed {seed} t={t}: {r:?}");
+                assert!(r.position.y.abs() <= 3.0, "seed {seed} t={t}: {r:?}");
+                assert!((0.5..=4.0).contains(&alt), "seed {seed} t={t}: {r:?}");
+                assert!(r.velocity.amax() <= 2.0, "seed {seed} t={t}: {r:?}");
+                assert!(r.acceleration.amax() <= 3.0, "seed {seed} t={t}: {r:?}");
+                max_speed = max_speed.max(r.velocity.amax());
+            }
+        }
+        // not degenerate: the references do move
+        assert!(max_speed > 0.3, "max speed {max_speed}");
+    }
+}
