@@ -1,0 +1,258 @@
+//! Per-environment episode logic, independent of where the physics runs: seeding, the
+//! reference, action checking, observation, reward, termination and truncation. The
+//! single [`super::Env`] and the batched env both drive it.
+
+use nalgebra::Vector3;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::error::{Error, Result};
+use crate::model::state::{body_rates, body_to_world, idx, position, State};
+use crate::model::Thrust;
+use crate::scenario::{self, sample_hover, Scenario};
+
+use super::config::{EnvConfig, Task};
+use super::observation::{write_observation, OBS_DIM};
+use super::reward::{RewardInputs, RewardTerms};
+use super::termination::TerminationCause;
+
+/// What a step reports besides the observation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepReport {
+    /// Total reward.
+    pub reward: f64,
+    /// Reward by term.
+    pub terms: RewardTerms,
+    /// Episode ended early (see [`super::termination`]).
+    pub terminated: bool,
+    /// Episode reached its time limit.
+    pub truncated: bool,
+    /// Why it terminated, if it did.
+    pub cause: Option<TerminationCause>,
+}
+
+/// Episode bookkeeping of one environment.
+pub struct Episode {
+    config: EnvConfig,
+    rng: ChaCha8Rng,
+    noise_rng: ChaCha8Rng,
+    reference: Box<dyn Scenario>,
+    t: f64,
+    steps: u64,
+    max_steps: u64,
+    last_action: [f32; 4],
+    status: Status,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Status {
+    NotReset,
+    Running,
+    Ended,
+}
+
+/// Normalized action in [−1, 1] → rotor thrust F = (a + 1)/2 · F_max, after clipping.
+pub fn action_to_thrust(action: &[f32; 4], f_max: f64) -> Thrust {
+    Thrust::from_fn(|i, _| (f64::from(action[i].clamp(-1.0, 1.0)) + 1.0) * 0.5 * f_max)
+}
+
+/// Rotor thrust (N) → normalized action, the inverse of [`action_to_thrust`] on [0, F_max].
+pub fn thrust_to_action(thrust: &Thrust, f_max: f64) -> [f32; 4] {
+    std::array::from_fn(|i| ((2.0 * thrust[i] / f_max - 1.0).clamp(-1.0, 1.0)) as f32)
+}
+
+/// Checks an action's length and finiteness and copies it.
+pub fn check_action(action: &[f32]) -> Result<[f32; 4]> {
+    let a: [f32; 4] = action.try_into().map_err(|_| {
+        Error::InvalidAction(format!(
+            "expected 4 normalized rotor thrusts, got {} values",
+            action.len()
+        ))
+    })?;
+    if let Some(i) = a.iter().position(|v| !v.is_finite()) {
+        return Err(Error::InvalidAction(format!(
+            "action[{i}] is {}: actions must be finite",
+            a[i]
+        )));
+    }
+    Ok(a)
+}
+
+fn seeded(seed: u64) -> (ChaCha8Rng, ChaCha8Rng) {
+    let rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut noise = ChaCha8Rng::seed_from_u64(seed);
+    noise.set_stream(1);
+    (rng, noise)
+}
+
+impl Episode {
+    /// A new episode driver; `seed` seeds the generator used by resets without a seed.
+    pub fn new(config: EnvConfig, seed: u64) -> Result<Self> {
+        config.validate()?;
+        let (mut rng, noise_rng) = seeded(seed);
+        let reference = Self::draw_reference(&config.task, &mut rng).0;
+        Ok(Self {
+            config,
+            rng,
+            noise_rng,
+            reference,
+            t: 0.0,
+            steps: 0,
+            max_steps: 0,
+            last_action: [0.0; 4],
+            status: Status::NotReset,
+        })
+    }
+
+    fn draw_reference(task: &Task, rng: &mut ChaCha8Rng) -> (Box<dyn Scenario>, State) {
+        match task {
+            Task::Track(name) => {
+                let r = scenario::make(*name, rng);
+                let mut s = State::zeros();
+                s.fixed_rows_mut::<3>(idx::X)
+                    .copy_from(&r.reference(0.0).position);
+                (r, s)
+            }
+            Task::Hover => {
+                let (task, start) = sample_hover(rng);
+                (Box::new(task), start)
+            }
+        }
+    }
+
+    /// Starts a new episode and returns its initial state.
+    ///
+    /// `seed` reseeds the generator (Gymnasium semantics: without a seed the generator
+    /// continues). `initial_state` overrides the start exactly.
+    pub fn reset(&mut self, seed: Option<u64>, initial_state: Option<State>) -> State {
+        if let Some(seed) = seed {
+            (self.rng, self.noise_rng) = seeded(seed);
+        }
+        let (reference, start) = Self::draw_reference(&self.config.task, &mut self.rng);
+        self.reference = reference;
+        self.t = 0.0;
+        self.steps = 0;
+        self.max_steps = (self.reference.duration() / self.config.params.dt).round() as u64;
+        self.last_action = [0.0; 4];
+        self.status = Status::Running;
+        initial_state.unwrap_or(start)
+    }
+
+    /// Validates an action and converts it to rotor thrusts, refusing to step an episode
+    /// that was never reset or has ended. Nothing changes on error.
+    pub fn prepare_step(&self, action: &[f32]) -> Result<([f32; 4], Thrust)> {
+        match self.status {
+            Status::NotReset => return Err(Error::NotReset),
+            Status::Ended => {
+                return Err(Error::InvalidAction(
+                    "the episode has ended (terminated or truncated): call reset() first".into(),
+                ))
+            }
+            Status::Running => {}
+        }
+        let a = check_action(action)?;
+        Ok((a, action_to_thrust(&a, self.config.params.f_max)))
+    }
+
+    /// Books a step that the physics has just taken with `action` and returns the report;
+    /// `state` is the new true state and `ground_contact` rapier's contact flag.
+    pub fn finish_step(
+        &mut self,
+        action: &[f32; 4],
+        state: &State,
+        ground_contact: bool,
+    ) -> StepReport {
+        self.steps += 1;
+        self.t = self.steps as f64 * self.config.params.dt;
+        let now = self.reference.reference(self.t);
+        let cause = self
+            .config
+            .volume
+            .check(state, ground_contact, &now.position);
+        let terminated = cause.is_some();
+        let truncated = self.steps >= self.max_steps;
+        let r = body_to_world(state[idx::PHI], state[idx::THETA], state[idx::PSI]);
+        let v_world = r * Vector3::new(state[idx::U], state[idx::V], state[idx::W]);
+        let terms = self.config.reward.evaluate(&RewardInputs {
+            position_error: position(state) - now.position,
+            velocity_error: v_world - now.velocity,
+            rates: body_rates(state),
+            cos_tilt: r[(2, 2)],
+            action,
+            previous_action: &self.last_action,
+            terminated,
+        });
+        self.last_action = *action;
+        if terminated || truncated {
+            self.status = Status::Ended;
+        }
+        StepReport {
+            reward: terms.total(),
+            terms,
+            terminated,
+            truncated,
+            cause,
+        }
+    }
+
+    /// The state as measured: the true state plus sensor noise when it is configured.
+    pub fn measure(&mut self, state: &State) -> State {
+        match &self.config.sensor_noise {
+            None => *state,
+            Some(noise) => {
+                use rand_distr::{Distribution, StandardNormal};
+                let sd = noise.per_component();
+                State::from_fn(|i, _| {
+                    let z: f64 = StandardNormal.sample(&mut self.noise_rng);
+                    state[i] + sd[i] * z
+                })
+            }
+        }
+    }
+
+    /// Writes the observation of the measured state into `out`.
+    pub fn observe(&self, measured: &State, out: &mut [f32; OBS_DIM]) {
+        write_observation(
+            out,
+            measured,
+            self.t,
+            self.reference.as_ref(),
+            &self.last_action,
+        );
+    }
+
+    /// Simulated time since the episode start, s.
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// Steps taken in this episode.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Steps at which the episode is truncated.
+    pub fn max_steps(&self) -> u64 {
+        self.max_steps
+    }
+
+    /// The current reference trajectory.
+    pub fn reference(&self) -> &dyn Scenario {
+        self.reference.as_ref()
+    }
+
+    /// The reference position now, NED, m.
+    pub fn reference_position(&self) -> Vector3<f64> {
+        self.reference.reference(self.t).position
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EnvConfig {
+        &self.config
+    }
+
+    /// Whether the episode has been reset and has not ended.
+    pub fn is_running(&self) -> bool {
+        self.status == Status::Running
+    }
+}

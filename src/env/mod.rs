@@ -1,0 +1,14 @@
+//! Gymnasium-style environments in Rust: configuration, observation, reward, termination,
+//! and the reset/step of a single environment. No Python here.
+
+pub mod config;
+pub mod episode;
+pub mod observation;
+pub mod reward;
+mod single;
+pub mod termination;
+
+pub use config::{EnvConfig, SensorNoise, Task};
+pub use episode::{action_to_thrust, thrust_to_action, Episode, StepReport};
+pub use observation::OBS_DIM;
+pub use single::{Env, Snapshot};

@@ -1,0 +1,80 @@
+//! The observation vector (float32) and its layout.
+//!
+//! | index | content | frame, unit, scale |
+//! |---|---|---|
+//! | 0..3 | position error p − p_ref | world NED, m |
+//! | 3..6 | velocity error v − v_ref | world NED, m/s, × 0.5 |
+//! | 6..15 | rotation matrix R_b^I (body FRD → world NED), row-major | unitless |
+//! | 15..18 | body rates (p, q, r) | body FRD, rad/s, × 0.25 |
+//! | 18..22 | previous action (normalized thrusts in [−1, 1]) | unitless |
+//! | 22..34 | preview p_ref(t + τ) − p for τ = 0.1, 0.25, 0.5, 1.0 s | world NED, m |
+//!
+//! Every entry is O(1) in normal flight; nothing is clipped.
+
+use nalgebra::Vector3;
+
+use crate::model::state::{body_rates, body_to_world, idx, position, State};
+use crate::scenario::Scenario;
+
+/// Length of the observation vector.
+pub const OBS_DIM: usize = 34;
+/// Look-ahead times of the reference preview, s.
+pub const PREVIEW_TIMES: [f64; 4] = [0.1, 0.25, 0.5, 1.0];
+/// Scale applied to the velocity error.
+pub const VELOCITY_SCALE: f64 = 0.5;
+/// Scale applied to the body rates.
+pub const RATE_SCALE: f64 = 0.25;
+
+/// Start index of each block in the observation.
+pub mod slot {
+    /// Position error (3).
+    pub const POSITION_ERROR: usize = 0;
+    /// Scaled velocity error (3).
+    pub const VELOCITY_ERROR: usize = 3;
+    /// Rotation matrix, row-major (9).
+    pub const ROTATION: usize = 6;
+    /// Scaled body rates (3).
+    pub const RATES: usize = 15;
+    /// Previous action (4).
+    pub const LAST_ACTION: usize = 18;
+    /// Reference preview, 3 per look-ahead time (12).
+    pub const PREVIEW: usize = 22;
+}
+
+fn put(out: &mut [f32], at: usize, v: &Vector3<f64>, scale: f64) {
+    for k in 0..3 {
+        out[at + k] = (v[k] * scale) as f32;
+    }
+}
+
+/// Writes the observation of `state` at time `t` (s) against `reference` into `out`.
+pub fn write_observation(
+    out: &mut [f32; OBS_DIM],
+    state: &State,
+    t: f64,
+    reference: &dyn Scenario,
+    last_action: &[f32; 4],
+) {
+    let now = reference.reference(t);
+    let p = position(state);
+    let r = body_to_world(state[idx::PHI], state[idx::THETA], state[idx::PSI]);
+    let v_world = r * Vector3::new(state[idx::U], state[idx::V], state[idx::W]);
+    put(out, slot::POSITION_ERROR, &(p - now.position), 1.0);
+    put(
+        out,
+        slot::VELOCITY_ERROR,
+        &(v_world - now.velocity),
+        VELOCITY_SCALE,
+    );
+    for row in 0..3 {
+        for col in 0..3 {
+            out[slot::ROTATION + 3 * row + col] = r[(row, col)] as f32;
+        }
+    }
+    put(out, slot::RATES, &body_rates(state), RATE_SCALE);
+    out[slot::LAST_ACTION..slot::LAST_ACTION + 4].copy_from_slice(last_action);
+    for (j, tau) in PREVIEW_TIMES.iter().enumerate() {
+        let ahead = reference.reference(t + tau).position;
+        put(out, slot::PREVIEW + 3 * j, &(ahead - p), 1.0);
+    }
+}

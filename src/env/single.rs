@@ -1,0 +1,91 @@
+//! The single environment: one quadrotor in its own rapier world.
+
+use crate::error::Result;
+use crate::model::{State, Thrust};
+use crate::physics::QuadWorld;
+
+use super::config::EnvConfig;
+use super::episode::{Episode, StepReport};
+use super::observation::OBS_DIM;
+
+/// Everything a step or reset returns besides the report.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Snapshot {
+    /// Observation (see [`super::observation`]).
+    pub observation: [f32; OBS_DIM],
+    /// True public state.
+    pub state: State,
+    /// Measured state (equals `state` without sensor noise).
+    pub measurement: State,
+    /// Simulated time since the episode start, s.
+    pub t: f64,
+    /// Reference position now, NED, m.
+    pub reference: nalgebra::Vector3<f64>,
+    /// Rotor thrusts applied during the last step, N (zero after a reset).
+    pub thrust: Thrust,
+}
+
+/// A Gymnasium-style quadrotor environment: `reset` then `step` until terminated or
+/// truncated.
+pub struct Env {
+    episode: Episode,
+    world: QuadWorld,
+    last_thrust: Thrust,
+}
+
+impl Env {
+    /// Builds an environment; `seed` seeds resets that are not given one.
+    pub fn new(config: EnvConfig, seed: u64) -> Result<Self> {
+        let world = QuadWorld::new(&config.params, &config.physics, 1)?;
+        let episode = Episode::new(config, seed)?;
+        Ok(Self {
+            episode,
+            world,
+            last_thrust: Thrust::zeros(),
+        })
+    }
+
+    /// Starts an episode (see [`Episode::reset`]).
+    pub fn reset(&mut self, seed: Option<u64>, initial_state: Option<State>) -> Snapshot {
+        let start = self.episode.reset(seed, initial_state);
+        self.world.set_state(0, &start);
+        self.last_thrust = Thrust::zeros();
+        self.snapshot(start)
+    }
+
+    /// Applies a normalized action for one control period. On error nothing changes.
+    pub fn step(&mut self, action: &[f32]) -> Result<(Snapshot, StepReport)> {
+        let (action, thrust) = self.episode.prepare_step(action)?;
+        Ok(self.step_thrust(&action, thrust))
+    }
+
+    /// Applies rotor thrusts (N, already within [0, F_max]) for one control period, with
+    /// `action` the normalized action they came from. The episode must be running.
+    fn step_thrust(&mut self, action: &[f32; 4], thrust: Thrust) -> (Snapshot, StepReport) {
+        self.world.step(std::slice::from_ref(&thrust));
+        let state = self.world.state(0);
+        let contact = self.world.ground_contact(0);
+        let report = self.episode.finish_step(action, &state, contact);
+        self.last_thrust = thrust;
+        (self.snapshot(state), report)
+    }
+
+    fn snapshot(&mut self, state: State) -> Snapshot {
+        let measurement = self.episode.measure(&state);
+        let mut observation = [0.0f32; OBS_DIM];
+        self.episode.observe(&measurement, &mut observation);
+        Snapshot {
+            observation,
+            state,
+            measurement,
+            t: self.episode.time(),
+            reference: self.episode.reference_position(),
+            thrust: self.last_thrust,
+        }
+    }
+
+    /// The episode driver (reference, time, configuration).
+    pub fn episode(&self) -> &Episode {
+        &self.episode
+    }
+}
