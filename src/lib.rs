@@ -17,3 +17,6 @@ pub mod physics;
 pub mod scenario;
 
 pub use error::{Error, Result};
+
+#[cfg(feature = "python")]
+mod python;

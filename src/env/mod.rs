@@ -4,6 +4,7 @@
 pub mod config;
 pub mod episode;
 pub mod observation;
+pub mod overrides;
 pub mod reward;
 mod single;
 pub mod termination;
@@ -11,4 +12,5 @@ pub mod termination;
 pub use config::{EnvConfig, SensorNoise, Task};
 pub use episode::{action_to_thrust, thrust_to_action, Episode, StepReport};
 pub use observation::OBS_DIM;
+pub use overrides::ParamValue;
 pub use single::{Env, Snapshot};

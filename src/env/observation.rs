@@ -9,7 +9,9 @@
 //! | 18..22 | previous action (normalized thrusts in [−1, 1]) | unitless |
 //! | 22..34 | preview p_ref(t + τ) − p for τ = 0.1, 0.25, 0.5, 1.0 s | world NED, m |
 //!
-//! Every entry is O(1) in normal flight; nothing is clipped.
+//! Every entry is O(1) in normal flight. Each entry is clipped to ±[`OBS_HIGH`] (10 for the
+//! error, rate and preview blocks, 1 for the rotation matrix and the action), so the
+//! observation always lies in its Box space.
 
 use nalgebra::Vector3;
 
@@ -24,6 +26,22 @@ pub const PREVIEW_TIMES: [f64; 4] = [0.1, 0.25, 0.5, 1.0];
 pub const VELOCITY_SCALE: f64 = 0.5;
 /// Scale applied to the body rates.
 pub const RATE_SCALE: f64 = 0.25;
+
+/// Symmetric bound of each observation entry: the observation lies in [−OBS_HIGH, OBS_HIGH].
+pub const OBS_HIGH: [f32; OBS_DIM] = {
+    let mut high = [10.0f32; OBS_DIM];
+    let mut i = 0;
+    while i < 9 {
+        high[slot::ROTATION + i] = 1.0;
+        i += 1;
+    }
+    let mut j = 0;
+    while j < 4 {
+        high[slot::LAST_ACTION + j] = 1.0;
+        j += 1;
+    }
+    high
+};
 
 /// Start index of each block in the observation.
 pub mod slot {
@@ -76,5 +94,8 @@ pub fn write_observation(
     for (j, tau) in PREVIEW_TIMES.iter().enumerate() {
         let ahead = reference.reference(t + tau).position;
         put(out, slot::PREVIEW + 3 * j, &(ahead - p), 1.0);
+    }
+    for (value, high) in out.iter_mut().zip(OBS_HIGH) {
+        *value = value.clamp(-high, high);
     }
 }

@@ -1,0 +1,21 @@
+"""rotorgym: fast quadrotor Gymnasium environments on rapier physics.
+
+``import rotorgym`` registers ``rotorgym/Track-v0`` and ``rotorgym/Hover-v0``.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+
+from . import _native
+from .envs import HoverEnv, QuadrotorEnv, TrackEnv
+
+__all__ = ["HoverEnv", "QuadrotorEnv", "TrackEnv", "PARAMETERS", "SCENARIOS"]
+
+#: Keyword parameters accepted by every environment: name -> meaning and unit.
+PARAMETERS: dict[str, str] = dict(_native.PARAMETERS)
+#: Scenario names accepted by ``rotorgym/Track-v0``.
+SCENARIOS: tuple[str, ...] = ("smooth", "helix", "lines", "spiral", "random")
+
+gym.register(id="rotorgym/Track-v0", entry_point="rotorgym.envs:TrackEnv")
+gym.register(id="rotorgym/Hover-v0", entry_point="rotorgym.envs:HoverEnv")

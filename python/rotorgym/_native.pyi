@@ -1,0 +1,31 @@
+"""Type stubs of the compiled module ``rotorgym._native``."""
+
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+OBS_DIM: int
+OBS_HIGH: list[float]
+REWARD_TERMS: list[str]
+PARAMETERS: list[tuple[str, str]]
+
+_F32 = npt.NDArray[np.float32]
+_F64 = npt.NDArray[np.float64]
+
+class NativeEnv:
+    def __init__(self, task: str, seed: int = 0, **kwargs: Any) -> None: ...
+    def reset(
+        self, seed: int | None = None, initial_state: _F64 | None = None
+    ) -> tuple[_F32, _F64, _F64, float, _F64, _F64]: ...
+    def step(
+        self, action: _F32
+    ) -> tuple[_F32, _F64, _F64, float, _F64, _F64, float, bool, bool, _F64, str | None]: ...
+    @property
+    def t(self) -> float: ...
+    @property
+    def max_steps(self) -> int: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def f_max(self) -> float: ...

@@ -1,0 +1,147 @@
+"""Gymnasium environments backed by the Rust core.
+
+Both environments share one observation and action layout:
+
+* **Action** ``Box(-1, 1, (4,), float32)``: normalized rotor thrusts, ``F_i = (a_i + 1)/2 * f_max``
+  (``f_max`` = 2.5 N by default). Finite out-of-range values are clipped; NaN, inf or a
+  wrong shape raise ``ValueError`` and leave the state unchanged.
+* **Observation** ``Box(-high, high, (34,), float32)`` (``high`` is 1 for the rotation
+  matrix and the previous action, 10 elsewhere; entries are clipped to it):
+
+  ======  =============================================================  ==================
+  index   content                                                        frame, unit, scale
+  ======  =============================================================  ==================
+  0:3     position error p - p_ref                                       world NED, m
+  3:6     velocity error v - v_ref                                       world NED, m/s x 0.5
+  6:15    rotation matrix R (body FRD -> world NED), row-major           -
+  15:18   body rates (p, q, r)                                           rad/s x 0.25
+  18:22   previous action                                                [-1, 1]
+  22:34   preview p_ref(t + tau) - p for tau = 0.1, 0.25, 0.5, 1.0 s     world NED, m
+  ======  =============================================================  ==================
+
+* **Reward**: ``alive + position + velocity + attitude + rates + action + crash``, each term
+  in ``info["reward_terms"]`` (see the README). Every flying step earns at least 0.15; a
+  termination costs 50.
+* **Termination**: ground contact, leaving the flight volume (|x|, |y| > 8 m or altitude
+  > 10 m), more than 5 m from the reference, or a non-finite state; the cause is in
+  ``info["termination"]``.
+* **Truncation**: the scenario's end (Track) or 5 s (Hover).
+* **info**: ``state`` (float64 12-vector ``[x y z phi theta psi u v w p q r]``), ``t`` (s),
+  ``reference`` (reference position now, m), ``thrust`` (applied rotor thrusts, N),
+  ``reward_terms`` and, with sensor noise on, ``measurement`` (the noisy state).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from . import _native
+
+_TERMS = tuple(_native.REWARD_TERMS)
+_OPTION_KEYS = frozenset({"initial_state"})
+_OBS_HIGH = np.asarray(_native.OBS_HIGH, dtype=np.float32)
+
+
+class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
+    """A quadrotor on rapier physics; ``task`` is ``"hover"`` or a scenario name.
+
+    Keyword arguments override parameters (``mass``, ``inertia``, ``f_max``, ``substeps``,
+    ``sensor_noise``, reward weights, ...; see ``rotorgym.PARAMETERS``). A bad value raises
+    ``ValueError`` naming it.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": [], "render_fps": 100}
+
+    def __init__(self, task: str, render_mode: str | None = None, **params: Any) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode {render_mode!r} is not supported; choose one of "
+                f"{self.metadata['render_modes']} or None"
+            )
+        self.render_mode = render_mode
+        self.task = task
+        self.params = dict(params)
+        self._native = _native.NativeEnv(task, 0, **params)
+        self._seeded = False
+        self._noisy = float(params.get("sensor_noise", 0.0)) > 0.0
+        self.action_space = spaces.Box(-1.0, 1.0, (4,), np.float32)
+        self.observation_space = spaces.Box(-_OBS_HIGH, _OBS_HIGH, (_native.OBS_DIM,), np.float32)
+        self.dt = self._native.dt
+        self.f_max = self._native.f_max
+
+    def _info(self, state, measurement, t, reference, thrust) -> dict[str, Any]:
+        info = {"state": state, "t": t, "reference": reference, "thrust": thrust}
+        if self._noisy:
+            info["measurement"] = measurement
+        return info
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        initial_state = None
+        if options:
+            unknown = set(options) - _OPTION_KEYS
+            if unknown:
+                raise ValueError(f"unknown reset options {sorted(unknown)}; valid: {sorted(_OPTION_KEYS)}")
+            if options.get("initial_state") is not None:
+                initial_state = np.asarray(options["initial_state"], dtype=np.float64)
+                if initial_state.shape != (12,):
+                    raise ValueError(
+                        "initial_state must have shape (12,) "
+                        f"[x y z phi theta psi u v w p q r], got {initial_state.shape}"
+                    )
+        if seed is None and not self._seeded:
+            seed = int(self.np_random.integers(2**63))
+        if seed is not None:
+            if seed < 0:
+                raise ValueError(f"seed must be a non-negative integer, got {seed}")
+            self._seeded = True
+        obs, state, measurement, t, reference, thrust = self._native.reset(seed, initial_state)
+        info = self._info(state, measurement, t, reference, thrust)
+        info["reward_terms"] = dict.fromkeys(_TERMS, 0.0)
+        return obs, info
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        a = np.asarray(action, dtype=np.float32)
+        if a.shape != (4,):
+            raise ValueError(f"action must have shape (4,), got {a.shape}")
+        (obs, state, measurement, t, reference, thrust, reward, terminated, truncated, terms, cause) = (
+            self._native.step(a)
+        )
+        info = self._info(state, measurement, t, reference, thrust)
+        info["reward_terms"] = dict(zip(_TERMS, terms.tolist()))
+        if cause is not None:
+            info["termination"] = cause
+        return obs, reward, terminated, truncated, info
+
+
+class TrackEnv(QuadrotorEnv):
+    """``rotorgym/Track-v0``: track a reference trajectory.
+
+    ``scenario`` is one of ``smooth``, ``helix``, ``lines``, ``spiral`` (the thesis
+    scenarios, DESIGN §3) or ``random`` (a new seeded smooth reference each reset). The
+    episode starts at rest at (0, 0, -1) and is truncated at the scenario's end (10 s or
+    20 s at 100 Hz).
+    """
+
+    def __init__(self, scenario: str = "smooth", render_mode: str | None = None, **params: Any) -> None:
+        if scenario == "hover":
+            raise ValueError("use rotorgym/Hover-v0 for the hover task")
+        super().__init__(scenario, render_mode=render_mode, **params)
+        self.scenario = scenario
+
+
+class HoverEnv(QuadrotorEnv):
+    """``rotorgym/Hover-v0``: reach and hold a random set point from a random start.
+
+    Each reset draws a set point (|x|, |y| <= 2 m, altitude 1-3 m) and a start within 1 m
+    of it with up to 0.3 rad tilt and small velocities; truncated after 5 s (500 steps).
+    """
+
+    def __init__(self, render_mode: str | None = None, **params: Any) -> None:
+        super().__init__("hover", render_mode=render_mode, **params)

@@ -1,0 +1,88 @@
+//! `NativeEnv`: the single environment.
+
+use numpy::{PyArray1, PyReadonlyArray1};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyTuple};
+
+use super::{config_for, parse_state, snapshot_items, to_py_err};
+use crate::env::Env;
+
+/// One quadrotor environment. `task` is `"hover"` or a scenario name; keyword arguments
+/// override parameters (see `rotorgym._native.PARAMETERS`).
+#[pyclass(module = "rotorgym._native")]
+pub struct NativeEnv {
+    inner: Env,
+}
+
+#[pymethods]
+impl NativeEnv {
+    #[new]
+    #[pyo3(signature = (task, seed=0, **kwargs))]
+    fn new(task: &str, seed: u64, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let config = config_for(task, kwargs)?;
+        Ok(Self {
+            inner: Env::new(config, seed).map_err(to_py_err)?,
+        })
+    }
+
+    /// Starts an episode; returns (obs, state, measurement, t, reference, thrust).
+    #[pyo3(signature = (seed=None, initial_state=None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<u64>,
+        initial_state: Option<PyReadonlyArray1<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let initial = parse_state(initial_state)?;
+        let snap = self.inner.reset(seed, initial);
+        PyTuple::new(py, snapshot_items(py, &snap)?)
+    }
+
+    /// One control period; returns (obs, state, measurement, t, reference, thrust, reward,
+    /// terminated, truncated, reward_terms, cause).
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: PyReadonlyArray1<'py, f32>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let action: Vec<f32> = action.as_array().iter().copied().collect();
+        let (snap, report) = self.inner.step(&action).map_err(to_py_err)?;
+        let mut items = snapshot_items(py, &snap)?;
+        items.extend([
+            report.reward.into_pyobject(py)?.into_any(),
+            PyBool::new(py, report.terminated).to_owned().into_any(),
+            PyBool::new(py, report.truncated).to_owned().into_any(),
+            PyArray1::from_slice(py, &report.terms.values()).into_any(),
+            report
+                .cause
+                .map(|c| c.as_str())
+                .into_pyobject(py)?
+                .into_any(),
+        ]);
+        PyTuple::new(py, items)
+    }
+
+    /// Simulated time, s.
+    #[getter]
+    fn t(&self) -> f64 {
+        self.inner.episode().time()
+    }
+
+    /// Steps at which the current episode is truncated.
+    #[getter]
+    fn max_steps(&self) -> u64 {
+        self.inner.episode().max_steps()
+    }
+
+    /// Control period, s.
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.episode().config().params.dt
+    }
+
+    /// Rotor thrust bound, N.
+    #[getter]
+    fn f_max(&self) -> f64 {
+        self.inner.episode().config().params.f_max
+    }
+}
