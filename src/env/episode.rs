@@ -31,6 +31,23 @@ pub struct StepReport {
     pub cause: Option<TerminationCause>,
 }
 
+/// Everything a step or reset returns besides the report.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Snapshot {
+    /// Observation (see [`super::observation`]).
+    pub observation: [f32; OBS_DIM],
+    /// True public state.
+    pub state: State,
+    /// Measured state (equals `state` without sensor noise).
+    pub measurement: State,
+    /// Simulated time since the episode start, s.
+    pub t: f64,
+    /// Reference position now, NED, m.
+    pub reference: Vector3<f64>,
+    /// Rotor thrusts applied during the last step, N (zero after a reset).
+    pub thrust: Thrust,
+}
+
 /// Episode bookkeeping of one environment.
 pub struct Episode {
     config: EnvConfig,
@@ -219,6 +236,22 @@ impl Episode {
             self.reference.as_ref(),
             &self.last_action,
         );
+    }
+
+    /// Measures `state` and builds the snapshot returned to the user; `thrust` is what was
+    /// applied during the last step (N).
+    pub fn snapshot(&mut self, state: State, thrust: Thrust) -> Snapshot {
+        let measurement = self.measure(&state);
+        let mut observation = [0.0f32; OBS_DIM];
+        self.observe(&measurement, &mut observation);
+        Snapshot {
+            observation,
+            state,
+            measurement,
+            t: self.t,
+            reference: self.reference_position(),
+            thrust,
+        }
     }
 
     /// Simulated time since the episode start, s.

@@ -1,6 +1,7 @@
 //! Gymnasium-style environments in Rust: configuration, observation, reward, termination,
 //! and the reset/step of a single environment. No Python here.
 
+pub mod batch;
 pub mod config;
 pub mod episode;
 pub mod observation;
@@ -9,8 +10,9 @@ pub mod reward;
 mod single;
 pub mod termination;
 
+pub use batch::{BatchEnv, BatchOutput};
 pub use config::{EnvConfig, SensorNoise, Task};
-pub use episode::{action_to_thrust, thrust_to_action, Episode, StepReport};
+pub use episode::{action_to_thrust, thrust_to_action, Episode, Snapshot, StepReport};
 pub use observation::OBS_DIM;
 pub use overrides::ParamValue;
-pub use single::{Env, Snapshot};
+pub use single::Env;

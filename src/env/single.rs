@@ -5,25 +5,7 @@ use crate::model::{State, Thrust};
 use crate::physics::QuadWorld;
 
 use super::config::EnvConfig;
-use super::episode::{Episode, StepReport};
-use super::observation::OBS_DIM;
-
-/// Everything a step or reset returns besides the report.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Snapshot {
-    /// Observation (see [`super::observation`]).
-    pub observation: [f32; OBS_DIM],
-    /// True public state.
-    pub state: State,
-    /// Measured state (equals `state` without sensor noise).
-    pub measurement: State,
-    /// Simulated time since the episode start, s.
-    pub t: f64,
-    /// Reference position now, NED, m.
-    pub reference: nalgebra::Vector3<f64>,
-    /// Rotor thrusts applied during the last step, N (zero after a reset).
-    pub thrust: Thrust,
-}
+use super::episode::{Episode, Snapshot, StepReport};
 
 /// A Gymnasium-style quadrotor environment: `reset` then `step` until terminated or
 /// truncated.
@@ -61,7 +43,11 @@ impl Env {
 
     /// Applies rotor thrusts (N, already within [0, F_max]) for one control period, with
     /// `action` the normalized action they came from. The episode must be running.
-    fn step_thrust(&mut self, action: &[f32; 4], thrust: Thrust) -> (Snapshot, StepReport) {
+    pub(crate) fn step_thrust(
+        &mut self,
+        action: &[f32; 4],
+        thrust: Thrust,
+    ) -> (Snapshot, StepReport) {
         self.world.step(std::slice::from_ref(&thrust));
         let state = self.world.state(0);
         let contact = self.world.ground_contact(0);
@@ -71,17 +57,7 @@ impl Env {
     }
 
     fn snapshot(&mut self, state: State) -> Snapshot {
-        let measurement = self.episode.measure(&state);
-        let mut observation = [0.0f32; OBS_DIM];
-        self.episode.observe(&measurement, &mut observation);
-        Snapshot {
-            observation,
-            state,
-            measurement,
-            t: self.episode.time(),
-            reference: self.episode.reference_position(),
-            thrust: self.last_thrust,
-        }
+        self.episode.snapshot(state, self.last_thrust)
     }
 
     /// The episode driver (reference, time, configuration).

@@ -1,0 +1,321 @@
+//! The batched environment: N quadrotors stepped together.
+//!
+//! The N environments are split into contiguous chunks, one per worker thread. Each chunk
+//! owns one rapier world holding all of its bodies (they never collide with each other),
+//! so a batch step costs one rapier step per chunk and substep instead of one per
+//! environment; chunks step in parallel on rayon's pool. Results are written into flat
+//! struct-of-arrays buffers supplied by the caller (numpy arrays from Python).
+//!
+//! Autoreset follows Gymnasium's default *next-step* mode: the step after an environment
+//! terminated or truncated ignores its action, resets it (continuing its random stream) and
+//! reports reward 0, `terminated = truncated = false` and the reset observation.
+
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::model::{State, Thrust};
+use crate::physics::QuadWorld;
+
+use super::config::EnvConfig;
+use super::episode::{check_action, Episode, Snapshot, StepReport};
+use super::observation::OBS_DIM;
+use super::reward::RewardTerms;
+
+/// Number of reward terms per environment in [`BatchOutput::reward_terms`].
+pub const N_TERMS: usize = RewardTerms::NAMES.len();
+
+/// Output buffers of a batch step or reset, each `num_envs` × (per-env width), row-major.
+pub struct BatchOutput<'a> {
+    /// Observations, `num_envs × OBS_DIM`.
+    pub observation: &'a mut [f32],
+    /// Rewards, `num_envs`.
+    pub reward: &'a mut [f64],
+    /// Terminated flags, `num_envs`.
+    pub terminated: &'a mut [bool],
+    /// Truncated flags, `num_envs`.
+    pub truncated: &'a mut [bool],
+    /// True states, `num_envs × 12`.
+    pub state: &'a mut [f64],
+    /// Simulated times, s, `num_envs`.
+    pub t: &'a mut [f64],
+    /// Reference positions now, NED m, `num_envs × 3`.
+    pub reference: &'a mut [f64],
+    /// Applied rotor thrusts, N, `num_envs × 4`.
+    pub thrust: &'a mut [f64],
+    /// Reward terms, `num_envs × N_TERMS` in the order of [`RewardTerms::NAMES`].
+    pub reward_terms: &'a mut [f64],
+}
+
+/// The slice of [`BatchOutput`] that belongs to one chunk.
+struct ChunkOutput<'a> {
+    observation: &'a mut [f32],
+    reward: &'a mut [f64],
+    terminated: &'a mut [bool],
+    truncated: &'a mut [bool],
+    state: &'a mut [f64],
+    t: &'a mut [f64],
+    reference: &'a mut [f64],
+    thrust: &'a mut [f64],
+    reward_terms: &'a mut [f64],
+}
+
+impl ChunkOutput<'_> {
+    fn write(&mut self, i: usize, snap: &Snapshot, report: Option<&StepReport>) {
+        self.observation[i * OBS_DIM..(i + 1) * OBS_DIM].copy_from_slice(&snap.observation);
+        self.state[i * 12..(i + 1) * 12].copy_from_slice(snap.state.as_slice());
+        self.t[i] = snap.t;
+        self.reference[i * 3..(i + 1) * 3].copy_from_slice(snap.reference.as_slice());
+        self.thrust[i * 4..(i + 1) * 4].copy_from_slice(snap.thrust.as_slice());
+        let terms = report.map(|r| r.terms).unwrap_or_default().values();
+        self.reward_terms[i * N_TERMS..(i + 1) * N_TERMS].copy_from_slice(&terms);
+        self.reward[i] = report.map_or(0.0, |r| r.reward);
+        self.terminated[i] = report.is_some_and(|r| r.terminated);
+        self.truncated[i] = report.is_some_and(|r| r.truncated);
+    }
+}
+
+/// One worker's share: a rapier world with its bodies and their episodes.
+struct Chunk {
+    world: QuadWorld,
+    episodes: Vec<Episode>,
+    thrusts: Vec<Thrust>,
+    actions: Vec<[f32; 4]>,
+    needs_reset: Vec<bool>,
+}
+
+impl Chunk {
+    fn reset_one(&mut self, i: usize, seed: Option<u64>, initial: Option<State>) -> Snapshot {
+        let start = self.episodes[i].reset(seed, initial);
+        self.world.set_state(i, &start);
+        self.needs_reset[i] = false;
+        self.thrusts[i] = Thrust::zeros();
+        self.episodes[i].snapshot(start, Thrust::zeros())
+    }
+
+    fn step(&mut self, actions: &[f32], out: &mut ChunkOutput) {
+        let n = self.episodes.len();
+        let f_max = self.world.params().f_max;
+        for i in 0..n {
+            let a: [f32; 4] = actions[i * 4..i * 4 + 4]
+                .try_into()
+                .expect("length checked");
+            self.actions[i] = a;
+            // A body waiting for its reset coasts at zero thrust; it is reset below, after
+            // the world step, so its state never sees this step.
+            self.thrusts[i] = if self.needs_reset[i] {
+                Thrust::zeros()
+            } else {
+                super::episode::action_to_thrust(&a, f_max)
+            };
+        }
+        self.world.step(&self.thrusts);
+        for i in 0..n {
+            if self.needs_reset[i] {
+                let snap = self.reset_one(i, None, None);
+                out.write(i, &snap, None);
+                continue;
+            }
+            let state = self.world.state(i);
+            let contact = self.world.ground_contact(i);
+            let report = self.episodes[i].finish_step(&self.actions[i], &state, contact);
+            let snap = self.episodes[i].snapshot(state, self.thrusts[i]);
+            out.write(i, &snap, Some(&report));
+            self.needs_reset[i] = report.terminated || report.truncated;
+        }
+    }
+}
+
+/// N environments stepped together, see the module docs.
+pub struct BatchEnv {
+    chunks: Vec<Chunk>,
+    num_envs: usize,
+    started: bool,
+}
+
+fn split<'a, T>(mut buf: &'a mut [T], sizes: &[usize], width: usize) -> Vec<&'a mut [T]> {
+    let mut parts = Vec::with_capacity(sizes.len());
+    for &n in sizes {
+        let (head, tail) = buf.split_at_mut(n * width);
+        parts.push(head);
+        buf = tail;
+    }
+    parts
+}
+
+impl BatchEnv {
+    /// `num_envs` environments of one configuration in `num_chunks` worlds (0 = one per
+    /// rayon thread, but never a chunk of fewer than 16 environments). `seed` seeds
+    /// environment i's generator with `seed + i` until reset with seeds.
+    pub fn new(config: &EnvConfig, num_envs: usize, num_chunks: usize, seed: u64) -> Result<Self> {
+        if num_envs == 0 {
+            return Err(Error::InvalidParameter(
+                "num_envs must be at least 1".into(),
+            ));
+        }
+        config.validate()?;
+        let chunks_wanted = if num_chunks == 0 {
+            rayon::current_num_threads()
+                .min(num_envs.div_ceil(16))
+                .max(1)
+        } else {
+            num_chunks.min(num_envs)
+        };
+        let base = num_envs / chunks_wanted;
+        let extra = num_envs % chunks_wanted;
+        let mut chunks = Vec::with_capacity(chunks_wanted);
+        let mut next = 0u64;
+        for c in 0..chunks_wanted {
+            let n = base + usize::from(c < extra);
+            let world = QuadWorld::new(&config.params, &config.physics, n)?;
+            let episodes = (0..n)
+                .map(|k| Episode::new(config.clone(), seed.wrapping_add(next + k as u64)))
+                .collect::<Result<Vec<_>>>()?;
+            next += n as u64;
+            chunks.push(Chunk {
+                world,
+                episodes,
+                thrusts: vec![Thrust::zeros(); n],
+                actions: vec![[0.0; 4]; n],
+                needs_reset: vec![false; n],
+            });
+        }
+        Ok(Self {
+            chunks,
+            num_envs,
+            started: false,
+        })
+    }
+
+    /// Number of environments.
+    pub fn num_envs(&self) -> usize {
+        self.num_envs
+    }
+
+    /// Number of worlds (parallel chunks).
+    pub fn num_chunks(&self) -> usize {
+        self.chunks.len()
+    }
+
+    fn chunk_sizes(&self) -> Vec<usize> {
+        self.chunks.iter().map(|c| c.episodes.len()).collect()
+    }
+
+    fn check_buffers(&self, out: &BatchOutput) -> Result<()> {
+        let n = self.num_envs;
+        let ok = out.observation.len() == n * OBS_DIM
+            && out.reward.len() == n
+            && out.terminated.len() == n
+            && out.truncated.len() == n
+            && out.state.len() == n * 12
+            && out.t.len() == n
+            && out.reference.len() == n * 3
+            && out.thrust.len() == n * 4
+            && out.reward_terms.len() == n * N_TERMS;
+        if ok {
+            Ok(())
+        } else {
+            Err(Error::InvalidParameter(format!(
+                "batch output buffers do not match num_envs = {n}"
+            )))
+        }
+    }
+
+    fn chunk_outputs<'a>(&self, out: &'a mut BatchOutput) -> Vec<ChunkOutput<'a>> {
+        let sizes = self.chunk_sizes();
+        let mut obs = split(out.observation, &sizes, OBS_DIM).into_iter();
+        let mut reward = split(out.reward, &sizes, 1).into_iter();
+        let mut terminated = split(out.terminated, &sizes, 1).into_iter();
+        let mut truncated = split(out.truncated, &sizes, 1).into_iter();
+        let mut state = split(out.state, &sizes, 12).into_iter();
+        let mut t = split(out.t, &sizes, 1).into_iter();
+        let mut reference = split(out.reference, &sizes, 3).into_iter();
+        let mut thrust = split(out.thrust, &sizes, 4).into_iter();
+        let mut terms = split(out.reward_terms, &sizes, N_TERMS).into_iter();
+        (0..sizes.len())
+            .map(|_| ChunkOutput {
+                observation: obs.next().expect("sized"),
+                reward: reward.next().expect("sized"),
+                terminated: terminated.next().expect("sized"),
+                truncated: truncated.next().expect("sized"),
+                state: state.next().expect("sized"),
+                t: t.next().expect("sized"),
+                reference: reference.next().expect("sized"),
+                thrust: thrust.next().expect("sized"),
+                reward_terms: terms.next().expect("sized"),
+            })
+            .collect()
+    }
+
+    /// Resets every environment; `seeds[i]` (if given) reseeds environment i and
+    /// `initial_states[i]` (if given) sets its start exactly.
+    pub fn reset(
+        &mut self,
+        seeds: &[Option<u64>],
+        initial_states: &[Option<State>],
+        out: &mut BatchOutput,
+    ) -> Result<()> {
+        self.check_buffers(out)?;
+        let n = self.num_envs;
+        if seeds.len() != n || initial_states.len() != n {
+            return Err(Error::InvalidParameter(format!(
+                "reset needs one seed and one initial state (or None) per environment: {n}, got {} and {}",
+                seeds.len(),
+                initial_states.len()
+            )));
+        }
+        let outs = self.chunk_outputs(out);
+        let mut offset = 0;
+        for (chunk, mut o) in self.chunks.iter_mut().zip(outs) {
+            for i in 0..chunk.episodes.len() {
+                let snap = chunk.reset_one(i, seeds[offset + i], initial_states[offset + i]);
+                o.write(i, &snap, None);
+            }
+            offset += chunk.episodes.len();
+        }
+        self.started = true;
+        Ok(())
+    }
+
+    /// Steps every environment with `actions` (`num_envs × 4` normalized thrusts). Invalid
+    /// actions are refused before anything moves.
+    pub fn step(&mut self, actions: &[f32], out: &mut BatchOutput) -> Result<()> {
+        if !self.started {
+            return Err(Error::NotReset);
+        }
+        self.check_buffers(out)?;
+        if actions.len() != self.num_envs * 4 {
+            return Err(Error::InvalidAction(format!(
+                "expected {} × 4 actions, got {} values",
+                self.num_envs,
+                actions.len()
+            )));
+        }
+        for (i, a) in actions.chunks_exact(4).enumerate() {
+            check_action(a).map_err(|e| Error::InvalidAction(format!("environment {i}: {e}")))?;
+        }
+        let sizes = self.chunk_sizes();
+        let action_parts: Vec<&[f32]> = {
+            let mut rest = actions;
+            sizes
+                .iter()
+                .map(|&n| {
+                    let (head, tail) = rest.split_at(n * 4);
+                    rest = tail;
+                    head
+                })
+                .collect()
+        };
+        let outs = self.chunk_outputs(out);
+        if self.chunks.len() == 1 {
+            let mut o = outs.into_iter().next().expect("one chunk");
+            self.chunks[0].step(action_parts[0], &mut o);
+        } else {
+            self.chunks
+                .par_iter_mut()
+                .zip(outs.into_par_iter())
+                .zip(action_parts.into_par_iter())
+                .for_each(|((chunk, mut o), a)| chunk.step(a, &mut o));
+        }
+        Ok(())
+    }
+}
