@@ -50,13 +50,18 @@ impl Buffers {
 fn check(task: Task, n: usize, chunks: usize, steps: usize) {
     let config = EnvConfig::new(task);
     let mut batch = BatchEnv::new(&config, n, chunks, 0).unwrap();
-    let mut singles: Vec<Env> = (0..n).map(|_| Env::new(config.clone(), 0).unwrap()).collect();
+    let mut singles: Vec<Env> = (0..n)
+        .map(|_| Env::new(config.clone(), 0).unwrap())
+        .collect();
     let mut buf = Buffers::new(n);
     let seeds: Vec<Option<u64>> = (0..n).map(|i| Some(100 + i as u64)).collect();
     batch.reset(&seeds, &vec![None; n], &mut buf.out()).unwrap();
     for (i, env) in singles.iter_mut().enumerate() {
         let snap = env.reset(seeds[i], None);
-        assert_eq!(&buf.obs[i * OBS_DIM..(i + 1) * OBS_DIM], &snap.observation[..]);
+        assert_eq!(
+            &buf.obs[i * OBS_DIM..(i + 1) * OBS_DIM],
+            &snap.observation[..]
+        );
     }
     let mut rng = ChaCha8Rng::seed_from_u64(9);
     let mut done = vec![false; n];
@@ -64,7 +69,13 @@ fn check(task: Task, n: usize, chunks: usize, steps: usize) {
     for _ in 0..steps {
         // Mostly near-hover actions; env 0 dives so that terminations and autoresets occur.
         let actions: Vec<f32> = (0..n * 4)
-            .map(|k| if k < 4 { -0.6 } else { -0.05 + rng.random_range(-0.1..0.1) })
+            .map(|k| {
+                if k < 4 {
+                    -0.6
+                } else {
+                    -0.05 + rng.random_range(-0.1..0.1)
+                }
+            })
             .collect();
         batch.step(&actions, &mut buf.out()).unwrap();
         for (i, env) in singles.iter_mut().enumerate() {
@@ -73,9 +84,18 @@ fn check(task: Task, n: usize, chunks: usize, steps: usize) {
                 (snap.observation, 0.0, false, false)
             } else {
                 let (snap, report) = env.step(&actions[i * 4..i * 4 + 4]).unwrap();
-                (snap.observation, report.reward, report.terminated, report.truncated)
+                (
+                    snap.observation,
+                    report.reward,
+                    report.terminated,
+                    report.truncated,
+                )
             };
-            assert_eq!(&buf.obs[i * OBS_DIM..(i + 1) * OBS_DIM], &obs[..], "env {i}");
+            assert_eq!(
+                &buf.obs[i * OBS_DIM..(i + 1) * OBS_DIM],
+                &obs[..],
+                "env {i}"
+            );
             assert_eq!(buf.reward[i], reward, "env {i}");
             assert_eq!((buf.term[i], buf.trunc[i]), (term, trunc), "env {i}");
             done[i] = term || trunc;
@@ -100,8 +120,17 @@ fn invalid_actions_are_refused_before_anything_moves() {
     let config = EnvConfig::new(Task::Hover);
     let mut batch = BatchEnv::new(&config, 3, 1, 0).unwrap();
     let mut buf = Buffers::new(3);
-    assert!(batch.step(&[0.0; 12], &mut buf.out()).is_err(), "step before reset");
-    batch.reset(&[Some(1), Some(2), Some(3)], &[None, None, None], &mut buf.out()).unwrap();
+    assert!(
+        batch.step(&[0.0; 12], &mut buf.out()).is_err(),
+        "step before reset"
+    );
+    batch
+        .reset(
+            &[Some(1), Some(2), Some(3)],
+            &[None, None, None],
+            &mut buf.out(),
+        )
+        .unwrap();
     let before = buf.state.clone();
     let mut bad = vec![0.0f32; 12];
     bad[9] = f32::NAN;

@@ -9,13 +9,31 @@ import gymnasium as gym
 
 from . import _native
 from .envs import HoverEnv, QuadrotorEnv, TrackEnv
+from .vector import HoverVectorEnv, QuadrotorVectorEnv, TrackVectorEnv
 
-__all__ = ["HoverEnv", "QuadrotorEnv", "TrackEnv", "PARAMETERS", "SCENARIOS"]
+__all__ = [
+    "HoverEnv",
+    "HoverVectorEnv",
+    "QuadrotorEnv",
+    "QuadrotorVectorEnv",
+    "TrackEnv",
+    "TrackVectorEnv",
+    "PARAMETERS",
+    "SCENARIOS",
+]
 
 #: Keyword parameters accepted by every environment: name -> meaning and unit.
 PARAMETERS: dict[str, str] = dict(_native.PARAMETERS)
 #: Scenario names accepted by ``rotorgym/Track-v0``.
 SCENARIOS: tuple[str, ...] = ("smooth", "helix", "lines", "spiral", "random")
 
-gym.register(id="rotorgym/Track-v0", entry_point="rotorgym.envs:TrackEnv")
-gym.register(id="rotorgym/Hover-v0", entry_point="rotorgym.envs:HoverEnv")
+gym.register(
+    id="rotorgym/Track-v0",
+    entry_point="rotorgym.envs:TrackEnv",
+    vector_entry_point="rotorgym.vector:TrackVectorEnv",
+)
+gym.register(
+    id="rotorgym/Hover-v0",
+    entry_point="rotorgym.envs:HoverEnv",
+    vector_entry_point="rotorgym.vector:HoverVectorEnv",
+)

@@ -21,6 +21,10 @@ use super::episode::{check_action, Episode, Snapshot, StepReport};
 use super::observation::OBS_DIM;
 use super::reward::RewardTerms;
 
+/// Largest number of bodies the batch puts in one rapier world when it picks the split
+/// itself (measured: the per-body cost is lowest between 64 and 256 bodies a world).
+pub const MAX_BODIES_PER_WORLD: usize = 128;
+
 /// Number of reward terms per environment in [`BatchOutput::reward_terms`].
 pub const N_TERMS: usize = RewardTerms::NAMES.len();
 
@@ -143,9 +147,11 @@ fn split<'a, T>(mut buf: &'a mut [T], sizes: &[usize], width: usize) -> Vec<&'a 
 }
 
 impl BatchEnv {
-    /// `num_envs` environments of one configuration in `num_chunks` worlds (0 = one per
-    /// rayon thread, but never a chunk of fewer than 16 environments). `seed` seeds
-    /// environment i's generator with `seed + i` until reset with seeds.
+    /// `num_envs` environments of one configuration in `num_chunks` worlds. With 0 the
+    /// batch picks the count: at least one world per rayon thread (but no world of fewer
+    /// than 16 environments) and no world of more than [`MAX_BODIES_PER_WORLD`] (a rapier
+    /// world's cost per body grows past that). `seed` seeds environment i's generator with
+    /// `seed + i` until reset with seeds.
     pub fn new(config: &EnvConfig, num_envs: usize, num_chunks: usize, seed: u64) -> Result<Self> {
         if num_envs == 0 {
             return Err(Error::InvalidParameter(
@@ -156,6 +162,7 @@ impl BatchEnv {
         let chunks_wanted = if num_chunks == 0 {
             rayon::current_num_threads()
                 .min(num_envs.div_ceil(16))
+                .max(num_envs.div_ceil(MAX_BODIES_PER_WORLD))
                 .max(1)
         } else {
             num_chunks.min(num_envs)

@@ -22,6 +22,8 @@ use crate::model::{QuadParams, State, Thrust};
 
 const QUAD_GROUP: Group = Group::GROUP_1;
 const GROUND_GROUP: Group = Group::GROUP_2;
+/// Half extent of the ground slab along x and y, m (far beyond any flight volume).
+const GROUND_HALF_EXTENT: f64 = 1.0e4;
 
 /// Time-stepping of the rapier world.
 ///
@@ -103,14 +105,16 @@ impl QuadWorld {
 
         let ground_body = world.insert_body(RigidBodyBuilder::fixed());
         let ground = world.insert_collider(
-            ColliderBuilder::halfspace(rapier3d_f64::na::Unit::new_unchecked(Vector::new(
-                0.0, 0.0, -1.0,
-            )))
-            .collision_groups(InteractionGroups::new(
-                GROUND_GROUP,
-                QUAD_GROUP,
-                InteractionTestMode::And,
-            )),
+            // A slab whose top face is the plane z = 0. Unlike a half-space, its bounding box
+            // is finite, so the broad phase pairs a quadrotor with the ground only when it is
+            // near it, and the narrow phase skips bodies in flight.
+            ColliderBuilder::cuboid(GROUND_HALF_EXTENT, GROUND_HALF_EXTENT, 0.5)
+                .translation(Vector::new(0.0, 0.0, 0.5))
+                .collision_groups(InteractionGroups::new(
+                    GROUND_GROUP,
+                    QUAD_GROUP,
+                    InteractionTestMode::And,
+                )),
             Some(ground_body),
         );
         let [lx, ly, lz] = params.frame;

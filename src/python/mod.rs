@@ -10,6 +10,7 @@ use crate::env::{EnvConfig, ParamValue, Snapshot, Task};
 use crate::error::Error;
 use crate::model::state::state_from_slice;
 
+mod batch;
 mod env;
 
 /// Converts a core error into the Python exception a user expects.
@@ -76,6 +77,7 @@ pub(crate) fn snapshot_items<'py>(
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::NativeEnv>()?;
+    m.add_class::<batch::NativeBatchEnv>()?;
     m.add("OBS_DIM", crate::env::OBS_DIM)?;
     m.add("OBS_HIGH", crate::env::observation::OBS_HIGH.to_vec())?;
     m.add(

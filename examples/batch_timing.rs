@@ -1,0 +1,58 @@
+//! Times BatchEnv::step for several batch sizes (profiling aid).
+use std::time::Instant;
+
+use rotorgym::env::batch::N_TERMS;
+use rotorgym::env::{BatchEnv, BatchOutput, EnvConfig, Task, OBS_DIM};
+
+fn main() -> rotorgym::Result<()> {
+    let task = std::env::args().nth(1).unwrap_or_else(|| "hover".into());
+    for n in [64usize, 1024, 4096] {
+        let config = EnvConfig::new(Task::parse(&task)?);
+        let per: usize = std::env::var("PER_WORLD")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0);
+        let chunks = if per == 0 { 0 } else { n.div_ceil(per) };
+        let mut env = BatchEnv::new(&config, n, chunks, 0)?;
+        let mut obs = vec![0f32; n * OBS_DIM];
+        let (mut r, mut te, mut tr) = (vec![0.0; n], vec![false; n], vec![false; n]);
+        let (mut s, mut t, mut re, mut th, mut terms) = (
+            vec![0.0; n * 12],
+            vec![0.0; n],
+            vec![0.0; n * 3],
+            vec![0.0; n * 4],
+            vec![0.0; n * N_TERMS],
+        );
+        macro_rules! out {
+            () => {
+                BatchOutput {
+                    observation: &mut obs,
+                    reward: &mut r,
+                    terminated: &mut te,
+                    truncated: &mut tr,
+                    state: &mut s,
+                    t: &mut t,
+                    reference: &mut re,
+                    thrust: &mut th,
+                    reward_terms: &mut terms,
+                }
+            };
+        }
+        let seeds: Vec<Option<u64>> = (0..n).map(|i| Some(i as u64)).collect();
+        env.reset(&seeds, &vec![None; n], &mut out!())?;
+        let actions = vec![-0.05f32; n * 4];
+        let steps = (400_000 / n).max(20);
+        let start = Instant::now();
+        for _ in 0..steps {
+            env.step(&actions, &mut out!())?;
+        }
+        let dt = start.elapsed().as_secs_f64();
+        println!(
+            "n={n} chunks={} {:.0} env steps/s ({:.3} µs per env step)",
+            env.num_chunks(),
+            (n * steps) as f64 / dt,
+            dt * 1e6 / (n * steps) as f64
+        );
+    }
+    Ok(())
+}

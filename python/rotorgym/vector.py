@@ -1,0 +1,107 @@
+"""Native batched vector environments (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``).
+
+All N quadrotors step inside Rust, split into rapier worlds across cores, with the GIL
+released; results land in fresh numpy arrays. Results equal those of N single
+environments seeded ``seed + i``, step for step. Autoreset is Gymnasium's default
+next-step mode: the step after an episode ends ignores that environment's action, resets
+it, and returns its reset observation with reward 0.
+
+``info`` is a dict of arrays: ``state`` (N, 12), ``t`` (N,), ``reference`` (N, 3),
+``thrust`` (N, 4) and ``reward_terms`` (a dict of (N,) arrays, step only).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from . import _native
+from .envs import _OBS_HIGH, _TERMS
+
+
+class QuadrotorVectorEnv(VectorEnv):
+    """``num_envs`` quadrotors of one task (``"hover"`` or a scenario name), batched in Rust.
+
+    ``num_chunks`` sets how many rapier worlds (parallel workers) share the batch; 0 picks
+    one per core, each holding at least 16 environments. Other keywords override
+    parameters as for the single environment.
+    """
+
+    metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(self, task: str, num_envs: int = 1, num_chunks: int = 0, **params: Any) -> None:
+        params.pop("max_episode_steps", None)
+        if num_envs < 1:
+            raise ValueError(f"num_envs must be at least 1, got {num_envs}")
+        self._native = _native.NativeBatchEnv(task, num_envs, 0, num_chunks, **params)
+        self.num_envs = num_envs
+        self.task = task
+        self.single_action_space = spaces.Box(-1.0, 1.0, (4,), np.float32)
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self.single_observation_space = spaces.Box(-_OBS_HIGH, _OBS_HIGH, (_native.OBS_DIM,), np.float32)
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self._seeded = False
+
+    def reset(
+        self,
+        *,
+        seed: int | list[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        n = self.num_envs
+        if isinstance(seed, (list, tuple)):
+            if len(seed) != n:
+                raise ValueError(f"seed list must have {n} entries, got {len(seed)}")
+            seeds = list(seed)
+            super().reset(seed=None)
+        else:
+            super().reset(seed=seed)
+            if seed is None and not self._seeded:
+                seed = int(self.np_random.integers(2**62))
+            seeds = [None] * n if seed is None else [seed + i for i in range(n)]
+        if any(s is not None for s in seeds):
+            self._seeded = True
+        initial = None
+        if options:
+            unknown = set(options) - {"initial_state"}
+            if unknown:
+                raise ValueError(f"unknown reset options {sorted(unknown)}; valid: ['initial_state']")
+            if options.get("initial_state") is not None:
+                initial = np.ascontiguousarray(options["initial_state"], dtype=np.float64)
+        obs, state, t, reference, thrust = self._native.reset(seeds, initial)
+        return obs, {"state": state, "t": t, "reference": reference, "thrust": thrust}
+
+    def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        a = np.asarray(actions, dtype=np.float32)
+        if a.shape != (self.num_envs, 4):
+            raise ValueError(f"actions must have shape ({self.num_envs}, 4), got {a.shape}")
+        obs, reward, terminated, truncated, state, t, reference, thrust, terms = self._native.step(a)
+        info = {
+            "state": state,
+            "t": t,
+            "reference": reference,
+            "thrust": thrust,
+            "reward_terms": {name: terms[:, k] for k, name in enumerate(_TERMS)},
+        }
+        return obs, reward, terminated, truncated, info
+
+
+class TrackVectorEnv(QuadrotorVectorEnv):
+    """Vector form of ``rotorgym/Track-v0``."""
+
+    def __init__(self, num_envs: int = 1, scenario: str = "smooth", num_chunks: int = 0, **params: Any) -> None:
+        if scenario == "hover":
+            raise ValueError("use rotorgym/Hover-v0 for the hover task")
+        super().__init__(scenario, num_envs=num_envs, num_chunks=num_chunks, **params)
+        self.scenario = scenario
+
+
+class HoverVectorEnv(QuadrotorVectorEnv):
+    """Vector form of ``rotorgym/Hover-v0``."""
+
+    def __init__(self, num_envs: int = 1, num_chunks: int = 0, **params: Any) -> None:
+        super().__init__("hover", num_envs=num_envs, num_chunks=num_chunks, **params)

@@ -1,0 +1,189 @@
+//! `NativeBatchEnv`: the batched environment, writing into fresh numpy arrays with the GIL
+//! released during the step.
+
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+use super::{config_for, to_py_err};
+use crate::env::batch::N_TERMS;
+use crate::env::{BatchEnv, BatchOutput, OBS_DIM};
+use crate::model::state::state_from_slice;
+
+/// N quadrotor environments stepped together in Rust.
+#[pyclass(module = "rotorgym._native")]
+pub struct NativeBatchEnv {
+    inner: BatchEnv,
+}
+
+/// Fresh output arrays of one batch call.
+struct Arrays<'py> {
+    obs: Bound<'py, PyArray2<f32>>,
+    reward: Bound<'py, PyArray1<f64>>,
+    terminated: Bound<'py, PyArray1<bool>>,
+    truncated: Bound<'py, PyArray1<bool>>,
+    state: Bound<'py, PyArray2<f64>>,
+    t: Bound<'py, PyArray1<f64>>,
+    reference: Bound<'py, PyArray2<f64>>,
+    thrust: Bound<'py, PyArray2<f64>>,
+    terms: Bound<'py, PyArray2<f64>>,
+}
+
+impl<'py> Arrays<'py> {
+    fn new(py: Python<'py>, n: usize) -> Self {
+        Self {
+            obs: PyArray2::zeros(py, [n, OBS_DIM], false),
+            reward: PyArray1::zeros(py, n, false),
+            terminated: PyArray1::from_vec(py, vec![false; n]),
+            truncated: PyArray1::from_vec(py, vec![false; n]),
+            state: PyArray2::zeros(py, [n, 12], false),
+            t: PyArray1::zeros(py, n, false),
+            reference: PyArray2::zeros(py, [n, 3], false),
+            thrust: PyArray2::zeros(py, [n, 4], false),
+            terms: PyArray2::zeros(py, [n, N_TERMS], false),
+        }
+    }
+
+    /// Runs `f` on the arrays' memory with the GIL released.
+    fn fill(
+        &self,
+        py: Python<'py>,
+        f: impl FnOnce(&mut BatchOutput) -> crate::Result<()> + Send,
+    ) -> PyResult<()> {
+        let mut obs = self.obs.readwrite();
+        let mut reward = self.reward.readwrite();
+        let mut terminated = self.terminated.readwrite();
+        let mut truncated = self.truncated.readwrite();
+        let mut state = self.state.readwrite();
+        let mut t = self.t.readwrite();
+        let mut reference = self.reference.readwrite();
+        let mut thrust = self.thrust.readwrite();
+        let mut terms = self.terms.readwrite();
+        let mut out = BatchOutput {
+            observation: obs.as_slice_mut()?,
+            reward: reward.as_slice_mut()?,
+            terminated: terminated.as_slice_mut()?,
+            truncated: truncated.as_slice_mut()?,
+            state: state.as_slice_mut()?,
+            t: t.as_slice_mut()?,
+            reference: reference.as_slice_mut()?,
+            thrust: thrust.as_slice_mut()?,
+            reward_terms: terms.as_slice_mut()?,
+        };
+        py.detach(|| f(&mut out)).map_err(to_py_err)
+    }
+
+    fn into_tuple(self, py: Python<'py>, with_step: bool) -> PyResult<Bound<'py, PyTuple>> {
+        let mut items = vec![self.obs.into_any()];
+        if with_step {
+            items.extend([
+                self.reward.into_any(),
+                self.terminated.into_any(),
+                self.truncated.into_any(),
+            ]);
+        }
+        items.extend([
+            self.state.into_any(),
+            self.t.into_any(),
+            self.reference.into_any(),
+            self.thrust.into_any(),
+        ]);
+        if with_step {
+            items.push(self.terms.into_any());
+        }
+        PyTuple::new(py, items)
+    }
+}
+
+#[pymethods]
+impl NativeBatchEnv {
+    #[new]
+    #[pyo3(signature = (task, num_envs, seed=0, num_chunks=0, **kwargs))]
+    fn new(
+        task: &str,
+        num_envs: usize,
+        seed: u64,
+        num_chunks: usize,
+        kwargs: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let config = config_for(task, kwargs)?;
+        Ok(Self {
+            inner: BatchEnv::new(&config, num_envs, num_chunks, seed).map_err(to_py_err)?,
+        })
+    }
+
+    /// Resets every environment; returns (obs, state, t, reference, thrust).
+    #[pyo3(signature = (seeds, initial_states=None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seeds: Vec<Option<u64>>,
+        initial_states: Option<PyReadonlyArray2<'py, f64>>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let n = self.inner.num_envs();
+        let starts = match initial_states {
+            None => vec![None; n],
+            Some(a) => {
+                if a.shape() != [n, 12] {
+                    return Err(PyValueError::new_err(format!(
+                        "initial_state must have shape ({n}, 12), got {:?}",
+                        a.shape()
+                    )));
+                }
+                let a = a.as_array();
+                a.rows()
+                    .into_iter()
+                    .map(|row| {
+                        let row: Vec<f64> = row.iter().copied().collect();
+                        state_from_slice(&row).map(Some).map_err(to_py_err)
+                    })
+                    .collect::<PyResult<Vec<_>>>()?
+            }
+        };
+        let arrays = Arrays::new(py, n);
+        let inner = &mut self.inner;
+        arrays.fill(py, |out| inner.reset(&seeds, &starts, out))?;
+        arrays.into_tuple(py, false)
+    }
+
+    /// Steps every environment; returns (obs, reward, terminated, truncated, state, t,
+    /// reference, thrust, reward_terms).
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray2<'py, f32>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let n = self.inner.num_envs();
+        if actions.shape() != [n, 4] {
+            return Err(PyValueError::new_err(format!(
+                "actions must have shape ({n}, 4), got {:?}",
+                actions.shape()
+            )));
+        }
+        let owned;
+        let slice = match actions.as_slice() {
+            Ok(s) => s,
+            Err(_) => {
+                owned = actions.as_array().iter().copied().collect::<Vec<f32>>();
+                &owned[..]
+            }
+        };
+        let arrays = Arrays::new(py, n);
+        let inner = &mut self.inner;
+        arrays.fill(py, |out| inner.step(slice, out))?;
+        arrays.into_tuple(py, true)
+    }
+
+    /// Number of environments.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.inner.num_envs()
+    }
+
+    /// Number of rapier worlds the environments are split into.
+    #[getter]
+    fn num_chunks(&self) -> usize {
+        self.inner.num_chunks()
+    }
+}
