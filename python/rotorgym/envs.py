@@ -64,6 +64,9 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
             )
         self.render_mode = render_mode
         self.task = task
+        self._init_kwargs: dict[str, Any] = {"render_mode": render_mode, **params}
+        if type(self) is QuadrotorEnv:
+            self._init_kwargs["task"] = task
         self.params = dict(params)
         self._native = _native.NativeEnv(task, 0, **params)
         self._seeded = False
@@ -72,6 +75,11 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
         self.observation_space = spaces.Box(-_OBS_HIGH, _OBS_HIGH, (_native.OBS_DIM,), np.float32)
         self.dt = self._native.dt
         self.f_max = self._native.f_max
+
+    def __reduce__(self):
+        # Pickling (e.g. for AsyncVectorEnv workers) rebuilds a fresh environment from its
+        # constructor arguments; call reset() on the copy.
+        return (_rebuild, (type(self), self._init_kwargs))
 
     def _info(self, state, measurement, t, reference, thrust) -> dict[str, Any]:
         info = {"state": state, "t": t, "reference": reference, "thrust": thrust}
@@ -120,6 +128,12 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
         return obs, reward, terminated, truncated, info
 
 
+def _rebuild(cls: type, kwargs: dict[str, Any]) -> QuadrotorEnv:
+    if cls is QuadrotorEnv:
+        return QuadrotorEnv(**kwargs)
+    return cls(**kwargs)
+
+
 class TrackEnv(QuadrotorEnv):
     """``rotorgym/Track-v0``: track a reference trajectory.
 
@@ -134,6 +148,7 @@ class TrackEnv(QuadrotorEnv):
             raise ValueError("use rotorgym/Hover-v0 for the hover task")
         super().__init__(scenario, render_mode=render_mode, **params)
         self.scenario = scenario
+        self._init_kwargs["scenario"] = scenario
 
 
 class HoverEnv(QuadrotorEnv):
