@@ -10,6 +10,7 @@
 //! z = 0); body frame FRD; rotors in plus configuration. The public state is
 //! `[x, y, z, phi, theta, psi, u, v, w, p, q, r]` (see [`model::state`]).
 
+pub mod control;
 pub mod error;
 pub mod model;
 pub mod scenario;

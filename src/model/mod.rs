@@ -2,6 +2,7 @@
 
 pub mod dynamics;
 pub mod params;
+pub mod sdc;
 pub mod state;
 
 pub use dynamics::{derivative, rk4_integrate, rk4_step, rotor_wrench};

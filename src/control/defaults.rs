@@ -1,0 +1,280 @@
+//! Per-scenario default weights and the validated user overrides.
+//!
+//! Starting points are thesis Table 7.2 (Q = q I₁₂ on the state error, R = r I₄ on the
+//! input term) and Table 6.1 (blend α):
+//!
+//! | controller | smooth | helix | lines | spiral |
+//! |---|---|---|---|---|
+//! | MPC  q / r (thesis) | 1 / 0.05 | 1 / 0.05 | 1 / 0.01 | 1 / 0.05 |
+//! | SDRE q / r (thesis) | 30 / 1 | 0.35 / 0.01 | 100 / 3 | 100 / 0.1 |
+//! | NMPC q / r (thesis) | 100 / 0.1 | 100 / 0.5 | 100 / 1 | 20 / 0.1 |
+//! | blend q / r (thesis) | 100 / 0.1 | 100 / 0.5 | 100 / 1 | 20 / 0.1 |
+//! | blend α (Table 6.1) | 0.90 | 0.75 | 0.90 | 0.95 |
+//!
+//! The values actually used are in [`default_weights`]; see its docs for the tuning.
+//! For MPC/NMPC, R weighs the input moves Δu (eq. 3.10); for SDRE it weighs the thrust
+//! deviation from hover (eq. 4.3). Only the ratio q/r shapes the control law.
+
+use crate::error::{Error, Result};
+
+/// Diagonal quadratic weights.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Weights {
+    /// State-error weights, in state order `[x y z φ θ ψ u v w p q r]` (1/m², 1/rad², …).
+    pub q: [f64; 12],
+    /// Input weights per rotor, 1/N².
+    pub r: [f64; 4],
+}
+
+impl Weights {
+    /// Q = q I₁₂, R = r I₄.
+    pub fn scalar(q: f64, r: f64) -> Self {
+        Self {
+            q: [q; 12],
+            r: [r; 4],
+        }
+    }
+}
+
+/// Optional overrides of a controller's defaults. `None` keeps the default.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ControllerOptions {
+    /// Scalar state weight: Q = q I₁₂.
+    pub q: Option<f64>,
+    /// Scalar input weight: R = r I₄.
+    pub r: Option<f64>,
+    /// Per-state weights (overrides `q`).
+    pub q_diag: Option<[f64; 12]>,
+    /// Per-rotor input weights (overrides `r`).
+    pub r_diag: Option<[f64; 4]>,
+    /// Prediction horizon N (MPC/NMPC/blend), steps.
+    pub horizon: Option<usize>,
+    /// Control horizon M ≤ N, steps.
+    pub control_horizon: Option<usize>,
+    /// Blend factor α ∈ [0, 1]: U = α U_nmpc + (1 − α) U_sdre.
+    pub alpha: Option<f64>,
+    /// Interior-point iteration limit of clarabel (0 forces a fallback; for tests).
+    pub max_iter: Option<u32>,
+    /// Roll limit on predicted states, rad (default π).
+    pub max_roll: Option<f64>,
+    /// Pitch limit on predicted states, rad (default π/2).
+    pub max_pitch: Option<f64>,
+}
+
+/// Fully resolved configuration of one controller.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControllerConfig {
+    /// Weights of the controller (for the blend: of its NMPC part).
+    pub weights: Weights,
+    /// Weights of the SDRE part of the blend.
+    pub sdre_weights: Weights,
+    /// Prediction horizon N.
+    pub horizon: usize,
+    /// Control horizon M.
+    pub control_horizon: usize,
+    /// Blend factor α.
+    pub alpha: f64,
+    /// clarabel iteration limit.
+    pub max_iter: u32,
+    /// Roll limit, rad.
+    pub max_roll: f64,
+    /// Pitch limit, rad.
+    pub max_pitch: f64,
+}
+
+fn check_weight(name: &str, v: f64, allow_zero: bool) -> Result<()> {
+    let ok = v.is_finite() && (v > 0.0 || (allow_zero && v == 0.0));
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter(format!(
+            "{name} must be a finite number {}, got {v}",
+            if allow_zero { "≥ 0" } else { "> 0" }
+        )))
+    }
+}
+
+impl ControllerOptions {
+    /// Checks every given override.
+    pub fn validate(&self) -> Result<()> {
+        if let Some(q) = self.q {
+            check_weight("q", q, false)?;
+        }
+        if let Some(r) = self.r {
+            check_weight("r", r, false)?;
+        }
+        if let Some(qd) = &self.q_diag {
+            for (i, v) in qd.iter().enumerate() {
+                check_weight(&format!("q_diag[{i}]"), *v, true)?;
+            }
+        }
+        if let Some(rd) = &self.r_diag {
+            for (i, v) in rd.iter().enumerate() {
+                check_weight(&format!("r_diag[{i}]"), *v, false)?;
+            }
+        }
+        if let Some(n) = self.horizon {
+            if !(1..=400).contains(&n) {
+                return Err(Error::InvalidParameter(format!(
+                    "horizon N must be in 1..=400, got {n}"
+                )));
+            }
+        }
+        if let Some(m) = self.control_horizon {
+            if m == 0 {
+                return Err(Error::InvalidParameter(
+                    "control horizon M must be ≥ 1".into(),
+                ));
+            }
+            if let Some(n) = self.horizon {
+                if m > n {
+                    return Err(Error::InvalidParameter(format!(
+                        "control horizon M = {m} exceeds the prediction horizon N = {n}"
+                    )));
+                }
+            }
+        }
+        if let Some(a) = self.alpha {
+            if !(a.is_finite() && (0.0..=1.0).contains(&a)) {
+                return Err(Error::InvalidParameter(format!(
+                    "alpha must be in [0, 1], got {a}"
+                )));
+            }
+        }
+        for (name, v) in [("max_roll", self.max_roll), ("max_pitch", self.max_pitch)] {
+            if let Some(v) = v {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(Error::InvalidParameter(format!(
+                        "{name} must be a positive angle in rad, got {v}"
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Resolves the defaults of `controller` on `scenario` with these overrides.
+    pub fn resolve(&self, controller: &str, scenario: &str) -> Result<ControllerConfig> {
+        self.validate()?;
+        let mut weights = default_weights(controller, scenario)?;
+        let sdre_weights = default_weights("sdre", scenario)?;
+        if let Some(q) = self.q {
+            weights.q = [q; 12];
+        }
+        if let Some(r) = self.r {
+            weights.r = [r; 4];
+        }
+        if let Some(qd) = self.q_diag {
+            weights.q = qd;
+        }
+        if let Some(rd) = self.r_diag {
+            weights.r = rd;
+        }
+        let horizon = self.horizon.unwrap_or(40);
+        let control_horizon = self.control_horizon.unwrap_or(25.min(horizon));
+        if control_horizon > horizon {
+            return Err(Error::InvalidParameter(format!(
+                "control horizon M = {control_horizon} exceeds the prediction horizon N = {horizon}"
+            )));
+        }
+        Ok(ControllerConfig {
+            weights,
+            sdre_weights,
+            horizon,
+            control_horizon,
+            alpha: self.alpha.unwrap_or(default_alpha(scenario)),
+            max_iter: self.max_iter.unwrap_or(100),
+            max_roll: self.max_roll.unwrap_or(std::f64::consts::PI),
+            max_pitch: self.max_pitch.unwrap_or(std::f64::consts::FRAC_PI_2),
+        })
+    }
+}
+
+/// Blend factor α of thesis Table 6.1 (`random` and `hover` use the smooth value).
+pub fn default_alpha(scenario: &str) -> f64 {
+    match scenario {
+        "helix" => 0.75,
+        "spiral" => 0.95,
+        _ => 0.90,
+    }
+}
+
+/// Default weights of `controller` on `scenario`.
+///
+/// `random` and `hover` use the `smooth` values.
+pub fn default_weights(controller: &str, scenario: &str) -> Result<Weights> {
+    let s = match scenario {
+        "smooth" | "random" | "hover" => 0,
+        "helix" => 1,
+        "lines" => 2,
+        "spiral" => 3,
+        other => return Err(Error::UnknownScenario(other.to_string())),
+    };
+    let (q, r) = match controller {
+        "mpc" => [(1.0, 0.05), (1.0, 0.05), (1.0, 0.01), (1.0, 0.05)][s],
+        "sdre" => [(30.0, 1.0), (0.35, 0.01), (100.0, 3.0), (100.0, 0.1)][s],
+        "nmpc" | "blended" => [(100.0, 0.1), (100.0, 0.5), (100.0, 1.0), (20.0, 0.1)][s],
+        other => {
+            return Err(Error::InvalidParameter(format!(
+                "unknown controller {other:?}: expected one of mpc, sdre, nmpc, blended"
+            )))
+        }
+    };
+    Ok(Weights::scalar(q, r))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overrides_are_validated() {
+        let bad = [
+            ControllerOptions {
+                q: Some(-1.0),
+                ..Default::default()
+            },
+            ControllerOptions {
+                r: Some(f64::NAN),
+                ..Default::default()
+            },
+            ControllerOptions {
+                horizon: Some(0),
+                ..Default::default()
+            },
+            ControllerOptions {
+                horizon: Some(10),
+                control_horizon: Some(20),
+                ..Default::default()
+            },
+            ControllerOptions {
+                alpha: Some(1.5),
+                ..Default::default()
+            },
+            ControllerOptions {
+                max_pitch: Some(0.0),
+                ..Default::default()
+            },
+        ];
+        for o in bad {
+            assert!(
+                matches!(o.validate(), Err(Error::InvalidParameter(_))),
+                "{o:?}"
+            );
+        }
+        let c = ControllerOptions {
+            q: Some(5.0),
+            horizon: Some(20),
+            ..Default::default()
+        }
+        .resolve("nmpc", "helix")
+        .unwrap();
+        assert_eq!(c.weights.q, [5.0; 12]);
+        assert_eq!(c.horizon, 20);
+        assert_eq!(c.control_horizon, 20);
+        assert!(matches!(
+            ControllerOptions::default().resolve("mpc", "nowhere"),
+            Err(Error::UnknownScenario(_))
+        ));
+    }
+}

@@ -1,0 +1,309 @@
+//! Expert controllers of the thesis: linear MPC (ch. 3), SDRE (ch. 4), SDC-based NMPC
+//! (ch. 5) and the NMPC + SDRE blend (ch. 6), behind one small [`Controller`] trait.
+//!
+//! Frames and units: states are the public 12-vector `[x y z φ θ ψ u v w p q r]` (NED world
+//! position in m, ZYX Euler angles in rad, FRD body velocity in m/s and rates in rad/s);
+//! actions are the four rotor thrusts in N, always finite and within [0, f_max].
+//!
+//! Every controller tracks the full 12-state reference of [`reference_state`] and, when its
+//! solver fails or returns a non-finite result, falls back to the saturated hover-LQR law
+//! (counted in [`Diagnostics`]).
+
+pub mod blended;
+pub mod closed_loop;
+pub mod defaults;
+pub mod discretize;
+pub mod kalman;
+pub mod mpc;
+pub mod nmpc;
+pub mod qp;
+pub mod riccati;
+pub mod sdre;
+
+use nalgebra::{DMatrix, SMatrix};
+
+use crate::error::{Error, Result};
+use crate::model::sdc::hover_linearization;
+use crate::model::{idx, QuadParams, State, Thrust};
+use crate::scenario::Scenario;
+
+pub use blended::Blended;
+pub use closed_loop::{simulate, ClosedLoopResult};
+pub use defaults::{default_weights, ControllerOptions, Weights};
+pub use discretize::{expm, zoh};
+pub use kalman::KalmanFilter;
+pub use mpc::LinearMpc;
+pub use nmpc::SdcNmpc;
+pub use riccati::{dare, dare_residual, lqr};
+pub use sdre::Sdre;
+
+/// Outcome of a controller's last solve.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum SolveStatus {
+    /// No solve yet since reset.
+    #[default]
+    NotRun,
+    /// Solved to the requested accuracy.
+    Solved,
+    /// Solved to a reduced accuracy (still used).
+    AlmostSolved,
+    /// Iteration or time limit reached.
+    MaxIterations,
+    /// The problem was reported infeasible.
+    Infeasible,
+    /// Numerical failure (Riccati iteration, factorization, clarabel error).
+    NumericalError,
+    /// The state or the solver's result was not finite.
+    NonFinite,
+}
+
+impl SolveStatus {
+    fn from_clarabel(s: clarabel::solver::SolverStatus) -> Self {
+        use clarabel::solver::SolverStatus as C;
+        match s {
+            C::Solved => Self::Solved,
+            C::AlmostSolved => Self::AlmostSolved,
+            C::MaxIterations | C::MaxTime => Self::MaxIterations,
+            C::PrimalInfeasible
+            | C::DualInfeasible
+            | C::AlmostPrimalInfeasible
+            | C::AlmostDualInfeasible => Self::Infeasible,
+            _ => Self::NumericalError,
+        }
+    }
+
+    /// Whether the result of the solve can be used.
+    pub fn is_ok(self) -> bool {
+        matches!(self, Self::Solved | Self::AlmostSolved)
+    }
+}
+
+/// Solver statistics of a controller.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Diagnostics {
+    /// Wall time of the last `act` (model build + solve), s.
+    pub last_solve_time: f64,
+    /// Iterations of the last solve (interior-point or doubling steps).
+    pub iterations: u32,
+    /// Status of the last solve.
+    pub status: SolveStatus,
+    /// Whether the last action came from the LQR fallback.
+    pub last_was_fallback: bool,
+    /// Number of fallback actions since reset.
+    pub fallback_count: usize,
+    /// Wall time of every `act` since reset, s.
+    pub solve_times: Vec<f64>,
+}
+
+impl Diagnostics {
+    fn record(&mut self, time: f64, iterations: u32, status: SolveStatus, fallback: bool) {
+        self.last_solve_time = time;
+        self.iterations = iterations;
+        self.status = status;
+        self.last_was_fallback = fallback;
+        if fallback {
+            self.fallback_count += 1;
+        }
+        self.solve_times.push(time);
+    }
+
+    fn clear(&mut self) {
+        *self = Self::default();
+    }
+}
+
+/// A feedback controller producing rotor thrusts from the state and a reference.
+pub trait Controller: Send {
+    /// Short name: `"mpc"`, `"sdre"`, `"nmpc"` or `"blended"`.
+    fn name(&self) -> &'static str;
+    /// Forgets the previous input and the diagnostics; call at the start of an episode.
+    fn reset(&mut self);
+    /// Rotor thrusts (N, each finite and in [0, f_max]) for `state` at time `t` (s) while
+    /// tracking `reference`.
+    fn act(&mut self, state: &State, t: f64, reference: &dyn Scenario) -> Thrust;
+    /// Statistics of the solves since reset.
+    fn diagnostics(&self) -> &Diagnostics;
+}
+
+/// Names accepted by [`make_controller`].
+pub const CONTROLLER_NAMES: [&str; 4] = ["mpc", "sdre", "nmpc", "blended"];
+
+/// Builds a controller by name with the per-scenario defaults of [`defaults`] and the
+/// given overrides.
+pub fn make_controller(
+    name: &str,
+    scenario: &str,
+    params: &QuadParams,
+    overrides: &ControllerOptions,
+) -> Result<Box<dyn Controller>> {
+    params.validate()?;
+    overrides.validate()?;
+    Ok(match name {
+        "mpc" => Box::new(LinearMpc::new(
+            params,
+            &overrides.resolve("mpc", scenario)?,
+        )?),
+        "sdre" => Box::new(Sdre::new(params, &overrides.resolve("sdre", scenario)?)?),
+        "nmpc" => Box::new(SdcNmpc::new(params, &overrides.resolve("nmpc", scenario)?)?),
+        "blended" => Box::new(Blended::new(
+            params,
+            &overrides.resolve("blended", scenario)?,
+        )?),
+        other => {
+            return Err(Error::InvalidParameter(format!(
+                "unknown controller {other:?}: expected one of {}",
+                CONTROLLER_NAMES.join(", ")
+            )))
+        }
+    })
+}
+
+/// The 12-state reference at time `t` (s) used by every controller.
+///
+/// - position: the scenario's position (NED, m);
+/// - attitude: the small-angle hover relation between tilt and horizontal acceleration,
+///   θ_ref = −a_x / g, φ_ref = a_y / g, ψ_ref = 0 (rad);
+/// - body velocity: the world velocity of the reference. Rotating it into the body frame
+///   would need the attitude; at the small reference tilts the rotation is within
+///   cos θ_ref of the identity, so the world velocity is used directly;
+/// - body rates: the time derivative of (φ_ref, θ_ref) by a central difference of ±Ts/2
+///   (the scenarios give no jerk), r_ref = 0.
+pub fn reference_state(params: &QuadParams, reference: &dyn Scenario, t: f64) -> State {
+    let g = params.gravity;
+    let rp = reference.reference(t);
+    let mut x = State::zeros();
+    x.fixed_rows_mut::<3>(idx::X).copy_from(&rp.position);
+    x.fixed_rows_mut::<3>(idx::U).copy_from(&rp.velocity);
+    x[idx::PHI] = rp.acceleration.y / g;
+    x[idx::THETA] = -rp.acceleration.x / g;
+    let h = 0.5 * params.dt;
+    let a_plus = reference.reference(t + h).acceleration;
+    let a_minus = reference.reference((t - h).max(0.0)).acceleration;
+    let span = t + h - (t - h).max(0.0);
+    x[idx::P] = (a_plus.y - a_minus.y) / (g * span);
+    x[idx::Q] = -(a_plus.x - a_minus.x) / (g * span);
+    x
+}
+
+/// Clamps thrusts into [0, f_max]; a non-finite entry becomes the hover thrust.
+pub fn saturate(f: &Thrust, params: &QuadParams) -> Thrust {
+    f.map(|v| {
+        if v.is_finite() {
+            v.clamp(0.0, params.f_max)
+        } else {
+            params.hover_thrust().clamp(0.0, params.f_max)
+        }
+    })
+}
+
+pub(crate) fn to_dmatrix<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> DMatrix<f64> {
+    DMatrix::from_fn(R, C, |i, j| m[(i, j)])
+}
+
+pub(crate) fn diag(values: &[f64]) -> DMatrix<f64> {
+    DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(values))
+}
+
+/// The saturated hover-LQR law F = F_h − K_h (x − x_ref), the fallback of every controller.
+#[derive(Clone, Debug)]
+pub struct LqrFallback {
+    k: SMatrix<f64, 4, 12>,
+    params: QuadParams,
+}
+
+impl LqrFallback {
+    /// LQR on the ZOH hover model with diagonal weights `q` (12) and `r` (4).
+    pub fn new(params: &QuadParams, q: &[f64; 12], r: &[f64; 4]) -> Result<Self> {
+        let (a, b) = hover_linearization(params);
+        let (ad, bd) = zoh(&to_dmatrix(&a), &to_dmatrix(&b), params.dt)?;
+        let (k, _) = lqr(&ad, &bd, &diag(q), &diag(r))?;
+        Ok(Self {
+            k: SMatrix::<f64, 4, 12>::from_fn(|i, j| k[(i, j)]),
+            params: params.clone(),
+        })
+    }
+
+    /// Thrusts (N) for `x` tracking `x_ref`; the hover thrust if `x` is not finite.
+    pub fn act(&self, x: &State, x_ref: &State) -> Thrust {
+        let e = x - x_ref;
+        if e.iter().any(|v| !v.is_finite()) {
+            return saturate(&Thrust::repeat(self.params.hover_thrust()), &self.params);
+        }
+        saturate(
+            &(Thrust::repeat(self.params.hover_thrust()) - self.k * e),
+            &self.params,
+        )
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod test_support {
+    //! Fixture loading and a simple circle reference for tests.
+    use nalgebra::{DMatrix, Vector3};
+    use serde_json::Value;
+
+    use crate::scenario::{RefPoint, Scenario};
+
+    fn load(name: &str) -> Value {
+        let path = format!("{}/tests/fixtures/{name}", env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+        serde_json::from_str(&text).unwrap()
+    }
+
+    pub fn lqr_fixture() -> Value {
+        load("lqr_hover_reference.json")
+    }
+
+    pub fn mpc_fixture() -> Value {
+        load("mpc_qp_reference.json")
+    }
+
+    /// A JSON number, vector or nested list as a matrix (vectors become columns).
+    pub fn fixture_matrix(v: &Value) -> DMatrix<f64> {
+        match v {
+            Value::Number(x) => DMatrix::from_element(1, 1, x.as_f64().unwrap()),
+            Value::Array(rows) if rows.first().is_some_and(|r| r.is_array()) => {
+                let r = rows.len();
+                let c = rows[0].as_array().unwrap().len();
+                DMatrix::from_fn(r, c, |i, j| rows[i][j].as_f64().unwrap())
+            }
+            Value::Array(vals) => DMatrix::from_fn(vals.len(), 1, |i, _| vals[i].as_f64().unwrap()),
+            _ => panic!("not a matrix: {v}"),
+        }
+    }
+
+    /// Horizontal circle of radius `radius` m and period `period` s at 1 m altitude,
+    /// starting at rest through a warped time like the thesis scenarios.
+    pub struct Circle {
+        pub radius: f64,
+        pub period: f64,
+        pub duration: f64,
+    }
+
+    impl Scenario for Circle {
+        fn name(&self) -> &str {
+            "circle"
+        }
+        fn duration(&self) -> f64 {
+            self.duration
+        }
+        fn reference(&self, t: f64) -> RefPoint {
+            let tau = 0.5;
+            let e = (-t / tau).exp();
+            let s = t - tau * (1.0 - e);
+            let ds = 1.0 - e;
+            let dds = e / tau;
+            let w = 2.0 * std::f64::consts::PI / self.period;
+            let (sn, cs) = (w * s).sin_cos();
+            let rad = self.radius;
+            let position = Vector3::new(rad * sn, rad * (1.0 - cs), -1.0);
+            let dp = Vector3::new(rad * w * cs, rad * w * sn, 0.0);
+            let ddp = Vector3::new(-rad * w * w * sn, rad * w * w * cs, 0.0);
+            RefPoint {
+                position,
+                velocity: dp * ds,
+                acceleration: ddp * ds * ds + dp * dds,
+            }
+        }
+    }
+}

@@ -1,0 +1,601 @@
+//! Condensed linear-MPC quadratic program (thesis eqs. 3.5–3.16, 3.18–3.23) and its
+//! clarabel glue, shared by the linear MPC (hover model) and the SDC-NMPC (A(x), B(x)).
+//!
+//! Prediction with a time-invariant discrete model over N steps and M control moves:
+//! x_k = A^k x_0 + Σ_{j<k} A^{k−1−j} B u_{min(j, M−1)} (inputs held after M). With
+//! G_m = A^m B and S_m = Σ_{l≤m} G_l, x_k = A^k x_0 + Σ_i Γ_{k,i} u_i with
+//! Γ_{k,i} = G_{k−1−i} (i < M−1, i < k) and Γ_{k,M−1} = S_{k−M} (k ≥ M).
+//!
+//! Cost (eqs. 3.10–3.13, without the ½): J = Σ_{k=1..N} ‖x_k − r_k‖²_Q +
+//! Σ_{j=0..M−1} ‖u_j − u_{j−1}‖²_R with u_{−1} = u_prev. The decision variables are the
+//! inputs u_0 … u_{M−1} themselves (not the moves Δu); the problem is the same as the
+//! thesis's Δu form but the rotor bounds become simple boxes. J = z'Hz + 2 f'z + c.
+//!
+//! The Hessian H = Σ_k Γ_k' Q Γ_k + R̄ exploits the block-Toeplitz structure: for
+//! i ≤ j < M−1, H_ij = Σ_{m=0}^{N−1−j} G_{m+j−i}' Q G_m, which costs O(N M) 4×4 products
+//! instead of the O(N M²) of a dense Γ'QΓ.
+//!
+//! Constraints: lb ≤ u_i ≤ ub on every input (the held ones equal u_{M−1}), and
+//! |φ_k| ≤ φ_max, |θ_k| ≤ θ_max on every predicted state. The angle rows are added lazily:
+//! the box-only QP is solved first (its clarabel solver is built once and updated in place
+//! with `update_P`/`update_q`); only if its predicted angles break a limit is the full QP
+//! with the 4N output rows built and solved. Both give the same optimum when the angle
+//! limits are inactive, so this is exact.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, SupportedConeT,
+};
+use nalgebra::{DMatrix, DVector, SMatrix, Vector4};
+
+use crate::error::{Error, Result};
+use crate::model::sdc::{Mat12, Mat12x4};
+use crate::model::{idx, State};
+
+type Mat4 = SMatrix<f64, 4, 4>;
+
+/// Result of one QP solve.
+#[derive(Clone, Debug)]
+pub struct QpSolution {
+    /// Optimal inputs u_0 … u_{M−1} (deviation from hover, N per rotor).
+    pub inputs: Vec<Vector4<f64>>,
+    /// Optimal cost J (the full cost including its constant part).
+    pub cost: f64,
+    /// Interior-point iterations (summed over both solves if the angle rows were needed).
+    pub iterations: u32,
+    /// clarabel's status of the final solve.
+    pub status: SolverStatus,
+    /// Whether the angle-constrained QP had to be solved.
+    pub used_angle_rows: bool,
+}
+
+/// The condensed MPC problem with its model-dependent blocks and a reusable solver.
+pub struct CondensedMpcQp {
+    n: usize,
+    m: usize,
+    q: [f64; 12],
+    r: [f64; 4],
+    lb: f64,
+    ub: f64,
+    phi_max: f64,
+    theta_max: f64,
+    max_iter: u32,
+    a: Mat12,
+    b: Mat12x4,
+    g: Vec<Mat12x4>,
+    s: Vec<Mat12x4>,
+    h: DMatrix<f64>,
+    p_values: Vec<f64>,
+    p_dirty: bool,
+    solver: Option<DefaultSolver<f64>>,
+    free: Vec<State>,
+}
+
+fn settings(max_iter: u32) -> DefaultSettings<f64> {
+    DefaultSettings {
+        verbose: false,
+        presolve_enable: false,
+        input_sparse_dropzeros: false,
+        max_iter,
+        ..DefaultSettings::default()
+    }
+}
+
+/// Upper triangle of a dense symmetric matrix in CSC order.
+fn upper_csc(h: &DMatrix<f64>, scale: f64) -> CscMatrix<f64> {
+    let n = h.nrows();
+    let mut colptr = Vec::with_capacity(n + 1);
+    let mut rowval = Vec::with_capacity(n * (n + 1) / 2);
+    let mut nzval = Vec::with_capacity(n * (n + 1) / 2);
+    colptr.push(0);
+    for j in 0..n {
+        for i in 0..=j {
+            rowval.push(i);
+            nzval.push(scale * h[(i, j)]);
+        }
+        colptr.push(rowval.len());
+    }
+    CscMatrix::new(n, n, colptr, rowval, nzval)
+}
+
+impl CondensedMpcQp {
+    /// Creates the QP for horizons `n` (prediction) ≥ `m` (control) ≥ 1, diagonal weights
+    /// `q` (per state) and `r` (per rotor), input bounds `lb ≤ u ≤ ub` (N, deviation from
+    /// hover) and angle limits (rad).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        n: usize,
+        m: usize,
+        q: [f64; 12],
+        r: [f64; 4],
+        lb: f64,
+        ub: f64,
+        phi_max: f64,
+        theta_max: f64,
+        max_iter: u32,
+    ) -> Result<Self> {
+        if m == 0 || n < m {
+            return Err(Error::InvalidParameter(format!(
+                "MPC horizons must satisfy N ≥ M ≥ 1, got N = {n}, M = {m}"
+            )));
+        }
+        Ok(Self {
+            n,
+            m,
+            q,
+            r,
+            lb,
+            ub,
+            phi_max,
+            theta_max,
+            max_iter,
+            a: Mat12::zeros(),
+            b: Mat12x4::zeros(),
+            g: vec![Mat12x4::zeros(); n],
+            s: vec![Mat12x4::zeros(); n],
+            h: DMatrix::zeros(4 * m, 4 * m),
+            p_values: Vec::new(),
+            p_dirty: true,
+            solver: None,
+            free: vec![State::zeros(); n + 1],
+        })
+    }
+
+    /// Prediction horizon N.
+    pub fn horizon(&self) -> usize {
+        self.n
+    }
+
+    /// Sets the discrete prediction model x⁺ = A x + B u and rebuilds the Hessian.
+    pub fn set_model(&mut self, a: &Mat12, b: &Mat12x4) {
+        self.a = *a;
+        self.b = *b;
+        let n = self.n;
+        let m = self.m;
+        let qd = SMatrix::<f64, 12, 1>::from_column_slice(&self.q);
+        self.g[0] = *b;
+        self.s[0] = *b;
+        for k in 1..n {
+            self.g[k] = a * self.g[k - 1];
+            self.s[k] = self.s[k - 1] + self.g[k];
+        }
+        let qt = |x: &Mat12x4| -> SMatrix<f64, 4, 12> {
+            let mut t = x.transpose();
+            for c in 0..12 {
+                let w = qd[c];
+                for rr in 0..4 {
+                    t[(rr, c)] *= w;
+                }
+            }
+            t
+        };
+        let gq: Vec<SMatrix<f64, 4, 12>> = self.g.iter().map(qt).collect();
+        let h = &mut self.h;
+        h.fill(0.0);
+        let put = |h: &mut DMatrix<f64>, i: usize, j: usize, blk: &Mat4| {
+            for rr in 0..4 {
+                for cc in 0..4 {
+                    h[(4 * i + rr, 4 * j + cc)] += blk[(rr, cc)];
+                    if i != j {
+                        h[(4 * j + cc, 4 * i + rr)] += blk[(rr, cc)];
+                    }
+                }
+            }
+        };
+        // Free-move blocks i ≤ j < M−1.
+        for d in 0..m.saturating_sub(1) {
+            // prefix[L] = Σ_{l=0}^{L} G_{l+d}' Q G_l, needed for L = N−1−j, j = d..M−2.
+            let mut acc = Mat4::zeros();
+            let mut prefix = Vec::with_capacity(n - d);
+            for l in 0..(n - d) {
+                acc += gq[l + d] * self.g[l];
+                prefix.push(acc);
+            }
+            for j in d..m - 1 {
+                let i = j - d;
+                // H_ij with i ≤ j: Σ_{mm=0}^{N−1−j} G_{mm+d}' Q G_mm, i is the earlier move.
+                let blk = prefix[n - 1 - j];
+                put(h, i, j, &blk);
+            }
+        }
+        // Held column j = M−1.
+        let j = m - 1;
+        for i in 0..j {
+            let mut acc = Mat4::zeros();
+            for k in m..=n {
+                acc += gq[k - 1 - i] * self.s[k - m];
+            }
+            put(h, i, j, &acc);
+        }
+        let mut acc = Mat4::zeros();
+        for k in m..=n {
+            acc += qt(&self.s[k - m]) * self.s[k - m];
+        }
+        put(h, j, j, &acc);
+        // R̄ (eq. 3.13).
+        for jj in 0..m {
+            for c in 0..4 {
+                let w = self.r[c];
+                h[(4 * jj + c, 4 * jj + c)] += if jj + 1 < m { 2.0 * w } else { w };
+                if jj + 1 < m {
+                    h[(4 * jj + c, 4 * (jj + 1) + c)] -= w;
+                    h[(4 * (jj + 1) + c, 4 * jj + c)] -= w;
+                }
+            }
+        }
+        self.p_dirty = true;
+    }
+
+    /// The dense Hessian H of J = z'Hz + 2 f'z + c (for tests).
+    pub fn hessian(&self) -> &DMatrix<f64> {
+        &self.h
+    }
+
+    fn linear_term(
+        &mut self,
+        x0: &State,
+        u_prev: &Vector4<f64>,
+        refs: &[State],
+    ) -> (DVector<f64>, f64) {
+        let n = self.n;
+        let m = self.m;
+        let mut xk = *x0;
+        let mut c = 0.0;
+        for k in 1..=n {
+            xk = self.a * xk;
+            let e = xk - refs[k - 1];
+            self.free[k] = e;
+            for s in 0..12 {
+                c += self.q[s] * e[s] * e[s];
+            }
+        }
+        let mut f = DVector::zeros(4 * m);
+        for k in 1..=n {
+            let mut qe = self.free[k];
+            for s in 0..12 {
+                qe[s] *= self.q[s];
+            }
+            for i in 0..(m - 1).min(k) {
+                let v = self.g[k - 1 - i].transpose() * qe;
+                for rr in 0..4 {
+                    f[4 * i + rr] += v[rr];
+                }
+            }
+            if k >= m {
+                let v = self.s[k - m].transpose() * qe;
+                for rr in 0..4 {
+                    f[4 * (m - 1) + rr] += v[rr];
+                }
+            }
+        }
+        for rr in 0..4 {
+            f[rr] -= self.r[rr] * u_prev[rr];
+            c += self.r[rr] * u_prev[rr] * u_prev[rr];
+        }
+        (f, c)
+    }
+
+    /// Solves the QP from state `x0` (the model's coordinates), previous input `u_prev` and
+    /// references `refs[k−1]` for x_k, k = 1..N.
+    pub fn solve(
+        &mut self,
+        x0: &State,
+        u_prev: &Vector4<f64>,
+        refs: &[State],
+    ) -> Result<QpSolution> {
+        if refs.len() < self.n {
+            return Err(Error::InvalidParameter(format!(
+                "MPC needs {} reference states, got {}",
+                self.n,
+                refs.len()
+            )));
+        }
+        let nz = 4 * self.m;
+        let (f, c) = self.linear_term(x0, u_prev, refs);
+        let q: Vec<f64> = f.iter().map(|v| 2.0 * v).collect();
+        if self.solver.is_none() {
+            let p = upper_csc(&self.h, 2.0);
+            let mut colptr = Vec::with_capacity(nz + 1);
+            let mut rowval = Vec::with_capacity(2 * nz);
+            let mut nzval = Vec::with_capacity(2 * nz);
+            colptr.push(0);
+            for j in 0..nz {
+                rowval.push(j);
+                nzval.push(1.0);
+                rowval.push(nz + j);
+                nzval.push(-1.0);
+                colptr.push(rowval.len());
+            }
+            let a = CscMatrix::new(2 * nz, nz, colptr, rowval, nzval);
+            let mut b = vec![self.ub; nz];
+            b.extend(std::iter::repeat_n(-self.lb, nz));
+            let cones: [SupportedConeT<f64>; 1] = [NonnegativeConeT(2 * nz)];
+            let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings(self.max_iter))
+                .map_err(|e| Error::Numerical(format!("clarabel setup failed: {e}")))?;
+            self.p_values = p.nzval.clone();
+            self.solver = Some(solver);
+            self.p_dirty = false;
+        }
+        if self.p_dirty {
+            let mut k = 0;
+            for j in 0..nz {
+                for i in 0..=j {
+                    self.p_values[k] = 2.0 * self.h[(i, j)];
+                    k += 1;
+                }
+            }
+            let solver = self.solver.as_mut().expect("solver built above");
+            solver
+                .update_P(&self.p_values)
+                .map_err(|e| Error::Numerical(format!("clarabel update_P failed: {e}")))?;
+            self.p_dirty = false;
+        }
+        let solver = self.solver.as_mut().expect("solver built above");
+        solver
+            .update_q(&q)
+            .map_err(|e| Error::Numerical(format!("clarabel update_q failed: {e}")))?;
+        solver.solve();
+        let mut status = solver.solution.status;
+        let mut iterations = solver.solution.iterations;
+        let mut z = solver.solution.x.clone();
+        let mut used_angle_rows = false;
+        if matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved)
+            && self.angles_violated(x0, &z)
+        {
+            let (z2, st2, it2) = self.solve_with_angle_rows(x0, &q)?;
+            z = z2;
+            status = st2;
+            iterations += it2;
+            used_angle_rows = true;
+        }
+        let zv = DVector::from_column_slice(&z);
+        let cost = (zv.transpose() * &self.h * &zv)[(0, 0)] + 2.0 * f.dot(&zv) + c;
+        let inputs = (0..self.m)
+            .map(|i| Vector4::new(z[4 * i], z[4 * i + 1], z[4 * i + 2], z[4 * i + 3]))
+            .collect();
+        Ok(QpSolution {
+            inputs,
+            cost,
+            iterations,
+            status,
+            used_angle_rows,
+        })
+    }
+
+    fn input_at(&self, z: &[f64], j: usize) -> Vector4<f64> {
+        let i = j.min(self.m - 1);
+        Vector4::new(z[4 * i], z[4 * i + 1], z[4 * i + 2], z[4 * i + 3])
+    }
+
+    /// Predicted states x_1..x_N for inputs `z`.
+    pub fn predict(&self, x0: &State, z: &[f64]) -> Vec<State> {
+        let mut out = Vec::with_capacity(self.n);
+        let mut x = *x0;
+        for k in 0..self.n {
+            x = self.a * x + self.b * self.input_at(z, k);
+            out.push(x);
+        }
+        out
+    }
+
+    fn angles_violated(&self, x0: &State, z: &[f64]) -> bool {
+        let tol = 1e-9;
+        self.predict(x0, z).iter().any(|x| {
+            x[idx::PHI].abs() > self.phi_max + tol || x[idx::THETA].abs() > self.theta_max + tol
+        })
+    }
+
+    fn solve_with_angle_rows(
+        &self,
+        x0: &State,
+        q: &[f64],
+    ) -> Result<(Vec<f64>, SolverStatus, u32)> {
+        let nz = 4 * self.m;
+        let n = self.n;
+        let m = self.m;
+        // Dense rows: 2 nz box rows, then for each k: +φ, −φ, +θ, −θ.
+        let rows = 2 * nz + 4 * n;
+        let mut dense = DMatrix::<f64>::zeros(rows, nz);
+        let mut b = vec![0.0; rows];
+        for j in 0..nz {
+            dense[(j, j)] = 1.0;
+            dense[(nz + j, j)] = -1.0;
+            b[j] = self.ub;
+            b[nz + j] = -self.lb;
+        }
+        let mut xfree = *x0;
+        for k in 1..=n {
+            xfree = self.a * xfree;
+            for (a_i, (ang, lim)) in [(idx::PHI, self.phi_max), (idx::THETA, self.theta_max)]
+                .into_iter()
+                .enumerate()
+            {
+                let r0 = 2 * nz + 4 * (k - 1) + 2 * a_i;
+                for i in 0..(m - 1).min(k) {
+                    for c in 0..4 {
+                        let v = self.g[k - 1 - i][(ang, c)];
+                        dense[(r0, 4 * i + c)] = v;
+                        dense[(r0 + 1, 4 * i + c)] = -v;
+                    }
+                }
+                if k >= m {
+                    for c in 0..4 {
+                        let v = self.s[k - m][(ang, c)];
+                        dense[(r0, 4 * (m - 1) + c)] = v;
+                        dense[(r0 + 1, 4 * (m - 1) + c)] = -v;
+                    }
+                }
+                b[r0] = lim - xfree[ang];
+                b[r0 + 1] = lim + xfree[ang];
+            }
+        }
+        let mut colptr = vec![0];
+        let mut rowval = Vec::new();
+        let mut nzval = Vec::new();
+        for j in 0..nz {
+            for i in 0..rows {
+                let v = dense[(i, j)];
+                if v != 0.0 {
+                    rowval.push(i);
+                    nzval.push(v);
+                }
+            }
+            colptr.push(rowval.len());
+        }
+        let a = CscMatrix::new(rows, nz, colptr, rowval, nzval);
+        let p = upper_csc(&self.h, 2.0);
+        let cones: [SupportedConeT<f64>; 1] = [NonnegativeConeT(rows)];
+        let mut solver = DefaultSolver::new(&p, q, &a, &b, &cones, settings(self.max_iter))
+            .map_err(|e| Error::Numerical(format!("clarabel setup failed: {e}")))?;
+        solver.solve();
+        Ok((
+            solver.solution.x.clone(),
+            solver.solution.status,
+            solver.solution.iterations,
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::test_support::{fixture_matrix, mpc_fixture};
+
+    fn to_mat12(d: &DMatrix<f64>) -> Mat12 {
+        Mat12::from_fn(|i, j| d[(i, j)])
+    }
+    fn to_mat12x4(d: &DMatrix<f64>) -> Mat12x4 {
+        Mat12x4::from_fn(|i, j| d[(i, j)])
+    }
+
+    #[test]
+    fn reproduces_the_reference_qp() {
+        let fx = mpc_fixture();
+        let ad = to_mat12(&fixture_matrix(&fx["Ad"]));
+        let bd = to_mat12x4(&fixture_matrix(&fx["Bd"]));
+        let qm = fixture_matrix(&fx["Q"]);
+        let rm = fixture_matrix(&fx["R"]);
+        let fh = fx["F_hover"].as_f64().unwrap();
+        let n = fx["N"].as_f64().unwrap() as usize;
+        let m = fx["M"].as_f64().unwrap() as usize;
+        let q: [f64; 12] = std::array::from_fn(|i| qm[(i, i)]);
+        let r: [f64; 4] = std::array::from_fn(|i| rm[(i, i)]);
+        let mut qp = CondensedMpcQp::new(
+            n,
+            m,
+            q,
+            r,
+            -fh,
+            2.5 - fh,
+            std::f64::consts::PI,
+            std::f64::consts::FRAC_PI_2,
+            200,
+        )
+        .unwrap();
+        qp.set_model(&ad, &bd);
+        for case in ["step1", "step3"] {
+            let x0 = State::from_column_slice(
+                &fixture_matrix(&fx[format!("{case}_x0").as_str()]).as_slice()[..12],
+            );
+            let up = fixture_matrix(&fx[format!("{case}_u_prev").as_str()]);
+            let u_prev = Vector4::new(up[0], up[1], up[2], up[3]);
+            let rr = fixture_matrix(&fx[format!("{case}_Rref").as_str()]);
+            let refs: Vec<State> = (0..n).map(|k| State::from_fn(|i, _| rr[(k, i)])).collect();
+            let sol = qp.solve(&x0, &u_prev, &refs).unwrap();
+            assert_eq!(sol.status, SolverStatus::Solved);
+            let u0_ref = fixture_matrix(&fx[format!("{case}_u0").as_str()]);
+            let j_ref = fx[format!("{case}_J").as_str()].as_f64().unwrap();
+            for i in 0..4 {
+                assert!(
+                    (sol.inputs[0][i] - u0_ref[i]).abs() < 1e-6,
+                    "{case} u0[{i}]: {} vs {}",
+                    sol.inputs[0][i],
+                    u0_ref[i]
+                );
+            }
+            // Independent cost: simulate the prediction and sum the thesis cost.
+            let z: Vec<f64> = sol
+                .inputs
+                .iter()
+                .flat_map(|u| u.iter().copied().collect::<Vec<_>>())
+                .collect();
+            let xs = qp.predict(&x0, &z);
+            let mut j = 0.0;
+            for (k, x) in xs.iter().enumerate() {
+                let e = x - refs[k];
+                j += e.dot(&e) * q[0];
+            }
+            let mut prev = u_prev;
+            for u in &sol.inputs {
+                j += (u - prev).norm_squared() * r[0];
+                prev = *u;
+            }
+            assert!((j - j_ref).abs() < 1e-6 * j_ref, "{case} J {j} vs {j_ref}");
+            assert!(
+                (sol.cost - j_ref).abs() < 1e-6 * j_ref,
+                "{case} QP J {} vs {j_ref}",
+                sol.cost
+            );
+            let zref = fixture_matrix(&fx[format!("{case}_z_clarabel").as_str()]);
+            // Moves Δu of the fixture versus ours.
+            let mut prev = u_prev;
+            for (i, u) in sol.inputs.iter().enumerate() {
+                for c in 0..4 {
+                    assert!(
+                        (u[c] - prev[c] - zref[4 * i + c]).abs() < 1e-5,
+                        "{case} Δu[{i}][{c}]"
+                    );
+                }
+                prev = *u;
+            }
+        }
+    }
+
+    #[test]
+    fn toeplitz_hessian_matches_dense_condensing() {
+        let params = crate::model::QuadParams::default();
+        let mut x = State::zeros();
+        x[idx::PHI] = 0.3;
+        x[idx::THETA] = -0.2;
+        x[idx::U] = 1.0;
+        x[idx::Q] = 0.5;
+        let (ac, bc) = crate::model::sdc::sdc_matrices(&params, &x);
+        let (ad, bd) = crate::control::discretize::zoh(
+            &DMatrix::from_fn(12, 12, |i, j| ac[(i, j)]),
+            &DMatrix::from_fn(12, 4, |i, j| bc[(i, j)]),
+            0.01,
+        )
+        .unwrap();
+        let (n, m) = (12, 5);
+        let q: [f64; 12] = std::array::from_fn(|i| 1.0 + i as f64);
+        let r = [0.1, 0.2, 0.3, 0.4];
+        let mut qp = CondensedMpcQp::new(n, m, q, r, -1.0, 1.0, 3.0, 1.5, 100).unwrap();
+        qp.set_model(&to_mat12(&ad), &to_mat12x4(&bd));
+        // Dense Γ built column by column from unit inputs through the prediction.
+        let nz = 4 * m;
+        let mut gamma = DMatrix::<f64>::zeros(12 * n, nz);
+        for col in 0..nz {
+            let mut z = vec![0.0; nz];
+            z[col] = 1.0;
+            let xs = qp.predict(&State::zeros(), &z);
+            for (k, xk) in xs.iter().enumerate() {
+                for s in 0..12 {
+                    gamma[(12 * k + s, col)] = xk[s];
+                }
+            }
+        }
+        let qbar = DMatrix::from_diagonal(&DVector::from_fn(12 * n, |i, _| q[i % 12]));
+        let mut h = gamma.transpose() * qbar * &gamma;
+        for j in 0..m {
+            for c in 0..4 {
+                h[(4 * j + c, 4 * j + c)] += if j + 1 < m { 2.0 } else { 1.0 } * r[c];
+                if j + 1 < m {
+                    h[(4 * j + c, 4 * j + 4 + c)] -= r[c];
+                    h[(4 * j + 4 + c, 4 * j + c)] -= r[c];
+                }
+            }
+        }
+        let err = (&h - qp.hessian()).amax();
+        assert!(err < 1e-9 * h.amax(), "Hessian mismatch {err}");
+    }
+}

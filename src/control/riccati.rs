@@ -1,0 +1,340 @@
+//! Discrete algebraic Riccati equation (thesis eq. 4.5) and the LQR gain (eq. 4.6).
+//!
+//! [`dare`] solves A'PA − P − A'PB(B'PB + R)⁻¹B'PA + Q = 0 for the stabilizing P with the
+//! structured doubling algorithm (SDA): with G = B R⁻¹ B' and H = Q,
+//!
+//! ```text
+//! W_k     = I + G_k H_k
+//! A_{k+1} = A_k W_k⁻¹ A_k
+//! G_{k+1} = G_k + A_k W_k⁻¹ G_k A_k'
+//! H_{k+1} = H_k + A_k' H_k W_k⁻¹ A_k
+//! ```
+//!
+//! H_k converges quadratically to P when (A, B) is stabilizable and (A, Q^½) detectable.
+//! The iteration stops at a relative change ≤ 1e-13; one Newton (Hewer) step then polishes
+//! the result when it lowers the residual.
+
+use nalgebra::DMatrix;
+
+use crate::error::{Error, Result};
+
+/// Maximum number of doubling steps; quadratic convergence needs far fewer (about
+/// log2(1/(1 − ρ)) + 6 for a closed-loop spectral radius ρ).
+const MAX_DOUBLING: usize = 80;
+/// Relative convergence tolerance of the doubling iteration.
+const TOL: f64 = 1e-13;
+
+fn check_dims(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<()> {
+    let n = a.nrows();
+    let m = b.ncols();
+    if n == 0 || a.ncols() != n {
+        return Err(Error::InvalidParameter(format!(
+            "dare: A must be square and non-empty, got {}x{}",
+            a.nrows(),
+            a.ncols()
+        )));
+    }
+    if b.nrows() != n || m == 0 {
+        return Err(Error::InvalidParameter(format!(
+            "dare: B must be {n}xm with m ≥ 1, got {}x{}",
+            b.nrows(),
+            b.ncols()
+        )));
+    }
+    if q.shape() != (n, n) {
+        return Err(Error::InvalidParameter(format!(
+            "dare: Q must be {n}x{n}, got {}x{}",
+            q.nrows(),
+            q.ncols()
+        )));
+    }
+    if r.shape() != (m, m) {
+        return Err(Error::InvalidParameter(format!(
+            "dare: R must be {m}x{m}, got {}x{}",
+            r.nrows(),
+            r.ncols()
+        )));
+    }
+    for (name, mat) in [("A", a), ("B", b), ("Q", q), ("R", r)] {
+        if mat.iter().any(|v| !v.is_finite()) {
+            return Err(Error::InvalidParameter(format!(
+                "dare: {name} has non-finite entries"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Residual A'PA − P − A'PB(B'PB + R)⁻¹B'PA + Q of the DARE at `p`.
+pub fn dare_residual(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    p: &DMatrix<f64>,
+) -> DMatrix<f64> {
+    let pb = p * b;
+    let s = r + b.transpose() * &pb;
+    let bpa = pb.transpose() * a;
+    let k = s
+        .lu()
+        .solve(&bpa)
+        .unwrap_or_else(|| DMatrix::from_element(b.ncols(), a.ncols(), f64::NAN));
+    a.transpose() * p * a - p - bpa.transpose() * k + q
+}
+
+/// Solves the discrete algebraic Riccati equation for the stabilizing solution P.
+///
+/// `a` is n×n, `b` n×m, `q` n×n symmetric positive semidefinite, `r` m×m symmetric
+/// positive definite. Returns [`Error::Numerical`] when R is singular, the doubling
+/// iteration diverges or stalls (typically an unstabilizable (A, B) or undetectable
+/// (A, Q) pair), or the result does not stabilize the closed loop.
+pub fn dare(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<DMatrix<f64>> {
+    check_dims(a, b, q, r)?;
+    let n = a.nrows();
+    let r_inv_bt = r.clone().lu().solve(&b.transpose()).ok_or_else(|| {
+        Error::Numerical("dare: R is singular; it must be positive definite".into())
+    })?;
+    let mut ak = a.clone();
+    let mut gk = b * r_inv_bt;
+    gk = (&gk + gk.transpose()) * 0.5;
+    let mut hk = (q + q.transpose()) * 0.5;
+    let eye = DMatrix::<f64>::identity(n, n);
+    let mut converged = false;
+    for _ in 0..MAX_DOUBLING {
+        let w = &eye + &gk * &hk;
+        let lu = w.lu();
+        let wa = lu
+            .solve(&ak)
+            .ok_or_else(|| Error::Numerical("dare: doubling step hit a singular I + G H".into()))?;
+        let wg = lu
+            .solve(&gk)
+            .ok_or_else(|| Error::Numerical("dare: doubling step hit a singular I + G H".into()))?;
+        let at = ak.transpose();
+        let h_next = &hk + &at * &hk * &wa;
+        let g_next = &gk + &ak * wg * &at;
+        let a_next = &ak * &wa;
+        let dh = (&h_next - &hk).norm();
+        let hn = h_next.norm();
+        if !hn.is_finite() || !g_next.norm().is_finite() {
+            return Err(Error::Numerical(
+                "dare: doubling iteration diverged; (A, B) is probably not stabilizable or (A, Q) not detectable".into(),
+            ));
+        }
+        hk = (&h_next + h_next.transpose()) * 0.5;
+        gk = (&g_next + g_next.transpose()) * 0.5;
+        ak = a_next;
+        if dh <= TOL * hn.max(f64::MIN_POSITIVE) {
+            converged = true;
+            break;
+        }
+    }
+    if !converged {
+        return Err(Error::Numerical(format!(
+            "dare: doubling iteration did not converge in {MAX_DOUBLING} steps; (A, B) is probably not stabilizable or (A, Q) not detectable"
+        )));
+    }
+    let mut p = hk;
+    // Newton (Hewer) polish: solve the Stein equation of the current gain by one more
+    // doubling (Smith) sweep; accept only if it lowers the residual.
+    let res0 = dare_residual(a, b, q, r, &p).norm();
+    if res0 > 1e-14 * p.norm() {
+        if let Some(p1) = hewer_step(a, b, q, r, &p) {
+            let res1 = dare_residual(a, b, q, r, &p1).norm();
+            if res1.is_finite() && res1 < res0 {
+                p = p1;
+            }
+        }
+    }
+    // Stabilizing check: spectral radius of A − BK below 1 (via ‖(A − BK)^2^j‖ decay).
+    let k = gain_from_p(a, b, r, &p)?;
+    let acl = a - b * &k;
+    if !is_schur(&acl) {
+        return Err(Error::Numerical(
+            "dare: the solution does not stabilize A − B K; (A, B) is not stabilizable".into(),
+        ));
+    }
+    Ok(p)
+}
+
+/// One Hewer step: P₁ solves P₁ = Acl' P₁ Acl + Q + K'RK with K the gain of `p`.
+fn hewer_step(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    p: &DMatrix<f64>,
+) -> Option<DMatrix<f64>> {
+    let k = gain_from_p(a, b, r, p).ok()?;
+    let acl = a - b * &k;
+    let c = q + k.transpose() * r * &k;
+    // Smith doubling for X = Acl' X Acl + C.
+    let mut x = c;
+    let mut ak = acl;
+    for _ in 0..MAX_DOUBLING {
+        let dx = ak.transpose() * &x * &ak;
+        let done = dx.norm() <= 1e-17 * x.norm();
+        x += dx;
+        ak = &ak * &ak;
+        if !x.norm().is_finite() {
+            return None;
+        }
+        if done {
+            return Some((&x + x.transpose()) * 0.5);
+        }
+    }
+    None
+}
+
+fn gain_from_p(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    p: &DMatrix<f64>,
+) -> Result<DMatrix<f64>> {
+    let pb = p * b;
+    let s = r + b.transpose() * &pb;
+    s.lu()
+        .solve(&(pb.transpose() * a))
+        .ok_or_else(|| Error::Numerical("lqr: B'PB + R is singular".into()))
+}
+
+/// Whether every eigenvalue of `m` lies strictly inside the unit circle, decided by
+/// repeated squaring (‖M^(2^j)‖ → 0 iff ρ(M) < 1).
+pub fn is_schur(m: &DMatrix<f64>) -> bool {
+    let mut x = m.clone();
+    for _ in 0..40 {
+        let nrm = x.norm();
+        if !nrm.is_finite() || nrm > 1e150 {
+            return false;
+        }
+        if nrm < 1e-3 {
+            return true;
+        }
+        x = &x * &x;
+    }
+    false
+}
+
+/// Discrete LQR gain K = (B'PB + R)⁻¹ B'PA with P from [`dare`]; the control law is
+/// u = −K x. Returns (K, P).
+pub fn lqr(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
+    let p = dare(a, b, q, r)?;
+    let k = gain_from_p(a, b, r, &p)?;
+    Ok((k, p))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::test_support::{fixture_matrix, lqr_fixture};
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn hover_fixture_p_and_k() {
+        let fx = lqr_fixture();
+        let a = fixture_matrix(&fx["A_d"]);
+        let b = fixture_matrix(&fx["B_d"]);
+        let q = fixture_matrix(&fx["Q"]);
+        let r = fixture_matrix(&fx["R"]);
+        let p_ref = fixture_matrix(&fx["P"]);
+        let k_ref = fixture_matrix(&fx["K"]);
+        let (k, p) = lqr(&a, &b, &q, &r).unwrap();
+        assert!(
+            (&p - &p_ref).norm() <= 1e-9 * p_ref.norm(),
+            "P rel err {}",
+            (&p - &p_ref).norm() / p_ref.norm()
+        );
+        assert!(
+            (&k - &k_ref).norm() <= 1e-9 * k_ref.norm(),
+            "K rel err {}",
+            (&k - &k_ref).norm() / k_ref.norm()
+        );
+        assert!(dare_residual(&a, &b, &q, &r, &p).norm() < 1e-9);
+    }
+
+    #[test]
+    fn scalar_closed_form() {
+        // a² p − p − a² p² b² /(b² p + r) + q = 0  ⇒  b² p² + (r − a² r − q b²) p − q r = 0.
+        for &(a, b, q, r) in &[
+            (1.2_f64, 0.5_f64, 1.0_f64, 2.0_f64),
+            (0.5, 1.0, 3.0, 0.1),
+            (-2.0, 0.3, 0.7, 0.4),
+        ] {
+            let bb = b * b;
+            let c1 = r - a * a * r - q * bb;
+            let p_exact = (-c1 + (c1 * c1 + 4.0 * bb * q * r).sqrt()) / (2.0 * bb);
+            let p = dare(
+                &DMatrix::from_element(1, 1, a),
+                &DMatrix::from_element(1, 1, b),
+                &DMatrix::from_element(1, 1, q),
+                &DMatrix::from_element(1, 1, r),
+            )
+            .unwrap()[(0, 0)];
+            assert!((p - p_exact).abs() <= 1e-12 * p_exact, "{p} vs {p_exact}");
+        }
+    }
+
+    #[test]
+    fn random_stabilizable_systems() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for trial in 0..40 {
+            let n = 2 + trial % 7;
+            let m = 1 + trial % 3;
+            let a = DMatrix::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0) * 0.9);
+            let b = DMatrix::from_fn(n, m, |_, _| rng.random_range(-1.0..1.0));
+            let l = DMatrix::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0));
+            let q = &l * l.transpose() + DMatrix::identity(n, n) * 0.1;
+            let r = DMatrix::identity(m, m) * rng.random_range(0.01..2.0);
+            let (k, p) = lqr(&a, &b, &q, &r).unwrap();
+            let res = dare_residual(&a, &b, &q, &r, &p).norm();
+            assert!(
+                res <= 1e-10 * p.norm().max(1.0),
+                "trial {trial}: residual {res}"
+            );
+            assert!(
+                is_schur(&(&a - &b * &k)),
+                "trial {trial}: closed loop unstable"
+            );
+            // P symmetric positive definite.
+            assert!(p.clone().cholesky().is_some());
+        }
+    }
+
+    #[test]
+    fn unstabilizable_pair_is_refused() {
+        // Unstable mode 2.0 not reachable from the input.
+        let a = DMatrix::from_row_slice(2, 2, &[2.0, 0.0, 0.0, 0.5]);
+        let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
+        let q = DMatrix::identity(2, 2);
+        let r = DMatrix::identity(1, 1);
+        match dare(&a, &b, &q, &r) {
+            Err(Error::Numerical(msg)) => assert!(msg.contains("stabiliz"), "{msg}"),
+            other => panic!("expected a numerical error, got {other:?}"),
+        }
+        let bad = DMatrix::from_row_slice(1, 1, &[f64::NAN]);
+        assert!(matches!(
+            dare(&bad, &bad, &bad, &bad),
+            Err(Error::InvalidParameter(_))
+        ));
+        assert!(matches!(
+            dare(&a, &b, &q, &DMatrix::zeros(1, 1)),
+            Err(Error::Numerical(_))
+        ));
+    }
+}

@@ -1,0 +1,98 @@
+//! State-dependent Riccati equation controller (thesis ch. 4).
+//!
+//! Every step: A(x), B(x) from the exact SDC factorization → ZOH over Ts → DARE (eq. 4.5)
+//! → K(x) (eq. 4.6) → F = F_h − K(x) (x − x_ref), saturated to [0, f_max]. A failed
+//! Riccati solve (or a non-finite state) falls back to the hover-LQR gain.
+
+use std::time::Instant;
+
+use super::defaults::ControllerConfig;
+use super::{
+    diag, reference_state, riccati, saturate, to_dmatrix, Controller, Diagnostics, LqrFallback,
+    SolveStatus,
+};
+use crate::error::Result;
+use crate::model::sdc::sdc_matrices;
+use crate::model::{idx, QuadParams, State, Thrust};
+use crate::scenario::Scenario;
+use nalgebra::{DMatrix, SMatrix};
+
+/// SDRE controller.
+pub struct Sdre {
+    params: QuadParams,
+    q: DMatrix<f64>,
+    r: DMatrix<f64>,
+    fallback: LqrFallback,
+    diag: Diagnostics,
+}
+
+impl Sdre {
+    /// SDRE with a resolved configuration (uses `cfg.weights`).
+    pub fn new(params: &QuadParams, cfg: &ControllerConfig) -> Result<Self> {
+        Self::with_weights(params, &cfg.weights.q, &cfg.weights.r)
+    }
+
+    /// SDRE with diagonal weights `q` (12) and `r` (4).
+    pub fn with_weights(params: &QuadParams, q: &[f64; 12], r: &[f64; 4]) -> Result<Self> {
+        params.validate()?;
+        Ok(Self {
+            params: params.clone(),
+            q: diag(q),
+            r: diag(r),
+            fallback: LqrFallback::new(params, q, r)?,
+            diag: Diagnostics::default(),
+        })
+    }
+
+    /// The SDRE gain K(x) (4×12) at `state`.
+    pub fn gain(&self, state: &State) -> Result<SMatrix<f64, 4, 12>> {
+        if state.iter().any(|v| !v.is_finite())
+            || state[idx::THETA].abs() >= std::f64::consts::FRAC_PI_2 - 1e-6
+        {
+            return Err(crate::error::Error::InvalidState(
+                "SDRE needs a finite state with |theta| < pi/2".into(),
+            ));
+        }
+        let (a, b) = sdc_matrices(&self.params, state);
+        let (ad, bd) = super::zoh(&to_dmatrix(&a), &to_dmatrix(&b), self.params.dt)?;
+        let (k, _) = riccati::lqr(&ad, &bd, &self.q, &self.r)?;
+        Ok(SMatrix::<f64, 4, 12>::from_fn(|i, j| k[(i, j)]))
+    }
+}
+
+impl Controller for Sdre {
+    fn name(&self) -> &'static str {
+        "sdre"
+    }
+
+    fn reset(&mut self) {
+        self.diag.clear();
+    }
+
+    fn act(&mut self, state: &State, t: f64, reference: &dyn Scenario) -> Thrust {
+        let start = Instant::now();
+        let x_ref = reference_state(&self.params, reference, t);
+        let fh = Thrust::repeat(self.params.hover_thrust());
+        let (f, status) = match self.gain(state) {
+            Ok(k) => {
+                let f = fh - k * (state - x_ref);
+                if f.iter().all(|v| v.is_finite()) {
+                    (Some(saturate(&f, &self.params)), SolveStatus::Solved)
+                } else {
+                    (None, SolveStatus::NonFinite)
+                }
+            }
+            Err(crate::error::Error::InvalidState(_)) => (None, SolveStatus::NonFinite),
+            Err(_) => (None, SolveStatus::NumericalError),
+        };
+        let fell_back = f.is_none();
+        let f = f.unwrap_or_else(|| self.fallback.act(state, &x_ref));
+        self.diag
+            .record(start.elapsed().as_secs_f64(), 0, status, fell_back);
+        f
+    }
+
+    fn diagnostics(&self) -> &Diagnostics {
+        &self.diag
+    }
+}
