@@ -11,8 +11,10 @@
 //! `[x, y, z, phi, theta, psi, u, v, w, p, q, r]` (see [`model::state`]).
 
 pub mod control;
+pub mod env;
 pub mod error;
 pub mod model;
+pub mod physics;
 pub mod scenario;
 
 pub use error::{Error, Result};
