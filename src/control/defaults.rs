@@ -55,6 +55,9 @@ pub struct ControllerOptions {
     pub alpha: Option<f64>,
     /// Interior-point iteration limit of clarabel (0 forces a fallback; for tests).
     pub max_iter: Option<u32>,
+    /// Call clarabel at every step even when the unconstrained optimum is feasible
+    /// (default false; see [`super::qp::CondensedMpcQp::set_shortcut`]).
+    pub clarabel_every_step: Option<bool>,
     /// Roll limit on predicted states, rad (default π).
     pub max_roll: Option<f64>,
     /// Pitch limit on predicted states, rad (default π/2).
@@ -76,6 +79,8 @@ pub struct ControllerConfig {
     pub alpha: f64,
     /// clarabel iteration limit.
     pub max_iter: u32,
+    /// Call clarabel at every step.
+    pub clarabel_every_step: bool,
     /// Roll limit, rad.
     pub max_roll: f64,
     /// Pitch limit, rad.
@@ -184,6 +189,7 @@ impl ControllerOptions {
             control_horizon,
             alpha: self.alpha.unwrap_or(default_alpha(scenario)),
             max_iter: self.max_iter.unwrap_or(100),
+            clarabel_every_step: self.clarabel_every_step.unwrap_or(false),
             max_roll: self.max_roll.unwrap_or(std::f64::consts::PI),
             max_pitch: self.max_pitch.unwrap_or(std::f64::consts::FRAC_PI_2),
         })

@@ -33,7 +33,7 @@ pub struct LinearMpc {
 /// Builds the condensed QP of a configuration.
 pub(crate) fn build_qp(params: &QuadParams, cfg: &ControllerConfig) -> Result<CondensedMpcQp> {
     let fh = params.hover_thrust();
-    CondensedMpcQp::new(
+    let mut qp = CondensedMpcQp::new(
         cfg.horizon,
         cfg.control_horizon,
         cfg.weights.q,
@@ -43,7 +43,9 @@ pub(crate) fn build_qp(params: &QuadParams, cfg: &ControllerConfig) -> Result<Co
         cfg.max_roll,
         cfg.max_pitch,
         cfg.max_iter,
-    )
+    )?;
+    qp.set_shortcut(!cfg.clarabel_every_step);
+    Ok(qp)
 }
 
 /// Fills `refs[k−1]` with the reference state at t + k Ts, k = 1..N.

@@ -60,6 +60,7 @@ pub struct CondensedMpcQp {
     phi_max: f64,
     theta_max: f64,
     max_iter: u32,
+    tol: f64,
     a: Mat12,
     b: Mat12x4,
     g: Vec<Mat12x4>,
@@ -69,14 +70,19 @@ pub struct CondensedMpcQp {
     p_dirty: bool,
     solver: Option<DefaultSolver<f64>>,
     free: Vec<State>,
+    shortcut: bool,
+    chol: Option<nalgebra::linalg::Cholesky<f64, nalgebra::Dyn>>,
 }
 
-fn settings(max_iter: u32) -> DefaultSettings<f64> {
+fn settings(max_iter: u32, tol: f64) -> DefaultSettings<f64> {
     DefaultSettings {
         verbose: false,
         presolve_enable: false,
         input_sparse_dropzeros: false,
         max_iter,
+        tol_gap_abs: tol,
+        tol_gap_rel: tol,
+        tol_feas: tol,
         ..DefaultSettings::default()
     }
 }
@@ -129,6 +135,7 @@ impl CondensedMpcQp {
             phi_max,
             theta_max,
             max_iter,
+            tol: 1e-8,
             a: Mat12::zeros(),
             b: Mat12x4::zeros(),
             g: vec![Mat12x4::zeros(); n],
@@ -138,7 +145,26 @@ impl CondensedMpcQp {
             p_dirty: true,
             solver: None,
             free: vec![State::zeros(); n + 1],
+            shortcut: true,
+            chol: None,
         })
+    }
+
+    /// Sets clarabel's gap and feasibility tolerances (default 1e-8); takes effect when the
+    /// solver is (re)built, so call it before the first solve.
+    pub fn set_tolerance(&mut self, tol: f64) {
+        self.tol = tol;
+        self.solver = None;
+    }
+
+    /// Enables (default) or disables the unconstrained-first shortcut: the minimizer
+    /// z* = −H⁻¹ f of the cost alone (a Cholesky solve) is computed first, and if it
+    /// satisfies every input and angle bound it is returned as is — it then satisfies the
+    /// KKT conditions of the constrained QP with zero multipliers, so it is the exact
+    /// optimum. clarabel is called only when a bound would be violated. Disabled, clarabel
+    /// solves every step.
+    pub fn set_shortcut(&mut self, on: bool) {
+        self.shortcut = on;
     }
 
     /// Prediction horizon N.
@@ -224,6 +250,7 @@ impl CondensedMpcQp {
             }
         }
         self.p_dirty = true;
+        self.chol = None;
     }
 
     /// The dense Hessian H of J = z'Hz + 2 f'z + c (for tests).
@@ -292,6 +319,32 @@ impl CondensedMpcQp {
         }
         let nz = 4 * self.m;
         let (f, c) = self.linear_term(x0, u_prev, refs);
+        if self.shortcut {
+            if self.chol.is_none() {
+                self.chol = self.h.clone().cholesky();
+            }
+            if let Some(ch) = &self.chol {
+                let z = -ch.solve(&f);
+                let tol = 1e-12;
+                let inside = z.iter().all(|v| *v >= self.lb - tol && *v <= self.ub + tol);
+                if inside
+                    && z.iter().all(|v| v.is_finite())
+                    && !self.angles_violated(x0, z.as_slice())
+                {
+                    let cost = (z.transpose() * &self.h * &z)[(0, 0)] + 2.0 * f.dot(&z) + c;
+                    let inputs = (0..self.m)
+                        .map(|i| Vector4::new(z[4 * i], z[4 * i + 1], z[4 * i + 2], z[4 * i + 3]))
+                        .collect();
+                    return Ok(QpSolution {
+                        inputs,
+                        cost,
+                        iterations: 0,
+                        status: SolverStatus::Solved,
+                        used_angle_rows: false,
+                    });
+                }
+            }
+        }
         let q: Vec<f64> = f.iter().map(|v| 2.0 * v).collect();
         if self.solver.is_none() {
             let p = upper_csc(&self.h, 2.0);
@@ -310,8 +363,9 @@ impl CondensedMpcQp {
             let mut b = vec![self.ub; nz];
             b.extend(std::iter::repeat_n(-self.lb, nz));
             let cones: [SupportedConeT<f64>; 1] = [NonnegativeConeT(2 * nz)];
-            let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings(self.max_iter))
-                .map_err(|e| Error::Numerical(format!("clarabel setup failed: {e}")))?;
+            let solver =
+                DefaultSolver::new(&p, &q, &a, &b, &cones, settings(self.max_iter, self.tol))
+                    .map_err(|e| Error::Numerical(format!("clarabel setup failed: {e}")))?;
             self.p_values = p.nzval.clone();
             self.solver = Some(solver);
             self.p_dirty = false;
@@ -445,8 +499,9 @@ impl CondensedMpcQp {
         let a = CscMatrix::new(rows, nz, colptr, rowval, nzval);
         let p = upper_csc(&self.h, 2.0);
         let cones: [SupportedConeT<f64>; 1] = [NonnegativeConeT(rows)];
-        let mut solver = DefaultSolver::new(&p, q, &a, &b, &cones, settings(self.max_iter))
-            .map_err(|e| Error::Numerical(format!("clarabel setup failed: {e}")))?;
+        let mut solver =
+            DefaultSolver::new(&p, q, &a, &b, &cones, settings(self.max_iter, self.tol))
+                .map_err(|e| Error::Numerical(format!("clarabel setup failed: {e}")))?;
         solver.solve();
         Ok((
             solver.solution.x.clone(),
@@ -493,7 +548,13 @@ mod tests {
         )
         .unwrap();
         qp.set_model(&ad, &bd);
-        for case in ["step1", "step3"] {
+        for (case, shortcut) in [
+            ("step1", true),
+            ("step3", true),
+            ("step1", false),
+            ("step3", false),
+        ] {
+            qp.set_shortcut(shortcut);
             let x0 = State::from_column_slice(
                 &fixture_matrix(&fx[format!("{case}_x0").as_str()]).as_slice()[..12],
             );
@@ -547,6 +608,55 @@ mod tests {
                     );
                 }
                 prev = *u;
+            }
+        }
+    }
+
+    #[test]
+    #[ignore = "timing study; run with --ignored --nocapture"]
+    fn qp_timing_study() {
+        let fx = mpc_fixture();
+        let ad = to_mat12(&fixture_matrix(&fx["Ad"]));
+        let bd = to_mat12x4(&fixture_matrix(&fx["Bd"]));
+        let fh = fx["F_hover"].as_f64().unwrap();
+        for tol in [1e-8, 1e-6, 1e-5] {
+            for case in ["step1", "step3"] {
+                let mut qp = CondensedMpcQp::new(
+                    40,
+                    25,
+                    [1.0; 12],
+                    [0.05; 4],
+                    -fh,
+                    2.5 - fh,
+                    3.14,
+                    1.57,
+                    200,
+                )
+                .unwrap();
+                qp.set_tolerance(tol);
+                qp.set_model(&ad, &bd);
+                let rr = fixture_matrix(&fx[format!("{case}_Rref").as_str()]);
+                let refs: Vec<State> = (0..40).map(|k| State::from_fn(|i, _| rr[(k, i)])).collect();
+                let t0 = std::time::Instant::now();
+                let mut it = 0;
+                let mut u = Vector4::zeros();
+                for _ in 0..200 {
+                    let sol = qp.solve(&State::zeros(), &Vector4::zeros(), &refs).unwrap();
+                    it = sol.iterations;
+                    u = sol.inputs[0];
+                }
+                let t_solve = t0.elapsed().as_secs_f64() / 200.0;
+                let t1 = std::time::Instant::now();
+                for _ in 0..200 {
+                    qp.set_model(&ad, &bd);
+                }
+                let t_model = t1.elapsed().as_secs_f64() / 200.0;
+                println!(
+                    "tol {tol:e} {case}: solve {:.3} ms ({it} it), set_model {:.3} ms, u0 {:?}",
+                    t_solve * 1e3,
+                    t_model * 1e3,
+                    u.as_slice()
+                );
             }
         }
     }

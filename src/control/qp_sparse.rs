@@ -1,0 +1,338 @@
+//! Sparse (non-condensed) form of the same MPC QP as [`super::qp`].
+//!
+//! Variables z = [x_1 … x_N, u_0 … u_{M−1}] (12N + 4M). Equalities (zero cone):
+//! x_{k+1} − A x_k − B u_{min(k, M−1)} = 0 for k = 0 … N−1 (with A x_0 on the right for
+//! k = 0). Inequalities (nonnegative cone): lb ≤ u_i ≤ ub and |φ_k| ≤ φ_max, |θ_k| ≤ θ_max
+//! as simple bounds on the state variables. The cost is block diagonal (Q per stage, R̄ on
+//! the inputs). The constraint matrix keeps dense A and B blocks (explicit zeros included)
+//! so that a new model is written in place with `update_A`; a new state or reference only
+//! changes `b` and `q`.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SupportedConeT, ZeroConeT,
+};
+use nalgebra::Vector4;
+
+use super::qp::QpSolution;
+use crate::error::{Error, Result};
+use crate::model::sdc::{Mat12, Mat12x4};
+use crate::model::{idx, State};
+
+/// The sparse MPC QP with a reusable clarabel solver.
+pub struct SparseMpcQp {
+    n: usize,
+    m: usize,
+    q: [f64; 12],
+    r: [f64; 4],
+    lb: f64,
+    ub: f64,
+    phi_max: f64,
+    theta_max: f64,
+    max_iter: u32,
+    tol: f64,
+    a: Mat12,
+    b: Mat12x4,
+    solver: Option<DefaultSolver<f64>>,
+    a_values: Vec<f64>,
+    model_dirty: bool,
+}
+
+impl SparseMpcQp {
+    /// Same arguments as [`super::qp::CondensedMpcQp::new`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        n: usize,
+        m: usize,
+        q: [f64; 12],
+        r: [f64; 4],
+        lb: f64,
+        ub: f64,
+        phi_max: f64,
+        theta_max: f64,
+        max_iter: u32,
+    ) -> Result<Self> {
+        if m == 0 || n < m {
+            return Err(Error::InvalidParameter(format!(
+                "MPC horizons must satisfy N ≥ M ≥ 1, got N = {n}, M = {m}"
+            )));
+        }
+        Ok(Self {
+            n,
+            m,
+            q,
+            r,
+            lb,
+            ub,
+            phi_max,
+            theta_max,
+            max_iter,
+            tol: 1e-8,
+            a: Mat12::zeros(),
+            b: Mat12x4::zeros(),
+            solver: None,
+            a_values: Vec::new(),
+            model_dirty: true,
+        })
+    }
+
+    /// Sets the gap and feasibility tolerances (rebuilds the solver at the next solve).
+    pub fn set_tolerance(&mut self, tol: f64) {
+        self.tol = tol;
+        self.solver = None;
+    }
+
+    /// Prediction horizon N.
+    pub fn horizon(&self) -> usize {
+        self.n
+    }
+
+    /// Sets the discrete model x⁺ = A x + B u.
+    pub fn set_model(&mut self, a: &Mat12, b: &Mat12x4) {
+        self.a = *a;
+        self.b = *b;
+        self.model_dirty = true;
+    }
+
+    fn nx(&self) -> usize {
+        12 * self.n
+    }
+
+    /// Column-major constraint matrix: equality rows, then input bounds, then angles.
+    fn build_a(&self) -> CscMatrix<f64> {
+        let (n, m) = (self.n, self.m);
+        let nx = self.nx();
+        let nz = nx + 4 * m;
+        let n_eq = 12 * n;
+        let n_u = 8 * m;
+        let rows = n_eq + n_u + 4 * n;
+        let mut colptr = Vec::with_capacity(nz + 1);
+        let mut rowval = Vec::new();
+        let mut nzval = Vec::new();
+        colptr.push(0);
+        // State columns x_{k+1}, k = 0..N−1: +I in equality block k, −A in block k+1.
+        for k in 0..n {
+            for s in 0..12 {
+                rowval.push(12 * k + s);
+                nzval.push(1.0);
+                if k + 1 < n {
+                    for i in 0..12 {
+                        rowval.push(12 * (k + 1) + i);
+                        nzval.push(-self.a[(i, s)]);
+                    }
+                }
+                if s == idx::PHI || s == idx::THETA {
+                    let a_i = if s == idx::PHI { 0 } else { 1 };
+                    let r0 = n_eq + n_u + 4 * k + 2 * a_i;
+                    rowval.push(r0);
+                    nzval.push(1.0);
+                    rowval.push(r0 + 1);
+                    nzval.push(-1.0);
+                }
+                colptr.push(rowval.len());
+            }
+        }
+        // Input columns u_j: −B in equality blocks k with min(k, M−1) = j; bounds.
+        for j in 0..m {
+            let ks: Vec<usize> = if j + 1 < m { vec![j] } else { (j..n).collect() };
+            for c in 0..4 {
+                for &k in &ks {
+                    for i in 0..12 {
+                        rowval.push(12 * k + i);
+                        nzval.push(-self.b[(i, c)]);
+                    }
+                }
+                rowval.push(n_eq + 4 * j + c);
+                nzval.push(1.0);
+                rowval.push(n_eq + 4 * m + 4 * j + c);
+                nzval.push(-1.0);
+                colptr.push(rowval.len());
+            }
+        }
+        CscMatrix::new(rows, nz, colptr, rowval, nzval)
+    }
+
+    fn build_p(&self) -> CscMatrix<f64> {
+        let (n, m) = (self.n, self.m);
+        let nx = self.nx();
+        let nz = nx + 4 * m;
+        let mut colptr = vec![0];
+        let mut rowval = Vec::new();
+        let mut nzval = Vec::new();
+        for k in 0..n {
+            for s in 0..12 {
+                rowval.push(12 * k + s);
+                nzval.push(2.0 * self.q[s]);
+                colptr.push(rowval.len());
+            }
+        }
+        for j in 0..m {
+            for c in 0..4 {
+                let col = nx + 4 * j + c;
+                if j > 0 {
+                    rowval.push(col - 4);
+                    nzval.push(-2.0 * self.r[c]);
+                }
+                rowval.push(col);
+                nzval.push(2.0 * self.r[c] * if j + 1 < m { 2.0 } else { 1.0 });
+                colptr.push(rowval.len());
+            }
+        }
+        let _ = nz;
+        CscMatrix::new(nz, nz, colptr, rowval, nzval)
+    }
+
+    /// Solves from `x0` with previous input `u_prev` and references `refs[k−1]` for x_k.
+    pub fn solve(
+        &mut self,
+        x0: &State,
+        u_prev: &Vector4<f64>,
+        refs: &[State],
+    ) -> Result<QpSolution> {
+        let (n, m) = (self.n, self.m);
+        if refs.len() < n {
+            return Err(Error::InvalidParameter(format!(
+                "MPC needs {n} reference states, got {}",
+                refs.len()
+            )));
+        }
+        let nx = self.nx();
+        let mut q = vec![0.0; nx + 4 * m];
+        let mut c = 0.0;
+        for k in 0..n {
+            for s in 0..12 {
+                q[12 * k + s] = -2.0 * self.q[s] * refs[k][s];
+                c += self.q[s] * refs[k][s] * refs[k][s];
+            }
+        }
+        for cc in 0..4 {
+            q[nx + cc] = -2.0 * self.r[cc] * u_prev[cc];
+            c += self.r[cc] * u_prev[cc] * u_prev[cc];
+        }
+        let n_eq = 12 * n;
+        let mut b = vec![0.0; n_eq + 8 * m + 4 * n];
+        let ax0 = self.a * x0;
+        b[..12].copy_from_slice(ax0.as_slice());
+        for i in 0..4 * m {
+            b[n_eq + i] = self.ub;
+            b[n_eq + 4 * m + i] = -self.lb;
+        }
+        for k in 0..n {
+            let r0 = n_eq + 8 * m + 4 * k;
+            b[r0] = self.phi_max;
+            b[r0 + 1] = self.phi_max;
+            b[r0 + 2] = self.theta_max;
+            b[r0 + 3] = self.theta_max;
+        }
+        if self.solver.is_none() {
+            let p = self.build_p();
+            let a = self.build_a();
+            let cones: [SupportedConeT<f64>; 2] =
+                [ZeroConeT(n_eq), NonnegativeConeT(8 * m + 4 * n)];
+            let settings = DefaultSettings {
+                verbose: false,
+                presolve_enable: false,
+                input_sparse_dropzeros: false,
+                max_iter: self.max_iter,
+                tol_gap_abs: self.tol,
+                tol_gap_rel: self.tol,
+                tol_feas: self.tol,
+                ..DefaultSettings::default()
+            };
+            let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
+                .map_err(|e| Error::Numerical(format!("clarabel setup failed: {e}")))?;
+            self.a_values = a.nzval;
+            self.solver = Some(solver);
+            self.model_dirty = false;
+        }
+        if self.model_dirty {
+            let a = self.build_a();
+            self.a_values.copy_from_slice(&a.nzval);
+            let solver = self.solver.as_mut().expect("built above");
+            solver
+                .update_A(&self.a_values)
+                .map_err(|e| Error::Numerical(format!("clarabel update_A failed: {e}")))?;
+            self.model_dirty = false;
+        }
+        let solver = self.solver.as_mut().expect("built above");
+        solver
+            .update_q(&q)
+            .map_err(|e| Error::Numerical(format!("clarabel update_q failed: {e}")))?;
+        solver
+            .update_b(&b)
+            .map_err(|e| Error::Numerical(format!("clarabel update_b failed: {e}")))?;
+        solver.solve();
+        let z = &solver.solution.x;
+        let inputs = (0..m)
+            .map(|j| {
+                Vector4::new(
+                    z[nx + 4 * j],
+                    z[nx + 4 * j + 1],
+                    z[nx + 4 * j + 2],
+                    z[nx + 4 * j + 3],
+                )
+            })
+            .collect();
+        Ok(QpSolution {
+            inputs,
+            cost: solver.solution.obj_val + c,
+            iterations: solver.solution.iterations,
+            status: solver.solution.status,
+            used_angle_rows: true,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::test_support::{fixture_matrix, mpc_fixture};
+
+    #[test]
+    fn sparse_form_reproduces_the_reference_qp() {
+        let fx = mpc_fixture();
+        let adm = fixture_matrix(&fx["Ad"]);
+        let bdm = fixture_matrix(&fx["Bd"]);
+        let ad = Mat12::from_fn(|i, j| adm[(i, j)]);
+        let bd = Mat12x4::from_fn(|i, j| bdm[(i, j)]);
+        let fh = fx["F_hover"].as_f64().unwrap();
+        let mut qp = SparseMpcQp::new(
+            40,
+            25,
+            [1.0; 12],
+            [0.05; 4],
+            -fh,
+            2.5 - fh,
+            std::f64::consts::PI,
+            std::f64::consts::FRAC_PI_2,
+            200,
+        )
+        .unwrap();
+        qp.set_model(&ad, &bd);
+        for case in ["step1", "step3"] {
+            let rr = fixture_matrix(&fx[format!("{case}_Rref").as_str()]);
+            let refs: Vec<State> = (0..40).map(|k| State::from_fn(|i, _| rr[(k, i)])).collect();
+            let t0 = std::time::Instant::now();
+            let sol = qp.solve(&State::zeros(), &Vector4::zeros(), &refs).unwrap();
+            let dt = t0.elapsed();
+            let u0_ref = fixture_matrix(&fx[format!("{case}_u0").as_str()]);
+            let j_ref = fx[format!("{case}_J").as_str()].as_f64().unwrap();
+            for i in 0..4 {
+                assert!(
+                    (sol.inputs[0][i] - u0_ref[i]).abs() < 1e-6,
+                    "{case} u0[{i}]"
+                );
+            }
+            assert!(
+                (sol.cost - j_ref).abs() < 1e-6 * j_ref,
+                "{case} J {} vs {j_ref}",
+                sol.cost
+            );
+            println!(
+                "sparse {case}: {:.3} ms, {} iterations",
+                dt.as_secs_f64() * 1e3,
+                sol.iterations
+            );
+        }
+    }
+}
