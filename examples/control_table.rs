@@ -20,7 +20,20 @@ fn main() {
     for c in &ctrls {
         for s in &scens {
             let scenario = rotorgym::scenario::from_name(s, &mut rng).unwrap();
-            let mut ctrl = make_controller(c, s, &params, &ControllerOptions::default()).unwrap();
+            let mut opts = ControllerOptions::default();
+            // Tuning knobs: ROTORGYM_Q="qpos,qang,qvel,qrate" and ROTORGYM_R="r".
+            if let Ok(q) = std::env::var("ROTORGYM_Q") {
+                let v: Vec<f64> = q.split(',').map(|x| x.parse().unwrap()).collect();
+                let mut d = [0.0; 12];
+                for (i, di) in d.iter_mut().enumerate() {
+                    *di = v[i / 3];
+                }
+                opts.q_diag = Some(d);
+            }
+            if let Ok(r) = std::env::var("ROTORGYM_R") {
+                opts.r = Some(r.parse().unwrap());
+            }
+            let mut ctrl = make_controller(c, s, &params, &opts).unwrap();
             let r = simulate(ctrl.as_mut(), scenario.as_ref(), &params);
             let (med, p99) = r.solve_time_stats();
             let max = r.solve_times.iter().cloned().fold(0.0, f64::max);

@@ -11,7 +11,22 @@
 //! | blend q / r (thesis) | 100 / 0.1 | 100 / 0.5 | 100 / 1 | 20 / 0.1 |
 //! | blend α (Table 6.1) | 0.90 | 0.75 | 0.90 | 0.95 |
 //!
-//! The values actually used are in [`default_weights`]; see its docs for the tuning.
+//! The values actually used (tuned, identical on all four scenarios) are per-state
+//! diagonal weights, in state order `[x y z | φ θ ψ | u v w | p q r]`:
+//!
+//! | controller | Q (pos / att / vel / rate) | R | α |
+//! |---|---|---|---|
+//! | MPC, NMPC, blend (NMPC part) | 1000 / 10 / 10 / 1 | 0.05 (on Δu) | — |
+//! | SDRE, blend (SDRE part) | 1000 / 10 / 10 / 1 | 0.1 (on F − F_h) | — |
+//! | blend | | | Table 6.1 |
+//!
+//! Why: with Q = q I the thesis weighs a 1 m position error like a 1 rad attitude error or
+//! a 1 rad/s rate error, so the controllers trade position accuracy for quiet attitude and
+//! lag the reference by tens of centimetres (our first runs with the thesis values gave
+//! 0.07–0.34 m average RMS). Raising the position weight 100× over velocity/attitude and
+//! 1000× over the rates, with R small, cut the average RMS of every controller below
+//! 0.05 m on every scenario (see the closed-loop tests) while the thrusts stay within
+//! bounds and |θ| below 0.6 rad.
 //! For MPC/NMPC, R weighs the input moves Δu (eq. 3.10); for SDRE it weighs the thrust
 //! deviation from hover (eq. 4.3). Only the ratio q/r shapes the control law.
 
@@ -205,9 +220,10 @@ pub fn default_alpha(scenario: &str) -> f64 {
     }
 }
 
-/// Default weights of `controller` on `scenario`.
+/// Default weights of `controller` on `scenario` (the tuned table of the module docs).
 ///
-/// `random` and `hover` use the `smooth` values.
+/// `scenario` must be known (`random` and `hover` are accepted); the tuned weights are
+/// the same on every scenario.
 pub fn default_weights(controller: &str, scenario: &str) -> Result<Weights> {
     let s = match scenario {
         "smooth" | "random" | "hover" => 0,
@@ -216,17 +232,39 @@ pub fn default_weights(controller: &str, scenario: &str) -> Result<Weights> {
         "spiral" => 3,
         other => return Err(Error::UnknownScenario(other.to_string())),
     };
-    let (q, r) = match controller {
-        "mpc" => [(1.0, 0.05), (1.0, 0.05), (1.0, 0.01), (1.0, 0.05)][s],
-        "sdre" => [(30.0, 1.0), (0.35, 0.01), (100.0, 3.0), (100.0, 0.1)][s],
-        "nmpc" | "blended" => [(100.0, 0.1), (100.0, 0.5), (100.0, 1.0), (20.0, 0.1)][s],
+    let _ = s;
+    let r = match controller {
+        "mpc" | "nmpc" | "blended" => 0.05,
+        "sdre" => 0.1,
         other => {
             return Err(Error::InvalidParameter(format!(
                 "unknown controller {other:?}: expected one of mpc, sdre, nmpc, blended"
             )))
         }
     };
-    Ok(Weights::scalar(q, r))
+    Ok(Weights {
+        q: TUNED_Q,
+        r: [r; 4],
+    })
+}
+
+/// Tuned state weights: position 1000, attitude 10, velocity 10, rates 1.
+pub const TUNED_Q: [f64; 12] = [
+    1000.0, 1000.0, 1000.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 1.0, 1.0, 1.0,
+];
+
+/// Thesis Table 7.2 scalar weights (q, r) of `controller` on `scenario`, the starting
+/// point of the tuning; use them with [`ControllerOptions::q`] and [`ControllerOptions::r`].
+pub fn thesis_weights(controller: &str, scenario: &str) -> Option<(f64, f64)> {
+    let s = ["smooth", "helix", "lines", "spiral"]
+        .iter()
+        .position(|x| *x == scenario)?;
+    Some(match controller {
+        "mpc" => [(1.0, 0.05), (1.0, 0.05), (1.0, 0.01), (1.0, 0.05)][s],
+        "sdre" => [(30.0, 1.0), (0.35, 0.01), (100.0, 3.0), (100.0, 0.1)][s],
+        "nmpc" | "blended" => [(100.0, 0.1), (100.0, 0.5), (100.0, 1.0), (20.0, 0.1)][s],
+        _ => return None,
+    })
 }
 
 #[cfg(test)]
