@@ -628,8 +628,8 @@ mod tests {
                     [0.05; 4],
                     -fh,
                     2.5 - fh,
-                    3.14,
-                    1.57,
+                    std::f64::consts::PI,
+                    std::f64::consts::FRAC_PI_2,
                     200,
                 )
                 .unwrap();
