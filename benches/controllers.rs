@@ -1,0 +1,45 @@
+//! Per-controller `act` time at a representative mid-flight state, and the DARE on the
+//! hover model. `cargo bench --bench controllers`.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use rand::SeedableRng;
+use rotorgym::control::{dare, make_controller, reference_state, zoh, ControllerOptions};
+use rotorgym::model::sdc::hover_linearization;
+use rotorgym::model::{idx, QuadParams, State};
+
+fn bench(c: &mut Criterion) {
+    let params = QuadParams::default();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+    let scenario = rotorgym::scenario::from_name("helix", &mut rng).unwrap();
+    // On the helix at t = 2 s, a few centimetres and degrees off the reference.
+    let mut x: State = reference_state(&params, scenario.as_ref(), 2.0);
+    x[idx::X] += 0.03;
+    x[idx::Y] -= 0.02;
+    x[idx::Z] += 0.01;
+    x[idx::PHI] += 0.02;
+    x[idx::THETA] -= 0.01;
+    x[idx::U] += 0.05;
+    x[idx::P] += 0.05;
+    for name in ["mpc", "sdre", "nmpc", "blended"] {
+        let mut ctrl =
+            make_controller(name, "helix", &params, &ControllerOptions::default()).unwrap();
+        c.bench_function(&format!("act/{name}"), |b| {
+            b.iter(|| std::hint::black_box(ctrl.act(&x, 2.0, scenario.as_ref())))
+        });
+    }
+    let (a, b) = hover_linearization(&params);
+    let ad_bd = zoh(
+        &nalgebra::DMatrix::from_fn(12, 12, |i, j| a[(i, j)]),
+        &nalgebra::DMatrix::from_fn(12, 4, |i, j| b[(i, j)]),
+        params.dt,
+    )
+    .unwrap();
+    let q = nalgebra::DMatrix::<f64>::identity(12, 12);
+    let r = nalgebra::DMatrix::<f64>::identity(4, 4) * 0.05;
+    c.bench_function("dare/hover", |bch| {
+        bch.iter(|| std::hint::black_box(dare(&ad_bd.0, &ad_bd.1, &q, &r).unwrap()))
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
