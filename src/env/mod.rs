@@ -1,14 +1,18 @@
 //! Gymnasium-style environments in Rust: configuration, observation, reward, termination,
 //! and the reset/step of a single environment. No Python here.
 
+pub mod batch;
 pub mod config;
 pub mod episode;
 pub mod observation;
+pub mod overrides;
 pub mod reward;
 mod single;
 pub mod termination;
 
+pub use batch::{BatchEnv, BatchOutput};
 pub use config::{EnvConfig, SensorNoise, Task};
-pub use episode::{action_to_thrust, thrust_to_action, Episode, StepReport};
+pub use episode::{action_to_thrust, thrust_to_action, Episode, Snapshot, StepReport};
 pub use observation::OBS_DIM;
-pub use single::{Env, Snapshot};
+pub use overrides::ParamValue;
+pub use single::Env;
