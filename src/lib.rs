@@ -13,8 +13,10 @@
 pub mod control;
 pub mod env;
 pub mod error;
+pub mod log;
 pub mod model;
 pub mod physics;
+pub mod rollout;
 pub mod scenario;
 
 pub use error::{Error, Result};

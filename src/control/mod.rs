@@ -16,6 +16,7 @@ pub mod discretize;
 pub mod kalman;
 pub mod mpc;
 pub mod nmpc;
+pub mod observed;
 pub mod qp;
 pub mod qp_sparse;
 pub mod riccati;
@@ -35,6 +36,7 @@ pub use discretize::{expm, zoh};
 pub use kalman::KalmanFilter;
 pub use mpc::LinearMpc;
 pub use nmpc::SdcNmpc;
+pub use observed::Observed;
 pub use riccati::{dare, dare_residual, lqr};
 pub use sdre::Sdre;
 

@@ -1,0 +1,64 @@
+//! Episode logging. A [`Recorder`] receives an episode's metadata once, then one [`Frame`]
+//! per control step. [`NullRecorder`] does nothing and costs nothing; the rerun recorder
+//! (cargo feature `rerun`) writes a `.rrd` file for the rerun viewer.
+
+use nalgebra::Vector3;
+
+use crate::model::{QuadParams, State, Thrust};
+
+/// What is known about an episode before it runs.
+pub struct EpisodeMeta<'a> {
+    /// Scenario or task name.
+    pub scenario: &'a str,
+    /// Controller name, or `"policy"` for an environment episode.
+    pub controller: &'a str,
+    /// Seed of the episode.
+    pub seed: u64,
+    /// Plant parameters.
+    pub params: &'a QuadParams,
+    /// The full reference path (NED, m), sampled at the control rate.
+    pub reference_path: &'a [Vector3<f64>],
+}
+
+/// One control step of an episode.
+pub struct Frame<'a> {
+    /// Step index (0 = the initial state).
+    pub step: u64,
+    /// Simulated time, s.
+    pub t: f64,
+    /// True public state.
+    pub state: &'a State,
+    /// Reference position now, NED, m.
+    pub reference: &'a Vector3<f64>,
+    /// Rotor thrusts applied from this state, N.
+    pub thrust: &'a Thrust,
+    /// Reward of the step taken from this state.
+    pub reward: f64,
+    /// Controller solve time for this step, s (`None` when no expert flies).
+    pub solve_time: Option<f64>,
+}
+
+/// Receives an episode for logging. Small by design: begin, record, finish.
+pub trait Recorder {
+    /// Called once before the first frame.
+    fn begin(&mut self, meta: &EpisodeMeta);
+    /// Called once per control step.
+    fn record(&mut self, frame: &Frame);
+    /// Called once after the last frame; flushes output.
+    fn finish(&mut self) -> crate::Result<()>;
+}
+
+/// A recorder that records nothing.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NullRecorder;
+
+impl Recorder for NullRecorder {
+    #[inline(always)]
+    fn begin(&mut self, _meta: &EpisodeMeta) {}
+    #[inline(always)]
+    fn record(&mut self, _frame: &Frame) {}
+    #[inline(always)]
+    fn finish(&mut self) -> crate::Result<()> {
+        Ok(())
+    }
+}
