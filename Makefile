@@ -18,7 +18,7 @@ develop: $(VENV)/.installed
 	VIRTUAL_ENV=$(CURDIR)/$(VENV) $(VENV)/bin/maturin develop --release -q
 
 demo: develop
-	$(PY) examples/demo.py
+	$(PY) -m rotorgym table
 
 cargo-test:
 	cargo test --release

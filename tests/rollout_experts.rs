@@ -25,21 +25,39 @@ fn experts_fly_every_scenario_within_constraints_and_beat_the_thesis() {
     for controller in ["mpc", "sdre", "nmpc", "blended"] {
         for (k, scenario) in ScenarioName::ALL_THESIS.iter().enumerate() {
             let config = EnvConfig::new(Task::Track(*scenario));
-            let data = rollout_expert(&config, controller, &ControllerOptions::default(), 0).unwrap();
+            let data =
+                rollout_expert(&config, controller, &ControllerOptions::default(), 0).unwrap();
             let label = format!("{controller} on {}", scenario.as_str());
-            assert!(!data.terminated, "{label} terminated: {:?}", data.termination);
+            assert!(
+                !data.terminated,
+                "{label} terminated: {:?}",
+                data.termination
+            );
             let expected = (EnvConfig::new(Task::Track(*scenario)).params.dt.recip()
                 * if k < 2 { 10.0 } else { 20.0 })
             .round() as usize;
             assert_eq!(data.t.len(), expected, "{label}");
             for f in &data.thrust {
-                assert!(f.iter().all(|v| (0.0..=2.5).contains(v)), "{label}: thrust {f}");
+                assert!(
+                    f.iter().all(|v| (0.0..=2.5).contains(v)),
+                    "{label}: thrust {f}"
+                );
             }
-            let max_theta = data.state.iter().map(|s| s[idx::THETA].abs()).fold(0.0, f64::max);
-            assert!(max_theta < std::f64::consts::FRAC_PI_2, "{label}: |theta| {max_theta}");
+            let max_theta = data
+                .state
+                .iter()
+                .map(|s| s[idx::THETA].abs())
+                .fold(0.0, f64::max);
+            assert!(
+                max_theta < std::f64::consts::FRAC_PI_2,
+                "{label}: |theta| {max_theta}"
+            );
             let rms = data.rms();
             let avg = rms.iter().sum::<f64>() / 3.0;
-            assert!(avg <= thesis_average(controller)[k], "{label}: average RMS {avg}");
+            assert!(
+                avg <= thesis_average(controller)[k],
+                "{label}: average RMS {avg}"
+            );
             best[k] = best[k].min(avg);
             println!("{label}: rms {rms:?} avg {avg:.4}");
         }

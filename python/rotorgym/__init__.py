@@ -7,8 +7,9 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-from . import _native
+from . import _native, control, experts
 from .envs import HoverEnv, QuadrotorEnv, TrackEnv
+from .rollouts import Rollout, rollout
 from .vector import HoverVectorEnv, QuadrotorVectorEnv, TrackVectorEnv
 
 __all__ = [
@@ -19,6 +20,10 @@ __all__ = [
     "TrackEnv",
     "TrackVectorEnv",
     "PARAMETERS",
+    "Rollout",
+    "control",
+    "experts",
+    "rollout",
     "SCENARIOS",
 ]
 

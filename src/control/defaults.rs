@@ -267,6 +267,66 @@ pub fn thesis_weights(controller: &str, scenario: &str) -> Option<(f64, f64)> {
     })
 }
 
+/// Keyword names accepted by [`ControllerOptions::apply`].
+pub const CONTROLLER_KEYWORDS: [&str; 11] = [
+    "q",
+    "r",
+    "q_diag",
+    "r_diag",
+    "horizon",
+    "control_horizon",
+    "alpha",
+    "max_iter",
+    "clarabel_every_step",
+    "max_roll",
+    "max_pitch",
+];
+
+impl ControllerOptions {
+    /// Applies one keyword override (see [`CONTROLLER_KEYWORDS`]).
+    pub fn apply(&mut self, key: &str, value: &crate::keywords::ParamValue) -> Result<()> {
+        match key {
+            "q" => self.q = Some(value.number(key)?),
+            "r" => self.r = Some(value.number(key)?),
+            "q_diag" => self.q_diag = Some(value.list::<12>(key)?),
+            "r_diag" => self.r_diag = Some(value.list::<4>(key)?),
+            "horizon" => self.horizon = Some(value.count(key)?),
+            "control_horizon" => self.control_horizon = Some(value.count(key)?),
+            "alpha" => self.alpha = Some(value.number(key)?),
+            "max_iter" => {
+                let v = value.number(key)?;
+                if !(v.is_finite() && v >= 0.0 && v.fract() == 0.0 && v <= f64::from(u32::MAX)) {
+                    return Err(Error::InvalidParameter(format!(
+                        "max_iter takes a whole number ≥ 0, got {v}"
+                    )));
+                }
+                self.max_iter = Some(v as u32);
+            }
+            "clarabel_every_step" => self.clarabel_every_step = Some(value.boolean(key)?),
+            "max_roll" => self.max_roll = Some(value.number(key)?),
+            "max_pitch" => self.max_pitch = Some(value.number(key)?),
+            _ => {
+                return Err(crate::keywords::unknown(
+                    "controller option",
+                    key,
+                    &CONTROLLER_KEYWORDS,
+                ))
+            }
+        }
+        Ok(())
+    }
+
+    /// Options from keyword overrides, validated.
+    pub fn from_overrides(overrides: &[(String, crate::keywords::ParamValue)]) -> Result<Self> {
+        let mut options = Self::default();
+        for (key, value) in overrides {
+            options.apply(key, value)?;
+        }
+        options.validate()?;
+        Ok(options)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

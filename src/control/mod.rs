@@ -31,7 +31,7 @@ use crate::scenario::Scenario;
 
 pub use blended::Blended;
 pub use closed_loop::{simulate, ClosedLoopResult};
-pub use defaults::{default_weights, ControllerOptions, Weights};
+pub use defaults::{default_weights, ControllerOptions, Weights, CONTROLLER_KEYWORDS};
 pub use discretize::{expm, zoh};
 pub use kalman::KalmanFilter;
 pub use mpc::LinearMpc;

@@ -3,17 +3,10 @@
 //! message that says which and why.
 
 use crate::error::{Error, Result};
+use crate::keywords::unknown;
+pub use crate::keywords::ParamValue;
 
 use super::config::{EnvConfig, SensorNoise};
-
-/// A keyword value: a number or a list of numbers.
-#[derive(Clone, Debug, PartialEq)]
-pub enum ParamValue {
-    /// A single number.
-    Number(f64),
-    /// A list of numbers.
-    List(Vec<f64>),
-}
 
 /// Names accepted by [`EnvConfig::apply`], with their meaning and unit.
 pub const OVERRIDES: [(&str, &str); 25] = [
@@ -53,55 +46,27 @@ pub const OVERRIDES: [(&str, &str); 25] = [
     ("reward_crash", "penalty on termination"),
 ];
 
-fn number(key: &str, value: &ParamValue) -> Result<f64> {
-    match value {
-        ParamValue::Number(v) => Ok(*v),
-        ParamValue::List(_) => Err(Error::InvalidParameter(format!(
-            "{key} takes a single number, got a list"
-        ))),
-    }
-}
-
-fn list3(key: &str, value: &ParamValue) -> Result<[f64; 3]> {
-    match value {
-        ParamValue::List(v) if v.len() == 3 => Ok([v[0], v[1], v[2]]),
-        other => Err(Error::InvalidParameter(format!(
-            "{key} takes a list of 3 numbers, got {other:?}"
-        ))),
-    }
-}
-
-fn count(key: &str, value: &ParamValue) -> Result<usize> {
-    let v = number(key, value)?;
-    if v.fract() != 0.0 || v < 1.0 || !v.is_finite() {
-        return Err(Error::InvalidParameter(format!(
-            "{key} takes a positive whole number, got {v}"
-        )));
-    }
-    Ok(v as usize)
-}
-
 impl EnvConfig {
     /// Applies one keyword override. The configuration is validated as a whole by
     /// [`EnvConfig::validate`] once all overrides are applied.
     pub fn apply(&mut self, key: &str, value: &ParamValue) -> Result<()> {
         let p = &mut self.params;
         match key {
-            "mass" => p.mass = number(key, value)?,
-            "inertia" => p.inertia = list3(key, value)?,
-            "ixx" => p.inertia[0] = number(key, value)?,
-            "iyy" => p.inertia[1] = number(key, value)?,
-            "izz" => p.inertia[2] = number(key, value)?,
-            "arm" => p.arm = number(key, value)?,
-            "yaw_coeff" => p.yaw_coeff = number(key, value)?,
-            "f_max" => p.f_max = number(key, value)?,
-            "gravity" => p.gravity = number(key, value)?,
-            "frame" => p.frame = list3(key, value)?,
-            "dt" => p.dt = number(key, value)?,
-            "substeps" => self.physics.substeps = count(key, value)?,
-            "solver_iterations" => self.physics.solver_iterations = count(key, value)?,
+            "mass" => p.mass = value.number(key)?,
+            "inertia" => p.inertia = value.list::<3>(key)?,
+            "ixx" => p.inertia[0] = value.number(key)?,
+            "iyy" => p.inertia[1] = value.number(key)?,
+            "izz" => p.inertia[2] = value.number(key)?,
+            "arm" => p.arm = value.number(key)?,
+            "yaw_coeff" => p.yaw_coeff = value.number(key)?,
+            "f_max" => p.f_max = value.number(key)?,
+            "gravity" => p.gravity = value.number(key)?,
+            "frame" => p.frame = value.list::<3>(key)?,
+            "dt" => p.dt = value.number(key)?,
+            "substeps" => self.physics.substeps = value.count(key)?,
+            "solver_iterations" => self.physics.solver_iterations = value.count(key)?,
             "sensor_noise" => {
-                let scale = number(key, value)?;
+                let scale = value.number(key)?;
                 if !(scale.is_finite() && scale >= 0.0) {
                     return Err(Error::InvalidParameter(format!(
                         "sensor_noise must be a finite scale ≥ 0, got {scale}"
@@ -109,23 +74,20 @@ impl EnvConfig {
                 }
                 self.sensor_noise = (scale > 0.0).then(|| SensorNoise::scaled(scale));
             }
-            "half_width" => self.volume.half_width = number(key, value)?,
-            "ceiling" => self.volume.ceiling = number(key, value)?,
-            "max_tracking_error" => self.volume.max_tracking_error = number(key, value)?,
-            "reward_alive" => self.reward.alive = number(key, value)?,
-            "reward_position" => self.reward.position = number(key, value)?,
-            "reward_position_scale" => self.reward.position_scale = number(key, value)?,
-            "reward_velocity" => self.reward.velocity = number(key, value)?,
-            "reward_attitude" => self.reward.attitude = number(key, value)?,
-            "reward_rates" => self.reward.rates = number(key, value)?,
-            "reward_action" => self.reward.action = number(key, value)?,
-            "reward_crash" => self.reward.crash = number(key, value)?,
+            "half_width" => self.volume.half_width = value.number(key)?,
+            "ceiling" => self.volume.ceiling = value.number(key)?,
+            "max_tracking_error" => self.volume.max_tracking_error = value.number(key)?,
+            "reward_alive" => self.reward.alive = value.number(key)?,
+            "reward_position" => self.reward.position = value.number(key)?,
+            "reward_position_scale" => self.reward.position_scale = value.number(key)?,
+            "reward_velocity" => self.reward.velocity = value.number(key)?,
+            "reward_attitude" => self.reward.attitude = value.number(key)?,
+            "reward_rates" => self.reward.rates = value.number(key)?,
+            "reward_action" => self.reward.action = value.number(key)?,
+            "reward_crash" => self.reward.crash = value.number(key)?,
             _ => {
                 let names: Vec<&str> = OVERRIDES.iter().map(|(n, _)| *n).collect();
-                return Err(Error::InvalidParameter(format!(
-                    "unknown parameter {key:?}; valid parameters: {}",
-                    names.join(", ")
-                )));
+                return Err(unknown("parameter", key, &names));
             }
         }
         Ok(())

@@ -11,7 +11,7 @@ use crate::env::Env;
 /// override parameters (see `rotorgym._native.PARAMETERS`).
 #[pyclass(module = "rotorgym._native")]
 pub struct NativeEnv {
-    inner: Env,
+    pub(crate) inner: Env,
 }
 
 #[pymethods]

@@ -11,6 +11,7 @@ use crate::error::Error;
 use crate::model::state::state_from_slice;
 
 mod batch;
+mod control;
 mod env;
 
 /// Converts a core error into the Python exception a user expects.
@@ -73,11 +74,33 @@ pub(crate) fn snapshot_items<'py>(
     ])
 }
 
+/// The recorder for an optional `.rrd` path.
+pub(crate) fn recorder_for(
+    path: Option<&std::path::Path>,
+) -> crate::Result<Box<dyn crate::log::Recorder>> {
+    match path {
+        None => Ok(Box::new(crate::log::NullRecorder)),
+        Some(p) => Err(Error::InvalidParameter(format!(
+            "cannot write {}: this build of rotorgym has no rerun support",
+            p.display()
+        ))),
+    }
+}
+
 /// The compiled module `rotorgym._native`.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::NativeEnv>()?;
     m.add_class::<batch::NativeBatchEnv>()?;
+    m.add_class::<control::NativeExpert>()?;
+    m.add_function(wrap_pyfunction!(control::dare, m)?)?;
+    m.add_function(wrap_pyfunction!(control::lqr, m)?)?;
+    m.add_function(wrap_pyfunction!(control::rollout, m)?)?;
+    m.add("CONTROLLERS", crate::control::CONTROLLER_NAMES.to_vec())?;
+    m.add(
+        "CONTROLLER_OPTIONS",
+        crate::control::CONTROLLER_KEYWORDS.to_vec(),
+    )?;
     m.add("OBS_DIM", crate::env::OBS_DIM)?;
     m.add("OBS_HIGH", crate::env::observation::OBS_HIGH.to_vec())?;
     m.add(

@@ -1,0 +1,120 @@
+"""Command line: ``python -m rotorgym table`` and ``python -m rotorgym fly``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import numpy as np
+
+from . import _native
+from .rollouts import rollout
+
+SCENARIOS = ("smooth", "helix", "lines", "spiral")
+CONTROLLERS = tuple(_native.CONTROLLERS)
+
+#: Per-axis and average RMS position errors (m) reported in the thesis: Table 4.2 (SDRE),
+#: Table 5.2 (NMPC) and Table 6.2 (blend). The linear MPC has no such table.
+THESIS_RMS: dict[str, dict[str, tuple[float, float, float, float]]] = {
+    "sdre": {
+        "smooth": (1.8916, 1.8898, 1.4606, 1.7473),
+        "helix": (2.3423, 2.1470, 2.7304, 2.4066),
+        "lines": (0.6418, 0.6441, 0.4972, 0.5944),
+        "spiral": (1.5530, 1.3305, 1.1539, 1.3458),
+    },
+    "nmpc": {
+        "smooth": (1.0632, 0.9317, 0.4905, 0.8285),
+        "helix": (0.3296, 0.5430, 0.2768, 0.3831),
+        "lines": (0.4583, 0.4500, 0.3736, 0.4273),
+        "spiral": (1.6234, 0.8325, 0.5090, 0.9883),
+    },
+    "blended": {
+        "smooth": (0.8677, 0.7090, 0.4798, 0.6855),
+        "helix": (0.3417, 0.5544, 0.2998, 0.3986),
+        "lines": (0.4475, 0.4345, 0.3429, 0.4083),
+        "spiral": (1.6785, 1.4725, 0.5334, 1.2281),
+    },
+}
+
+
+def table(controllers=CONTROLLERS, scenarios=SCENARIOS, seed: int = 0, markdown: bool = False) -> list[dict]:
+    """Run every controller on every scenario; print and return the rows."""
+    rows = []
+    start = time.perf_counter()
+    for c in controllers:
+        for s in scenarios:
+            r = rollout(s, c, seed=seed)
+            times = r.solve_time * 1e3
+            thesis = THESIS_RMS.get(c, {}).get(s)
+            rows.append(
+                {
+                    "controller": c,
+                    "scenario": s,
+                    "rms": r.rms,
+                    "average": r.average_rms,
+                    "thesis_average": None if thesis is None else thesis[3],
+                    "median_ms": float(np.median(times)),
+                    "p99_ms": float(np.percentile(times, 99)),
+                    "max_ms": float(times.max()),
+                    "completed": not r.terminated,
+                    "fallbacks": r.fallbacks,
+                }
+            )
+    wall = time.perf_counter() - start
+    header = ["controller", "scenario", "x RMS (m)", "y RMS (m)", "z RMS (m)", "average (m)", "thesis average (m)",
+              "median solve (ms)", "p99 solve (ms)", "completed"]
+    if markdown:
+        print("| " + " | ".join(header) + " |")
+        print("|" + "---|" * len(header))
+    else:
+        print(f"{'controller':<9} {'scenario':<7} {'x RMS':>8} {'y RMS':>8} {'z RMS':>8} {'avg':>8} {'thesis':>8} "
+              f"{'med ms':>7} {'p99 ms':>7} done")
+    for row in rows:
+        th = "-" if row["thesis_average"] is None else f"{row['thesis_average']:.4f}"
+        x, y, z = row["rms"]
+        if markdown:
+            print(f"| {row['controller']} | {row['scenario']} | {x:.4f} | {y:.4f} | {z:.4f} | {row['average']:.4f} | "
+                  f"{th} | {row['median_ms']:.3f} | {row['p99_ms']:.2f} | {'yes' if row['completed'] else 'no'} |")
+        else:
+            print(f"{row['controller']:<9} {row['scenario']:<7} {x:8.4f} {y:8.4f} {z:8.4f} {row['average']:8.4f} "
+                  f"{th:>8} {row['median_ms']:7.3f} {row['p99_ms']:7.2f} {'yes' if row['completed'] else 'NO'}")
+    print(f"wall time for {len(rows)} rollouts: {wall:.1f} s (control period Ts = 10 ms)")
+    return rows
+
+
+def fly(controller: str, scenario: str, seed: int, rrd: str | None) -> None:
+    start = time.perf_counter()
+    r = rollout(scenario, controller, seed=seed, rrd=rrd)
+    wall = time.perf_counter() - start
+    x, y, z = r.rms
+    print(f"{controller} on {scenario}: {len(r.t)} steps, RMS x {x:.4f} y {y:.4f} z {z:.4f} m, average {r.average_rms:.4f} m")
+    print(f"solve time median {np.median(r.solve_time) * 1e3:.3f} ms, p99 {np.percentile(r.solve_time, 99) * 1e3:.2f} ms; "
+          f"fallbacks {r.fallbacks}; {'terminated: ' + str(r.termination) if r.terminated else 'flew to the end'}; wall {wall:.2f} s")
+    if rrd:
+        print(f"wrote {rrd}; view it with: rerun {rrd}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m rotorgym", description="rotorgym command line")
+    sub = parser.add_subparsers(dest="command", required=True)
+    t = sub.add_parser("table", help="every controller on every scenario, beside the thesis's figures")
+    t.add_argument("--controllers", nargs="+", default=list(CONTROLLERS), choices=CONTROLLERS)
+    t.add_argument("--scenarios", nargs="+", default=list(SCENARIOS), choices=SCENARIOS)
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--markdown", action="store_true", help="print a Markdown table")
+    f = sub.add_parser("fly", help="one controller on one scenario, optionally logged to an .rrd file")
+    f.add_argument("--controller", default="nmpc", choices=CONTROLLERS)
+    f.add_argument("--scenario", default="helix", choices=SCENARIOS + ("random", "hover"))
+    f.add_argument("--seed", type=int, default=0)
+    f.add_argument("--rrd", default=None, help="write a rerun recording here")
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "table":
+            table(args.controllers, args.scenarios, args.seed, args.markdown)
+        else:
+            fly(args.controller, args.scenario, args.seed, args.rrd)
+    except (ValueError, RuntimeError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    return 0

@@ -1,0 +1,74 @@
+"""Expert policies: the thesis controllers, in Rust, acting in an environment's action space.
+
+    expert = rotorgym.experts.make("nmpc", env)
+    obs, info = env.reset(seed=0)
+    action = expert(obs, info)
+
+Names: ``mpc`` (linear MPC, ch. 3), ``sdre`` (ch. 4), ``nmpc`` (SDC-based nonlinear MPC,
+ch. 5), ``blended`` (alpha NMPC + (1 - alpha) SDRE, ch. 6). Keyword overrides: ``q``, ``r``,
+``q_diag`` (12), ``r_diag`` (4), ``horizon``, ``control_horizon``, ``alpha``, ``max_iter``,
+``clarabel_every_step``, ``max_roll``, ``max_pitch``. With sensor noise in the environment
+the expert sees only ``info["measurement"]`` and filters it with a Kalman observer.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from . import _native
+from .envs import QuadrotorEnv
+
+#: Expert names accepted by :func:`make`.
+NAMES: tuple[str, ...] = tuple(_native.CONTROLLERS)
+
+
+class Expert:
+    """A controller acting on ``(obs, info)``; see :func:`make`."""
+
+    def __init__(self, name: str, env: gym.Env, **overrides: Any) -> None:
+        base = env.unwrapped
+        if not isinstance(base, QuadrotorEnv):
+            raise TypeError(f"experts need a rotorgym environment, got {type(base).__name__}")
+        self._env = base
+        self._native = _native.NativeExpert(name, base._native, **overrides)
+        self.name = name
+
+    def __call__(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        """The action (float32, in [-1, 1]^4) for the state in ``info`` at ``info["t"]``."""
+        state = info.get("measurement", info["state"])
+        action, _thrust = self._native.act(self._env._native, state, float(info["t"]))
+        return action
+
+    def reset(self) -> None:
+        """Forget the previous input, the state estimate and the diagnostics."""
+        self._native.reset()
+
+    @property
+    def last_solve_time(self) -> float:
+        """Wall time of the last solve, s."""
+        return self._native.last_solve_time
+
+    @property
+    def solve_times(self) -> np.ndarray:
+        """Wall time of every solve since reset, s."""
+        return self._native.solve_times
+
+    @property
+    def diagnostics(self) -> dict[str, Any]:
+        """Last solve time (s), iterations, solver status, fallback flag and count."""
+        n = self._native
+        return {
+            "last_solve_time": n.last_solve_time,
+            "iterations": n.iterations,
+            "status": n.status,
+            "last_was_fallback": n.last_was_fallback,
+            "fallback_count": n.fallback_count,
+        }
+
+
+def make(name: str, env: gym.Env, **overrides: Any) -> Expert:
+    """The expert ``name`` (one of :data:`NAMES`) for ``env`` (a rotorgym env, wrapped or not)."""
+    return Expert(name, env, **overrides)

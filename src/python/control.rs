@@ -1,0 +1,213 @@
+//! Experts, rollouts and the Riccati solvers.
+
+use nalgebra::DMatrix;
+use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, ToPyArray};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use super::env::NativeEnv;
+use super::{config_for, overrides_from_dict, to_py_err};
+use crate::control::{Controller, ControllerOptions};
+use crate::env::thrust_to_action;
+use crate::model::state::state_from_slice;
+
+type Matrix<'py> = Bound<'py, PyArray2<f64>>;
+type ActionAndThrust<'py> = (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f64>>);
+
+fn matrix(a: &PyReadonlyArray2<'_, f64>) -> DMatrix<f64> {
+    let v = a.as_array();
+    DMatrix::from_fn(v.nrows(), v.ncols(), |i, j| v[(i, j)])
+}
+
+fn to_numpy<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
+    let rows: Vec<Vec<f64>> = (0..m.nrows())
+        .map(|i| m.row(i).iter().copied().collect())
+        .collect();
+    PyArray2::from_vec2(py, &rows).expect("rectangular by construction")
+}
+
+/// Solves the discrete algebraic Riccati equation A'PA − P − A'PB(B'PB+R)⁻¹B'PA + Q = 0.
+#[pyfunction]
+pub fn dare<'py>(
+    py: Python<'py>,
+    a: PyReadonlyArray2<'py, f64>,
+    b: PyReadonlyArray2<'py, f64>,
+    q: PyReadonlyArray2<'py, f64>,
+    r: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let (a, b, q, r) = (matrix(&a), matrix(&b), matrix(&q), matrix(&r));
+    let p = py
+        .detach(|| crate::control::dare(&a, &b, &q, &r))
+        .map_err(to_py_err)?;
+    Ok(to_numpy(py, &p))
+}
+
+/// The discrete LQR gain K (u = −K x) and the Riccati solution P.
+#[pyfunction]
+pub fn lqr<'py>(
+    py: Python<'py>,
+    a: PyReadonlyArray2<'py, f64>,
+    b: PyReadonlyArray2<'py, f64>,
+    q: PyReadonlyArray2<'py, f64>,
+    r: PyReadonlyArray2<'py, f64>,
+) -> PyResult<(Matrix<'py>, Matrix<'py>)> {
+    let (a, b, q, r) = (matrix(&a), matrix(&b), matrix(&q), matrix(&r));
+    let (k, p) = py
+        .detach(|| crate::control::lqr(&a, &b, &q, &r))
+        .map_err(to_py_err)?;
+    Ok((to_numpy(py, &k), to_numpy(py, &p)))
+}
+
+fn options(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<ControllerOptions> {
+    ControllerOptions::from_overrides(&overrides_from_dict(kwargs)?).map_err(to_py_err)
+}
+
+/// An expert controller bound to an environment's configuration.
+#[pyclass(module = "rotorgym._native")]
+pub struct NativeExpert {
+    // A Mutex makes the (Send) controller shareable as Python requires; it is never contended.
+    inner: std::sync::Mutex<Box<dyn Controller>>,
+    f_max: f64,
+}
+
+impl NativeExpert {
+    fn controller(&self) -> std::sync::MutexGuard<'_, Box<dyn Controller>> {
+        // A panic inside a controller poisons the lock; the controller itself stays usable.
+        self.inner.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+#[pymethods]
+impl NativeExpert {
+    #[new]
+    #[pyo3(signature = (name, env, **kwargs))]
+    fn new(
+        name: &str,
+        env: PyRef<'_, NativeEnv>,
+        kwargs: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let config = env.inner.episode().config();
+        let inner =
+            crate::rollout::make_expert(name, config, &options(kwargs)?).map_err(to_py_err)?;
+        Ok(Self {
+            inner: std::sync::Mutex::new(inner),
+            f_max: config.params.f_max,
+        })
+    }
+
+    /// (action in [−1, 1]⁴ as float32, thrust in N) for the (measured) `state` at `t`,
+    /// tracking the reference of `env`'s current episode.
+    fn act<'py>(
+        &mut self,
+        py: Python<'py>,
+        env: PyRef<'py, NativeEnv>,
+        state: PyReadonlyArray1<'py, f64>,
+        t: f64,
+    ) -> PyResult<ActionAndThrust<'py>> {
+        let state = state_from_slice(&state.as_array().to_vec()).map_err(to_py_err)?;
+        let thrust = self
+            .controller()
+            .act(&state, t, env.inner.episode().reference());
+        let action = thrust_to_action(&thrust, self.f_max);
+        Ok((
+            PyArray1::from_slice(py, &action),
+            PyArray1::from_slice(py, thrust.as_slice()),
+        ))
+    }
+
+    /// Forgets the previous input, the estimate and the diagnostics.
+    fn reset(&mut self) {
+        self.controller().reset();
+    }
+
+    /// Controller name.
+    #[getter]
+    fn name(&self) -> &'static str {
+        self.controller().name()
+    }
+
+    /// Wall time of the last solve, s.
+    #[getter]
+    fn last_solve_time(&self) -> f64 {
+        self.controller().diagnostics().last_solve_time
+    }
+
+    /// Wall time of every solve since reset, s.
+    #[getter]
+    fn solve_times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.controller().diagnostics().solve_times.to_pyarray(py)
+    }
+
+    /// Solver iterations of the last solve.
+    #[getter]
+    fn iterations(&self) -> u32 {
+        self.controller().diagnostics().iterations
+    }
+
+    /// Status of the last solve.
+    #[getter]
+    fn status(&self) -> String {
+        format!("{:?}", self.controller().diagnostics().status)
+    }
+
+    /// Whether the last action came from the safe fallback law.
+    #[getter]
+    fn last_was_fallback(&self) -> bool {
+        self.controller().diagnostics().last_was_fallback
+    }
+
+    /// Number of fallback actions since reset.
+    #[getter]
+    fn fallback_count(&self) -> usize {
+        self.controller().diagnostics().fallback_count
+    }
+}
+
+/// Flies a whole episode of `scenario` with expert `controller` inside Rust. Returns a
+/// dict of numpy arrays (t, state, reference, thrust, reward, solve_time) and the
+/// outcome (terminated, termination, fallbacks, final_state).
+#[pyfunction]
+#[pyo3(signature = (scenario, controller, seed=0, rrd=None, env_kwargs=None, controller_kwargs=None))]
+pub fn rollout<'py>(
+    py: Python<'py>,
+    scenario: &str,
+    controller: &str,
+    seed: u64,
+    rrd: Option<std::path::PathBuf>,
+    env_kwargs: Option<&Bound<'py, PyDict>>,
+    controller_kwargs: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let config = config_for(scenario, env_kwargs)?;
+    let options = options(controller_kwargs)?;
+    let data = py
+        .detach(|| -> crate::Result<_> {
+            let mut expert = crate::rollout::make_expert(controller, &config, &options)?;
+            let mut recorder = super::recorder_for(rrd.as_deref())?;
+            crate::rollout::rollout(&config, expert.as_mut(), seed, recorder.as_mut())
+        })
+        .map_err(to_py_err)?;
+    let n = data.t.len();
+    let flat =
+        |rows: &dyn Fn(usize) -> Vec<f64>, width: usize| -> PyResult<Bound<'py, PyArray2<f64>>> {
+            let v: Vec<Vec<f64>> = (0..n).map(rows).collect();
+            if n == 0 {
+                return Ok(PyArray2::zeros(py, [0, width], false));
+            }
+            Ok(PyArray2::from_vec2(py, &v)?)
+        };
+    let out = PyDict::new(py);
+    out.set_item("t", data.t.to_pyarray(py))?;
+    out.set_item("state", flat(&|k| data.state[k].as_slice().to_vec(), 12)?)?;
+    out.set_item(
+        "reference",
+        flat(&|k| data.reference[k].as_slice().to_vec(), 3)?,
+    )?;
+    out.set_item("thrust", flat(&|k| data.thrust[k].as_slice().to_vec(), 4)?)?;
+    out.set_item("reward", data.reward.to_pyarray(py))?;
+    out.set_item("solve_time", data.solve_time.to_pyarray(py))?;
+    out.set_item("final_state", data.final_state.as_slice().to_pyarray(py))?;
+    out.set_item("terminated", data.terminated)?;
+    out.set_item("termination", data.termination)?;
+    out.set_item("fallbacks", data.fallbacks)?;
+    Ok(out)
+}
