@@ -21,6 +21,9 @@ pub enum Error {
     /// A numerical routine (Riccati equation, QP) failed.
     #[error("numerical failure: {0}")]
     Numerical(String),
+    /// Writing or streaming a recording failed (rerun logging).
+    #[error("recording failed: {0}")]
+    Recording(String),
 }
 
 /// Result alias using [`Error`].

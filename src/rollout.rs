@@ -3,6 +3,7 @@
 use nalgebra::Vector3;
 
 use crate::control::{make_controller, Controller, ControllerOptions, Observed};
+use crate::env::recording::reference_path;
 use crate::env::{thrust_to_action, Env, EnvConfig, Task};
 use crate::error::{Error, Result};
 use crate::log::{EpisodeMeta, Frame, NullRecorder, Recorder};
@@ -80,12 +81,9 @@ pub fn rollout(
     let mut snap = env.reset(Some(seed), None);
     controller.reset();
     let steps = env.episode().max_steps() as usize;
-    let reference = env.episode().reference();
-    let path: Vec<Vector3<f64>> = (0..=steps)
-        .map(|k| reference.reference(k as f64 * config.params.dt).position)
-        .collect();
+    let path = reference_path(env.episode());
     recorder.begin(&EpisodeMeta {
-        scenario: reference.name(),
+        scenario: env.episode().reference().name(),
         controller: controller.name(),
         seed,
         params: &config.params,

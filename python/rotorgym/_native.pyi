@@ -6,6 +6,7 @@ import numpy as np
 import numpy.typing as npt
 
 OBS_DIM: int
+RERUN: bool
 OBS_HIGH: list[float]
 REWARD_TERMS: list[str]
 PARAMETERS: list[tuple[str, str]]
@@ -21,6 +22,10 @@ class NativeEnv:
     def step(
         self, action: _F32
     ) -> tuple[_F32, _F64, _F64, float, _F64, _F64, float, bool, bool, _F64, str | None]: ...
+    def record(self, rrd: str | None = None, address: str | None = None) -> None: ...
+    @property
+    def recording(self) -> bool: ...
+    def close(self) -> None: ...
     @property
     def t(self) -> float: ...
     @property

@@ -26,6 +26,13 @@ Both environments share one observation and action layout:
   > 10 m), more than 5 m from the reference, or a non-finite state; the cause is in
   ``info["termination"]``.
 * **Truncation**: the scenario's end (Track) or 5 s (Hover).
+* **Rendering**: ``render_mode="rerun"`` logs every episode for the rerun viewer, to the
+  file ``rrd_path=`` (one recording per episode; complete after ``close()``) or live to a
+  running viewer at ``rerun_address=`` (``"127.0.0.1:9876"``, the viewer's default, or a
+  ``rerun+http://host:port/proxy`` URL). An episode is logged from ``reset`` to the next
+  ``reset`` or ``close``, one row per step; ``render()`` itself does nothing. Open a file
+  with ``pip install rerun-sdk==0.36.3 && rerun file.rrd``; the entity paths are in the
+  README.
 * **info**: ``state`` (float64 12-vector ``[x y z phi theta psi u v w p q r]``), ``t`` (s),
   ``reference`` (reference position now, m), ``thrust`` (applied rotor thrusts, N),
   ``reward_terms`` and, with sensor noise on, ``measurement`` (the noisy state).
@@ -33,6 +40,7 @@ Both environments share one observation and action layout:
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import gymnasium as gym
@@ -54,21 +62,39 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
     ``ValueError`` naming it.
     """
 
-    metadata: dict[str, Any] = {"render_modes": [], "render_fps": 100}
+    metadata: dict[str, Any] = {"render_modes": ["rerun"], "render_fps": 100}
 
-    def __init__(self, task: str, render_mode: str | None = None, **params: Any) -> None:
+    def __init__(
+        self,
+        task: str,
+        render_mode: str | None = None,
+        rrd_path: str | os.PathLike[str] | None = None,
+        rerun_address: str | None = None,
+        **params: Any,
+    ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode {render_mode!r} is not supported; choose one of "
                 f"{self.metadata['render_modes']} or None"
             )
+        recording = rrd_path is not None or rerun_address is not None
+        if render_mode == "rerun" and not recording:
+            raise ValueError('render_mode="rerun" needs rrd_path= (an .rrd file) or rerun_address= (a viewer)')
+        if recording and render_mode != "rerun":
+            raise ValueError('rrd_path= and rerun_address= need render_mode="rerun"')
         self.render_mode = render_mode
         self.task = task
         self._init_kwargs: dict[str, Any] = {"render_mode": render_mode, **params}
+        if rrd_path is not None:
+            self._init_kwargs["rrd_path"] = rrd_path
+        if rerun_address is not None:
+            self._init_kwargs["rerun_address"] = rerun_address
         if type(self) is QuadrotorEnv:
             self._init_kwargs["task"] = task
         self.params = dict(params)
         self._native = _native.NativeEnv(task, 0, **params)
+        if recording:
+            self._native.record(None if rrd_path is None else os.fspath(rrd_path), rerun_address)
         self._seeded = False
         self._noisy = float(params.get("sensor_noise", 0.0)) > 0.0
         self.action_space = spaces.Box(-1.0, 1.0, (4,), np.float32)
@@ -126,6 +152,15 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
         if cause is not None:
             info["termination"] = cause
         return obs, reward, terminated, truncated, info
+
+    def render(self) -> None:
+        """Nothing to do: with ``render_mode="rerun"`` every step is logged as it is taken."""
+        return None
+
+    def close(self) -> None:
+        """Ends the logged episode and completes the recording (``OSError`` if it failed)."""
+        self._native.close()
+        super().close()
 
 
 def _rebuild(cls: type, kwargs: dict[str, Any]) -> QuadrotorEnv:

@@ -1,11 +1,13 @@
 //! The single environment: one quadrotor in its own rapier world.
 
 use crate::error::Result;
+use crate::log::Recorder;
 use crate::model::{State, Thrust};
 use crate::physics::QuadWorld;
 
 use super::config::EnvConfig;
 use super::episode::{Episode, Snapshot, StepReport};
+use super::recording::EnvRecording;
 
 /// A Gymnasium-style quadrotor environment: `reset` then `step` until terminated or
 /// truncated.
@@ -13,6 +15,11 @@ pub struct Env {
     episode: Episode,
     world: QuadWorld,
     last_thrust: Thrust,
+    /// The true state now.
+    state: State,
+    /// The last seed given (constructor or reset), recorded with each episode.
+    seed: u64,
+    recording: Option<EnvRecording>,
 }
 
 impl Env {
@@ -24,7 +31,34 @@ impl Env {
             episode,
             world,
             last_thrust: Thrust::zeros(),
+            state: State::zeros(),
+            seed,
+            recording: None,
         })
+    }
+
+    /// Attaches `recorder` (or detaches with `None`), closing any previous one first and
+    /// returning its error. Recording starts at the next reset: each episode is begun at
+    /// reset with its reference path, gets one frame per step, and ends at the next reset
+    /// or at [`Env::close_recording`].
+    pub fn set_recorder(&mut self, recorder: Option<Box<dyn Recorder + Send>>) -> Result<()> {
+        let closed = self.close_recording();
+        self.recording = recorder.map(EnvRecording::new);
+        closed
+    }
+
+    /// Whether a recorder is attached.
+    pub fn is_recording(&self) -> bool {
+        self.recording.is_some()
+    }
+
+    /// Ends the recorded episode, detaches and drops the recorder (which completes an
+    /// `.rrd` file), and returns the first recording error since it was attached.
+    pub fn close_recording(&mut self) -> Result<()> {
+        match self.recording.take() {
+            Some(mut r) => r.close(),
+            None => Ok(()),
+        }
     }
 
     /// Starts an episode (see [`Episode::reset`]).
@@ -32,6 +66,10 @@ impl Env {
         let start = self.episode.reset(seed, initial_state);
         self.world.set_state(0, &start);
         self.last_thrust = Thrust::zeros();
+        self.seed = seed.unwrap_or(self.seed);
+        if let Some(r) = &mut self.recording {
+            r.begin(&self.episode, self.seed);
+        }
         self.snapshot(start)
     }
 
@@ -48,15 +86,24 @@ impl Env {
         action: &[f32; 4],
         thrust: Thrust,
     ) -> (Snapshot, StepReport) {
+        // What the recorder needs from before the step (nothing when not recording).
+        let before = self.recording.is_some().then(|| {
+            let e = &self.episode;
+            (e.steps(), e.time(), e.reference_position())
+        });
         self.world.step(std::slice::from_ref(&thrust));
         let state = self.world.state(0);
         let contact = self.world.ground_contact(0);
         let report = self.episode.finish_step(action, &state, contact);
+        if let (Some(r), Some((step, t, reference))) = (&mut self.recording, before) {
+            r.record(step, t, &self.state, &reference, &thrust, report.reward);
+        }
         self.last_thrust = thrust;
         (self.snapshot(state), report)
     }
 
     fn snapshot(&mut self, state: State) -> Snapshot {
+        self.state = state;
         self.episode.snapshot(state, self.last_thrust)
     }
 

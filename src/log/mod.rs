@@ -2,9 +2,17 @@
 //! per control step. [`NullRecorder`] does nothing and costs nothing; the rerun recorder
 //! (cargo feature `rerun`) writes a `.rrd` file for the rerun viewer.
 
+use std::path::Path;
+
 use nalgebra::Vector3;
 
+use crate::error::{Error, Result};
 use crate::model::{QuadParams, State, Thrust};
+
+#[cfg(feature = "rerun")]
+pub mod rerun;
+#[cfg(feature = "rerun")]
+pub use self::rerun::RerunRecorder;
 
 /// What is known about an episode before it runs.
 pub struct EpisodeMeta<'a> {
@@ -45,7 +53,7 @@ pub trait Recorder {
     /// Called once per control step.
     fn record(&mut self, frame: &Frame);
     /// Called once after the last frame; flushes output.
-    fn finish(&mut self) -> crate::Result<()>;
+    fn finish(&mut self) -> Result<()>;
 }
 
 /// A recorder that records nothing.
@@ -58,7 +66,34 @@ impl Recorder for NullRecorder {
     #[inline(always)]
     fn record(&mut self, _frame: &Frame) {}
     #[inline(always)]
-    fn finish(&mut self) -> crate::Result<()> {
+    fn finish(&mut self) -> Result<()> {
         Ok(())
+    }
+}
+
+/// Whether this build can record (cargo feature `rerun`).
+pub const RERUN_ENABLED: bool = cfg!(feature = "rerun");
+
+/// The recorder for an optional `.rrd` file `path` or viewer `address` (`host:port` or a
+/// `rerun+http://host:port/proxy` URL; at most one of the two): a [`NullRecorder`] when
+/// both are `None`, otherwise the rerun recorder. Without the `rerun` feature, asking for
+/// a recording is an error.
+pub fn recorder(path: Option<&Path>, address: Option<&str>) -> Result<Box<dyn Recorder + Send>> {
+    match (path, address) {
+        (None, None) => Ok(Box::new(NullRecorder)),
+        (Some(_), Some(_)) => Err(Error::InvalidParameter(
+            "give either an .rrd path or a rerun viewer address, not both".into(),
+        )),
+        #[cfg(feature = "rerun")]
+        (Some(p), None) => Ok(Box::new(RerunRecorder::to_file(p)?)),
+        #[cfg(feature = "rerun")]
+        (None, Some(a)) => Ok(Box::new(RerunRecorder::connect(a)?)),
+        #[cfg(not(feature = "rerun"))]
+        (p, a) => Err(Error::InvalidParameter(format!(
+            "cannot record to {}: this build of rotorgym has no rerun support (cargo feature `rerun`)",
+            p.map(|p| p.display().to_string())
+                .or(a.map(str::to_string))
+                .unwrap_or_default()
+        ))),
     }
 }

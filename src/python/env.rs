@@ -62,6 +62,37 @@ impl NativeEnv {
         PyTuple::new(py, items)
     }
 
+    /// Records episodes to the `.rrd` file `rrd` or streams them to the rerun viewer at
+    /// `address` (`host:port` or `rerun+http://host:port/proxy`); with neither, stops
+    /// recording. Recording starts at the next reset; closes any previous recording.
+    #[pyo3(signature = (rrd=None, address=None))]
+    fn record(
+        &mut self,
+        py: Python<'_>,
+        rrd: Option<std::path::PathBuf>,
+        address: Option<String>,
+    ) -> PyResult<()> {
+        let recorder = match (&rrd, &address) {
+            (None, None) => None,
+            _ => Some(crate::log::recorder(rrd.as_deref(), address.as_deref()).map_err(to_py_err)?),
+        };
+        let inner = &mut self.inner;
+        py.detach(|| inner.set_recorder(recorder)).map_err(to_py_err)
+    }
+
+    /// Whether episodes are being recorded.
+    #[getter]
+    fn recording(&self) -> bool {
+        self.inner.is_recording()
+    }
+
+    /// Ends the recorded episode and completes the recording; raises `OSError` if
+    /// recording failed at any point. The environment stays usable.
+    fn close(&mut self, py: Python<'_>) -> PyResult<()> {
+        let inner = &mut self.inner;
+        py.detach(|| inner.close_recording()).map_err(to_py_err)
+    }
+
     /// Simulated time, s.
     #[getter]
     fn t(&self) -> f64 {

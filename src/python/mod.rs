@@ -2,7 +2,7 @@
 //! to `ValueError` (bad input) or `RuntimeError` (call order, numerical failure).
 
 use numpy::{PyArray1, PyReadonlyArray1};
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -18,6 +18,7 @@ mod env;
 pub(crate) fn to_py_err(err: Error) -> PyErr {
     match err {
         Error::NotReset | Error::Numerical(_) => PyRuntimeError::new_err(err.to_string()),
+        Error::Recording(_) => PyOSError::new_err(err.to_string()),
         _ => PyValueError::new_err(err.to_string()),
     }
 }
@@ -74,17 +75,11 @@ pub(crate) fn snapshot_items<'py>(
     ])
 }
 
-/// The recorder for an optional `.rrd` path.
+/// The recorder for an optional `.rrd` path (see [`crate::log::recorder`]).
 pub(crate) fn recorder_for(
     path: Option<&std::path::Path>,
-) -> crate::Result<Box<dyn crate::log::Recorder>> {
-    match path {
-        None => Ok(Box::new(crate::log::NullRecorder)),
-        Some(p) => Err(Error::InvalidParameter(format!(
-            "cannot write {}: this build of rotorgym has no rerun support",
-            p.display()
-        ))),
-    }
+) -> crate::Result<Box<dyn crate::log::Recorder + Send>> {
+    crate::log::recorder(path, None)
 }
 
 /// The compiled module `rotorgym._native`.
@@ -102,6 +97,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
         crate::control::CONTROLLER_KEYWORDS.to_vec(),
     )?;
     m.add("OBS_DIM", crate::env::OBS_DIM)?;
+    m.add("RERUN", crate::log::RERUN_ENABLED)?;
     m.add("OBS_HIGH", crate::env::observation::OBS_HIGH.to_vec())?;
     m.add(
         "REWARD_TERMS",
