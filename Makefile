@@ -17,14 +17,24 @@ $(VENV)/.installed: requirements-dev.txt
 develop: $(VENV)/.installed
 	VIRTUAL_ENV=$(CURDIR)/$(VENV) $(VENV)/bin/maturin develop --release -q
 
+DEMO_SCENARIOS := smooth helix lines spiral
+
 demo: develop
 	$(PY) -m rotorgym table
+	mkdir -p demo
+	for s in $(DEMO_SCENARIOS); do \
+		$(PY) -m rotorgym fly --controller nmpc --scenario $$s --rrd demo/$$s.rrd || exit 1; \
+	done
+	@echo
+	@echo "Recordings of the four scenarios are in demo/. To view one:"
+	@echo "  pip install rerun-sdk==0.36.3 && rerun demo/helix.rrd"
+	@echo "(or, with this repository's venv: $(VENV)/bin/rerun demo/helix.rrd)"
 
 cargo-test:
 	cargo test --release
 
 pytest: develop
-	$(PY) -m pytest -q
+	CI=1 RERUN_ANALYTICS=false $(PY) -m pytest -q
 
 test: cargo-test pytest
 
@@ -32,10 +42,12 @@ lint:
 	cargo fmt --all -- --check
 	cargo clippy --all-targets -- -D warnings
 	cargo clippy --all-targets --features python -- -D warnings
+	cargo clippy --all-targets --features python,rerun -- -D warnings
 
 bench: develop
 	cargo bench
 	$(PY) benchmarks/throughput.py
+	$(PY) benchmarks/rerun_cost.py
 
 clean:
 	rm -rf $(VENV)

@@ -92,7 +92,7 @@ def fly(controller: str, scenario: str, seed: int, rrd: str | None) -> None:
     print(f"solve time median {np.median(r.solve_time) * 1e3:.3f} ms, p99 {np.percentile(r.solve_time, 99) * 1e3:.2f} ms; "
           f"fallbacks {r.fallbacks}; {'terminated: ' + str(r.termination) if r.terminated else 'flew to the end'}; wall {wall:.2f} s")
     if rrd:
-        print(f"wrote {rrd}; view it with: rerun {rrd}")
+        print(f"wrote {rrd}; view it with: rerun {rrd}  (viewer: pip install rerun-sdk==0.36.3)")
 
 
 def main(argv: list[str] | None = None) -> int:
