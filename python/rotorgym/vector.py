@@ -8,10 +8,16 @@ it, and returns its reset observation with reward 0.
 
 ``info`` is a dict of arrays: ``state`` (N, 12), ``t`` (N,), ``reference`` (N, 3),
 ``thrust`` (N, 4) and ``reward_terms`` (a dict of (N,) arrays, step only).
+
+``render_mode="rerun"`` logs the environments ``record_envs`` (default ``[0]``) for the
+rerun viewer, to the file ``rrd_path=`` or live to the viewer at ``rerun_address=``, as
+the single environment does: one recording per episode (named ``env <i> / ...``),
+autoresets included, complete after ``close()``.
 """
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import numpy as np
@@ -31,13 +37,34 @@ class QuadrotorVectorEnv(VectorEnv):
     parameters as for the single environment.
     """
 
-    metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+    metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": ["rerun"]}
 
-    def __init__(self, task: str, num_envs: int = 1, num_chunks: int = 0, **params: Any) -> None:
+    def __init__(
+        self,
+        task: str,
+        num_envs: int = 1,
+        num_chunks: int = 0,
+        render_mode: str | None = None,
+        record_envs: list[int] | None = None,
+        rrd_path: str | os.PathLike[str] | None = None,
+        rerun_address: str | None = None,
+        **params: Any,
+    ) -> None:
         params.pop("max_episode_steps", None)
         if num_envs < 1:
             raise ValueError(f"num_envs must be at least 1, got {num_envs}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode {render_mode!r} is not supported; choose 'rerun' or None")
+        recording = rrd_path is not None or rerun_address is not None
+        if render_mode == "rerun" and not recording:
+            raise ValueError('render_mode="rerun" needs rrd_path= (an .rrd file) or rerun_address= (a viewer)')
+        if (recording or record_envs is not None) and render_mode != "rerun":
+            raise ValueError('record_envs=, rrd_path= and rerun_address= need render_mode="rerun"')
+        self.render_mode = render_mode
         self._native = _native.NativeBatchEnv(task, num_envs, 0, num_chunks, **params)
+        if recording:
+            envs = [0] if record_envs is None else [int(i) for i in record_envs]
+            self._native.record(envs, None if rrd_path is None else os.fspath(rrd_path), rerun_address)
         self.num_envs = num_envs
         self.task = task
         self.single_action_space = spaces.Box(-1.0, 1.0, (4,), np.float32)
@@ -88,6 +115,14 @@ class QuadrotorVectorEnv(VectorEnv):
             "reward_terms": {name: terms[:, k] for k, name in enumerate(_TERMS)},
         }
         return obs, reward, terminated, truncated, info
+
+    def render(self) -> None:
+        """Nothing to do: with ``render_mode="rerun"`` every step is logged as it is taken."""
+        return None
+
+    def close_extras(self, **kwargs: Any) -> None:
+        """Ends the logged episodes and completes the recording (``OSError`` if it failed)."""
+        self._native.close()
 
 
 class TrackVectorEnv(QuadrotorVectorEnv):

@@ -13,12 +13,14 @@
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
+use crate::log::Recorder;
 use crate::model::{State, Thrust};
 use crate::physics::QuadWorld;
 
 use super::config::EnvConfig;
 use super::episode::{check_action, Episode, Snapshot, StepReport};
 use super::observation::OBS_DIM;
+use super::recording::EnvRecording;
 use super::reward::RewardTerms;
 
 /// Largest number of bodies the batch puts in one rapier world when it picks the split
@@ -134,6 +136,20 @@ pub struct BatchEnv {
     chunks: Vec<Chunk>,
     num_envs: usize,
     started: bool,
+    /// Environment i's seed until reset with seeds is `base_seed + i`.
+    base_seed: u64,
+    recorded: Vec<RecordedEnv>,
+}
+
+/// A recorded environment of the batch.
+struct RecordedEnv {
+    /// Index in the batch.
+    env: usize,
+    chunk: usize,
+    local: usize,
+    /// Last seed given to it (constructor or reset).
+    seed: u64,
+    recording: EnvRecording,
 }
 
 fn split<'a, T>(mut buf: &'a mut [T], sizes: &[usize], width: usize) -> Vec<&'a mut [T]> {
@@ -190,7 +206,90 @@ impl BatchEnv {
             chunks,
             num_envs,
             started: false,
+            base_seed: seed,
+            recorded: Vec::new(),
         })
+    }
+
+    /// Records the environments `recorders` names (batch index, recorder), replacing and
+    /// closing any previous recorders (whose error is returned). As for the single
+    /// environment, an environment's episode is begun at its reset (including autoresets),
+    /// gets one frame per step and ends at its next reset or at
+    /// [`BatchEnv::close_recording`]. Recording starts at the next reset or autoreset.
+    pub fn set_recorders(
+        &mut self,
+        recorders: Vec<(usize, Box<dyn Recorder + Send>)>,
+    ) -> Result<()> {
+        let envs: Vec<usize> = recorders.iter().map(|(env, _)| *env).collect();
+        self.check_recorded(&envs)?;
+        let closed = self.close_recording();
+        let sizes = self.chunk_sizes();
+        for (env, recorder) in recorders {
+            let (mut chunk, mut local) = (0, env);
+            while local >= sizes[chunk] {
+                local -= sizes[chunk];
+                chunk += 1;
+            }
+            self.recorded.push(RecordedEnv {
+                env,
+                chunk,
+                local,
+                seed: self.base_seed.wrapping_add(env as u64),
+                recording: EnvRecording::new(recorder),
+            });
+        }
+        closed
+    }
+
+    fn check_recorded(&self, envs: &[usize]) -> Result<()> {
+        let mut seen = vec![false; self.num_envs];
+        for &env in envs {
+            if env >= self.num_envs {
+                return Err(Error::InvalidParameter(format!(
+                    "cannot record environment {env}: the batch has {} environments",
+                    self.num_envs
+                )));
+            }
+            if std::mem::replace(&mut seen[env], true) {
+                return Err(Error::InvalidParameter(format!(
+                    "environment {env} is listed twice for recording"
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Records the environments `envs` (batch indices) to the `.rrd` file `path` or the
+    /// viewer at `address` (exactly one), one recording per episode named `env <i> / …`
+    /// (see [`BatchEnv::set_recorders`]).
+    pub fn record(
+        &mut self,
+        envs: &[usize],
+        path: Option<&std::path::Path>,
+        address: Option<&str>,
+    ) -> Result<()> {
+        self.check_recorded(envs)?;
+        let labels: Vec<String> = envs.iter().map(|i| format!("env {i}")).collect();
+        let recorders = crate::log::recorders(path, address, &labels)?;
+        self.set_recorders(envs.iter().copied().zip(recorders).collect())
+    }
+
+    /// The batch indices of the recorded environments.
+    pub fn recorded_envs(&self) -> Vec<usize> {
+        self.recorded.iter().map(|r| r.env).collect()
+    }
+
+    /// Ends every recorded episode, drops the recorders (completing their files) and
+    /// returns the first recording error.
+    pub fn close_recording(&mut self) -> Result<()> {
+        let mut result = Ok(());
+        for mut r in self.recorded.drain(..) {
+            let closed = r.recording.close();
+            if result.is_ok() {
+                result = closed;
+            }
+        }
+        result
     }
 
     /// Number of environments.
@@ -279,6 +378,11 @@ impl BatchEnv {
             }
             offset += chunk.episodes.len();
         }
+        for r in &mut self.recorded {
+            r.seed = seeds[r.env].unwrap_or(r.seed);
+            r.recording
+                .begin(&self.chunks[r.chunk].episodes[r.local], r.seed);
+        }
         self.started = true;
         Ok(())
     }
@@ -312,6 +416,24 @@ impl BatchEnv {
                 })
                 .collect()
         };
+        // What the recorders need from before the step: (state, step, t, reference), or
+        // None for an environment that this step autoresets.
+        let before: Vec<_> = self
+            .recorded
+            .iter()
+            .map(|r| {
+                let chunk = &self.chunks[r.chunk];
+                let e = &chunk.episodes[r.local];
+                (!chunk.needs_reset[r.local]).then(|| {
+                    (
+                        chunk.world.state(r.local),
+                        e.steps(),
+                        e.time(),
+                        e.reference_position(),
+                    )
+                })
+            })
+            .collect();
         let outs = self.chunk_outputs(out);
         if self.chunks.len() == 1 {
             let mut o = outs.into_iter().next().expect("one chunk");
@@ -322,6 +444,20 @@ impl BatchEnv {
                 .zip(outs.into_par_iter())
                 .zip(action_parts.into_par_iter())
                 .for_each(|((chunk, mut o), a)| chunk.step(a, &mut o));
+        }
+        for (r, before) in self.recorded.iter_mut().zip(before) {
+            let chunk = &self.chunks[r.chunk];
+            match before {
+                Some((state, step, t, reference)) => r.recording.record(
+                    step,
+                    t,
+                    &state,
+                    &reference,
+                    &chunk.thrusts[r.local],
+                    out.reward[r.env],
+                ),
+                None => r.recording.begin(&chunk.episodes[r.local], r.seed),
+            }
         }
         Ok(())
     }

@@ -71,6 +71,41 @@ impl Recorder for NullRecorder {
     }
 }
 
+/// One recorder per label, all writing to the `.rrd` file `path` or streaming to the viewer
+/// at `address` (exactly one of the two), each recording named after its label.
+pub fn recorders(
+    path: Option<&Path>,
+    address: Option<&str>,
+    labels: &[String],
+) -> Result<Vec<Box<dyn Recorder + Send>>> {
+    match (path, address) {
+        (None, None) | (Some(_), Some(_)) => Err(Error::InvalidParameter(
+            "give exactly one of an .rrd path and a rerun viewer address".into(),
+        )),
+        #[cfg(feature = "rerun")]
+        (path, address) => {
+            let first = match path {
+                Some(p) => RerunRecorder::to_file(p)?,
+                None => RerunRecorder::connect(address.unwrap_or_default())?,
+            };
+            Ok(labels
+                .iter()
+                .map(|l| {
+                    Box::new(first.sharing().with_label(l.clone())) as Box<dyn Recorder + Send>
+                })
+                .collect())
+        }
+        #[cfg(not(feature = "rerun"))]
+        _ => {
+            let _ = labels;
+            Err(Error::InvalidParameter(
+                "cannot record: this build of rotorgym has no rerun support (cargo feature `rerun`)"
+                    .into(),
+            ))
+        }
+    }
+}
+
 /// Whether this build can record (cargo feature `rerun`).
 pub const RERUN_ENABLED: bool = cfg!(feature = "rerun");
 

@@ -3,8 +3,8 @@
 //! with the matching viewer: `pip install rerun-sdk==0.36.3 && rerun file.rrd`.
 //!
 //! Each episode is its own recording (application id `rotorgym`, named
-//! `"<scenario> / <controller> / seed <seed> / episode <k>"`); a file holds every episode
-//! a recorder saw. Two timelines index every temporal row: `sim_time` (duration, s, the
+//! `"[<label> / ]<scenario> / <controller> / seed <seed> / episode <k>"`); a file holds
+//! every episode a recorder (and the recorders [`RerunRecorder::sharing`] it) saw. Two timelines index every temporal row: `sim_time` (duration, s, the
 //! time t_k = k Ts of the state) and `step` (sequence, k). One row per control step, logged
 //! for the state the step starts from, so an episode of N steps has N rows per entity.
 //!
@@ -74,6 +74,7 @@ const SERIES: [&str; 14] = [
 const SOLVE_TIME: &str = "plots/solve_time_ms";
 
 /// Where recordings go.
+#[derive(Clone)]
 enum Target {
     /// One `.rrd` file shared by every episode; the footer is written when the last
     /// reference is dropped (with the recorder).
@@ -160,6 +161,7 @@ pub struct RerunRecorder {
     target: Target,
     rec: Option<rr::RecordingStream>,
     episodes: u64,
+    label: Option<String>,
     pending: Pending,
     /// The flown path of the current episode, NED, m.
     trail: Vec<[f32; 3]>,
@@ -221,12 +223,25 @@ impl RerunRecorder {
             target,
             rec: None,
             episodes: 0,
+            label: None,
             pending: Pending::default(),
             trail: Vec::new(),
             last: None,
             last_trail_step: None,
             error: None,
         }
+    }
+
+    /// A second recorder writing to the same destination (the same file, or the same
+    /// viewer), for recording several environments at once.
+    pub fn sharing(&self) -> Self {
+        Self::new(self.target.clone())
+    }
+
+    /// Prefixes recording names with `label` (e.g. `"env 3"`).
+    pub fn with_label(mut self, label: impl Into<String>) -> Self {
+        self.label = Some(label.into());
+        self
     }
 
     /// Number of episodes begun so far.
@@ -241,10 +256,13 @@ impl RerunRecorder {
     }
 
     fn open(&self, meta: &EpisodeMeta) -> Result<rr::RecordingStream> {
-        let name = format!(
+        let mut name = format!(
             "{} / {} / seed {} / episode {}",
             meta.scenario, meta.controller, meta.seed, self.episodes
         );
+        if let Some(label) = &self.label {
+            name = format!("{label} / {name}");
+        }
         let builder = rr::RecordingStreamBuilder::new(APPLICATION_ID)
             .recording_name(name)
             .enabled(true);

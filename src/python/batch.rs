@@ -186,4 +186,33 @@ impl NativeBatchEnv {
     fn num_chunks(&self) -> usize {
         self.inner.num_chunks()
     }
+
+    /// Records the environments `envs` (batch indices) to the `.rrd` file `rrd` or the
+    /// rerun viewer at `address` (exactly one); recording starts at the next reset or
+    /// autoreset. Closes any previous recording.
+    #[pyo3(signature = (envs, rrd=None, address=None))]
+    fn record(
+        &mut self,
+        py: Python<'_>,
+        envs: Vec<usize>,
+        rrd: Option<std::path::PathBuf>,
+        address: Option<String>,
+    ) -> PyResult<()> {
+        let inner = &mut self.inner;
+        py.detach(|| inner.record(&envs, rrd.as_deref(), address.as_deref()))
+            .map_err(to_py_err)
+    }
+
+    /// Batch indices of the recorded environments.
+    #[getter]
+    fn recorded_envs(&self) -> Vec<usize> {
+        self.inner.recorded_envs()
+    }
+
+    /// Ends the recorded episodes and completes the recording; raises `OSError` if
+    /// recording failed at any point.
+    fn close(&mut self, py: Python<'_>) -> PyResult<()> {
+        let inner = &mut self.inner;
+        py.detach(|| inner.close_recording()).map_err(to_py_err)
+    }
 }

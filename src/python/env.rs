@@ -77,7 +77,8 @@ impl NativeEnv {
             _ => Some(crate::log::recorder(rrd.as_deref(), address.as_deref()).map_err(to_py_err)?),
         };
         let inner = &mut self.inner;
-        py.detach(|| inner.set_recorder(recorder)).map_err(to_py_err)
+        py.detach(|| inner.set_recorder(recorder))
+            .map_err(to_py_err)
     }
 
     /// Whether episodes are being recorded.

@@ -171,3 +171,37 @@ def test_cli_fly_writes_rrd(tmp_path):
     verify(path)
     (rec,) = read(path)
     check_episode(rec, 1000, solve_time=True)
+
+
+def test_vector_env_records_chosen_envs(tmp_path, hover_action):
+    path = tmp_path / "vec.rrd"
+    envs = gym.make_vec(
+        "rotorgym/Hover-v0",
+        num_envs=4,
+        vectorization_mode="vector_entry_point",
+        render_mode="rerun",
+        record_envs=[1, 3],
+        rrd_path=path,
+    )
+    envs.reset(seed=7)
+    actions = np.tile(hover_action, (4, 1))
+    for _ in range(30):
+        envs.step(actions)
+    envs.close()
+    verify(path)
+    recs = read(path)
+    assert len(recs) == 2
+    for rec in recs:
+        check_episode(rec, 30, solve_time=False)
+
+
+def test_vector_env_recording_checks_indices(tmp_path):
+    with pytest.raises(ValueError, match="environment 5"):
+        gym.make_vec(
+            "rotorgym/Hover-v0",
+            num_envs=2,
+            vectorization_mode="vector_entry_point",
+            render_mode="rerun",
+            record_envs=[5],
+            rrd_path=tmp_path / "v.rrd",
+        )
