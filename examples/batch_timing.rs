@@ -40,7 +40,9 @@ fn main() -> rotorgym::Result<()> {
         }
         let seeds: Vec<Option<u64>> = (0..n).map(|i| Some(i as u64)).collect();
         env.reset(&seeds, &vec![None; n], &mut out!())?;
-        let actions = vec![-0.05f32; n * 4];
+        let actions: Vec<f32> = (0..n * 4)
+            .map(|k| -0.055 + 0.01 * ((k % 7) as f32 - 3.0) / 3.0)
+            .collect();
         let steps = (400_000 / n).max(20);
         let start = Instant::now();
         for _ in 0..steps {

@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::error::{Error, Result};
 use crate::model::state::{body_rates, body_to_world, idx, position, State};
 use crate::model::Thrust;
-use crate::scenario::{self, sample_hover, Scenario};
+use crate::scenario::{self, sample_hover, RefPoint, Scenario};
 
 use super::config::{EnvConfig, Task};
 use super::observation::{write_observation, OBS_DIM};
@@ -59,6 +59,8 @@ pub struct Episode {
     max_steps: u64,
     last_action: [f32; 4],
     status: Status,
+    /// The reference at `t`, evaluated once per step.
+    now: RefPoint,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -118,6 +120,7 @@ impl Episode {
             max_steps: 0,
             last_action: [0.0; 4],
             status: Status::NotReset,
+            now: RefPoint::at_rest(Vector3::zeros()),
         })
     }
 
@@ -152,6 +155,7 @@ impl Episode {
         self.max_steps = (self.reference.duration() / self.config.params.dt).round() as u64;
         self.last_action = [0.0; 4];
         self.status = Status::Running;
+        self.now = self.reference.reference(0.0);
         initial_state.unwrap_or(start)
     }
 
@@ -181,7 +185,8 @@ impl Episode {
     ) -> StepReport {
         self.steps += 1;
         self.t = self.steps as f64 * self.config.params.dt;
-        let now = self.reference.reference(self.t);
+        self.now = self.reference.reference(self.t);
+        let now = self.now;
         let cause = self
             .config
             .volume
@@ -233,6 +238,7 @@ impl Episode {
             out,
             measured,
             self.t,
+            &self.now,
             self.reference.as_ref(),
             &self.last_action,
         );
@@ -276,7 +282,7 @@ impl Episode {
 
     /// The reference position now, NED, m.
     pub fn reference_position(&self) -> Vector3<f64> {
-        self.reference.reference(self.t).position
+        self.now.position
     }
 
     /// The configuration.

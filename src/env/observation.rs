@@ -16,7 +16,7 @@
 use nalgebra::Vector3;
 
 use crate::model::state::{body_rates, body_to_world, idx, position, State};
-use crate::scenario::Scenario;
+use crate::scenario::{RefPoint, Scenario};
 
 /// Length of the observation vector.
 pub const OBS_DIM: usize = 34;
@@ -65,15 +65,16 @@ fn put(out: &mut [f32], at: usize, v: &Vector3<f64>, scale: f64) {
     }
 }
 
-/// Writes the observation of `state` at time `t` (s) against `reference` into `out`.
+/// Writes the observation of `state` at time `t` (s) into `out`; `now` is the reference at
+/// `t` and `reference` gives the preview.
 pub fn write_observation(
     out: &mut [f32; OBS_DIM],
     state: &State,
     t: f64,
+    now: &RefPoint,
     reference: &dyn Scenario,
     last_action: &[f32; 4],
 ) {
-    let now = reference.reference(t);
     let p = position(state);
     let r = body_to_world(state[idx::PHI], state[idx::THETA], state[idx::PSI]);
     let v_world = r * Vector3::new(state[idx::U], state[idx::V], state[idx::W]);

@@ -102,6 +102,14 @@ impl QuadWorld {
         };
         world.integration_parameters.dt = params.dt / substeps as f64;
         world.integration_parameters.num_solver_iterations = config.solver_iterations;
+        // Continuous collision detection is for fast thin bodies; a quadrotor at flight speeds
+        // moves a few centimetres a substep, far less than its 0.15 m height.
+        world.integration_parameters.max_ccd_substeps = 0;
+        // Position stabilization only corrects contact penetration; an episode ends at the
+        // first ground contact, so flight never needs it. Off, it saves a third of a step.
+        world
+            .integration_parameters
+            .num_internal_stabilization_iterations = 0;
 
         let ground_body = world.insert_body(RigidBodyBuilder::fixed());
         let ground = world.insert_collider(
@@ -233,6 +241,14 @@ impl QuadWorld {
             }
             self.world.step();
         }
+    }
+
+    /// Number of collider pairs in the world with an active contact.
+    pub fn active_contact_pairs(&self) -> usize {
+        self.world
+            .contact_pairs()
+            .filter(|pair| pair.has_any_active_contact())
+            .count()
     }
 
     /// Whether quadrotor `i` touches the ground (an active rapier contact).

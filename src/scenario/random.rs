@@ -17,6 +17,8 @@ struct Term {
     amp: f64,
     omega: f64,
     phase: f64,
+    /// a sin φ, the value at s = 0 (precomputed).
+    offset: f64,
 }
 
 impl Term {
@@ -24,11 +26,7 @@ impl Term {
     fn eval(&self, s: f64) -> [f64; 3] {
         let (sn, cs) = (self.omega * s + self.phase).sin_cos();
         let aw = self.amp * self.omega;
-        [
-            self.amp * (sn - self.phase.sin()),
-            aw * cs,
-            -aw * self.omega * sn,
-        ]
+        [self.amp * sn - self.offset, aw * cs, -aw * self.omega * sn]
     }
 }
 
@@ -71,6 +69,7 @@ impl RandomSmooth {
             amp: 0.0,
             omega: 0.0,
             phase: 0.0,
+            offset: 0.0,
         }; TERMS]; 3];
         for (axis, terms) in axes.iter_mut().enumerate() {
             for term in terms.iter_mut() {
@@ -99,6 +98,7 @@ impl RandomSmooth {
                     term.amp = -term.amp;
                     term.phase = -FRAC_PI_2;
                 }
+                term.offset = term.amp * term.phase.sin();
             }
         }
         Self { axes }
