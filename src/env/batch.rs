@@ -218,7 +218,7 @@ impl BatchEnv {
     /// [`BatchEnv::close_recording`]. Recording starts at the next reset or autoreset.
     pub fn set_recorders(
         &mut self,
-        recorders: Vec<(usize, Box<dyn Recorder + Send>)>,
+        recorders: Vec<(usize, Box<dyn Recorder + Send + Sync>)>,
     ) -> Result<()> {
         let envs: Vec<usize> = recorders.iter().map(|(env, _)| *env).collect();
         self.check_recorded(&envs)?;

@@ -23,14 +23,14 @@ pub fn reference_path(episode: &Episode) -> Vec<Vector3<f64>> {
 
 /// A recorder attached to an environment.
 pub struct EnvRecording {
-    recorder: Box<dyn Recorder + Send>,
+    recorder: Box<dyn Recorder + Send + Sync>,
     open: bool,
     error: Option<Error>,
 }
 
 impl EnvRecording {
     /// Attaches `recorder`; nothing is recorded before the next reset.
-    pub fn new(recorder: Box<dyn Recorder + Send>) -> Self {
+    pub fn new(recorder: Box<dyn Recorder + Send + Sync>) -> Self {
         Self {
             recorder,
             open: false,

@@ -41,7 +41,10 @@ impl Env {
     /// returning its error. Recording starts at the next reset: each episode is begun at
     /// reset with its reference path, gets one frame per step, and ends at the next reset
     /// or at [`Env::close_recording`].
-    pub fn set_recorder(&mut self, recorder: Option<Box<dyn Recorder + Send>>) -> Result<()> {
+    pub fn set_recorder(
+        &mut self,
+        recorder: Option<Box<dyn Recorder + Send + Sync>>,
+    ) -> Result<()> {
         let closed = self.close_recording();
         self.recording = recorder.map(EnvRecording::new);
         closed

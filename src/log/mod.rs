@@ -77,7 +77,7 @@ pub fn recorders(
     path: Option<&Path>,
     address: Option<&str>,
     labels: &[String],
-) -> Result<Vec<Box<dyn Recorder + Send>>> {
+) -> Result<Vec<Box<dyn Recorder + Send + Sync>>> {
     match (path, address) {
         (None, None) | (Some(_), Some(_)) => Err(Error::InvalidParameter(
             "give exactly one of an .rrd path and a rerun viewer address".into(),
@@ -91,7 +91,8 @@ pub fn recorders(
             Ok(labels
                 .iter()
                 .map(|l| {
-                    Box::new(first.sharing().with_label(l.clone())) as Box<dyn Recorder + Send>
+                    Box::new(first.sharing().with_label(l.clone()))
+                        as Box<dyn Recorder + Send + Sync>
                 })
                 .collect())
         }
@@ -113,7 +114,10 @@ pub const RERUN_ENABLED: bool = cfg!(feature = "rerun");
 /// `rerun+http://host:port/proxy` URL; at most one of the two): a [`NullRecorder`] when
 /// both are `None`, otherwise the rerun recorder. Without the `rerun` feature, asking for
 /// a recording is an error.
-pub fn recorder(path: Option<&Path>, address: Option<&str>) -> Result<Box<dyn Recorder + Send>> {
+pub fn recorder(
+    path: Option<&Path>,
+    address: Option<&str>,
+) -> Result<Box<dyn Recorder + Send + Sync>> {
     match (path, address) {
         (None, None) => Ok(Box::new(NullRecorder)),
         (Some(_), Some(_)) => Err(Error::InvalidParameter(

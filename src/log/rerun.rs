@@ -35,11 +35,11 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::Duration;
 
+use ::rerun as rr;
+use ::rerun::log::LogMsg;
+use ::rerun::sink::{FileSink, LogSink, SinkFlushError};
+use ::rerun::TimeColumn;
 use nalgebra::UnitQuaternion;
-use rerun as rr;
-use rerun::log::LogMsg;
-use rerun::sink::{FileSink, LogSink, SinkFlushError};
-use rerun::time::TimeColumn;
 
 use super::{EpisodeMeta, Frame, Recorder};
 use crate::error::{Error, Result};
@@ -424,7 +424,7 @@ impl RerunRecorder {
                     .with_strips(
                         p.trail_len
                             .iter()
-                            .map(|&n| rr::LineStrip3D::from_iter(trail[..n].iter().copied())),
+                            .map(|&n| rr::LineStrip3D::from(trail[..n].iter().copied())),
                     )
                     .columns_of_unit_batches()
                     .map_err(log_err)?,

@@ -78,7 +78,7 @@ pub(crate) fn snapshot_items<'py>(
 /// The recorder for an optional `.rrd` path (see [`crate::log::recorder`]).
 pub(crate) fn recorder_for(
     path: Option<&std::path::Path>,
-) -> crate::Result<Box<dyn crate::log::Recorder + Send>> {
+) -> crate::Result<Box<dyn crate::log::Recorder + Send + Sync>> {
     crate::log::recorder(path, None)
 }
 
