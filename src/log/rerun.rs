@@ -28,7 +28,8 @@
 //! | `plots/solve_time_ms` | Scalars | per step an expert flies | controller solve time, ms |
 //! | `info` | TextDocument | static | scenario, controller, seed and plant parameters (markdown) |
 //!
-//! Rows are buffered in Rust and sent in columns every [`FLUSH_EVERY`] steps and at
+//! Rows are buffered in Rust and sent in columns every [`FILE_FLUSH_EVERY`] steps (files) or
+//! [`VIEWER_FLUSH_EVERY`] steps (viewers) and at
 //! [`Recorder::finish`], so recording costs a few vector pushes per step.
 
 use std::path::Path;
@@ -47,8 +48,12 @@ use crate::model::state::idx;
 
 /// Application id of every recording.
 pub const APPLICATION_ID: &str = "rotorgym";
-/// Steps buffered before a batch is sent (1 s of simulated time at 100 Hz).
-pub const FLUSH_EVERY: usize = 100;
+/// Steps buffered before a batch is sent to a file (10 s of simulated time at 100 Hz):
+/// few, large chunks are cheapest to write and to read.
+pub const FILE_FLUSH_EVERY: usize = 1000;
+/// Steps buffered before a batch is sent to a viewer (1 s of simulated time at 100 Hz), so
+/// that a live view lags by about a second.
+pub const VIEWER_FLUSH_EVERY: usize = 100;
 /// The trail is logged every this many steps (and at the last one).
 pub const TRAIL_EVERY: u64 = 10;
 /// Thrust arrow length per newton of thrust, m/N.
@@ -161,6 +166,7 @@ pub struct RerunRecorder {
     target: Target,
     rec: Option<rr::RecordingStream>,
     episodes: u64,
+    flush_every: usize,
     label: Option<String>,
     pending: Pending,
     /// The flown path of the current episode, NED, m.
@@ -220,15 +226,19 @@ impl RerunRecorder {
 
     fn new(target: Target) -> Self {
         Self {
-            target,
             rec: None,
             episodes: 0,
+            flush_every: match target {
+                Target::File(_) => FILE_FLUSH_EVERY,
+                Target::Viewer(_) => VIEWER_FLUSH_EVERY,
+            },
             label: None,
             pending: Pending::default(),
             trail: Vec::new(),
             last: None,
             last_trail_step: None,
             error: None,
+            target,
         }
     }
 
@@ -455,10 +465,15 @@ impl RerunRecorder {
         let sent = self.send_pending();
         self.keep(sent);
         if let Some(rec) = self.rec.take() {
-            let flushed = rec
-                .flush_with_timeout(Duration::from_secs(60))
-                .map_err(log_err);
-            self.keep(flushed);
+            // Dropping the stream hands everything to the sink. A file sink writes it out
+            // when the recorder is dropped; a viewer connection is flushed now, so that a
+            // dead viewer is reported.
+            if matches!(self.target, Target::Viewer(_)) {
+                let flushed = rec
+                    .flush_with_timeout(Duration::from_secs(10))
+                    .map_err(log_err);
+                self.keep(flushed);
+            }
         }
         self.pending.clear();
         match self.error.take() {
@@ -487,7 +502,8 @@ impl Recorder for RerunRecorder {
             }
         }
         self.pending.clear();
-        self.pending.reserve(FLUSH_EVERY);
+        self.pending
+            .reserve(self.flush_every.min(meta.reference_path.len()));
         self.trail.clear();
         self.trail.reserve(meta.reference_path.len());
         self.last = None;
@@ -545,7 +561,7 @@ impl Recorder for RerunRecorder {
             self.push_trail_row(step, frame.t);
         }
         self.last = Some((step, frame.t));
-        if self.pending.step.len() >= FLUSH_EVERY {
+        if self.pending.step.len() >= self.flush_every {
             let sent = self.send_pending();
             self.keep(sent);
         }
