@@ -6,7 +6,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 export CARGO_TARGET_DIR ?= $(CURDIR)/target
 
-.PHONY: demo test develop cargo-test pytest lint bench clean
+.PHONY: demo test develop cargo-test cargo-test-rerun pytest lint bench clean
 
 $(VENV)/.installed: requirements-dev.txt
 	python3 -m venv $(VENV)
@@ -33,10 +33,14 @@ demo: develop
 cargo-test:
 	cargo test --release
 
+# The rerun recorder's own tests (after `develop`, which has built the rerun crate).
+cargo-test-rerun: develop
+	cargo test --release --features rerun --lib log::
+
 pytest: develop
 	CI=1 RERUN_ANALYTICS=false $(PY) -m pytest -q
 
-test: cargo-test pytest
+test: cargo-test cargo-test-rerun pytest
 
 lint:
 	cargo fmt --all -- --check
