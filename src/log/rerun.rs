@@ -278,9 +278,8 @@ impl RerunRecorder {
             .enabled(true);
         match &self.target {
             Target::File(sink) => {
-                let rec = builder.buffered().map_err(log_err)?;
-                rec.set_sink(Box::new(SharedFile(sink.clone())));
-                Ok(rec)
+                let sinks: Vec<Box<dyn LogSink>> = vec![Box::new(SharedFile(sink.clone()))];
+                builder.set_sinks(sinks).map_err(log_err)
             }
             Target::Viewer(url) => builder.connect_grpc_opts(url.clone()).map_err(log_err),
         }
