@@ -205,3 +205,38 @@ def test_vector_env_recording_checks_indices(tmp_path):
             record_envs=[5],
             rrd_path=tmp_path / "v.rrd",
         )
+
+
+def test_vector_env_records_autoreset_episodes(tmp_path, hover_action):
+    path = tmp_path / "auto.rrd"
+    envs = gym.make_vec(
+        "rotorgym/Hover-v0",
+        num_envs=3,
+        vectorization_mode="vector_entry_point",
+        render_mode="rerun",
+        record_envs=[0, 2],
+        rrd_path=path,
+    )
+    envs.reset(seed=11)
+    actions = np.tile(hover_action, (3, 1))
+    done = np.zeros(3, dtype=bool)
+    steps = {0: 0, 2: 0}
+    episodes = {0: 1, 2: 1}
+    for _ in range(620):  # past the 500-step truncation
+        _, _, terminated, truncated, _ = envs.step(actions)
+        for i in steps:
+            if done[i]:
+                episodes[i] += 1  # this step autoreset it: a new recording, no frame
+            else:
+                steps[i] += 1
+        done = terminated | truncated
+    envs.close()
+    assert all(n >= 2 for n in episodes.values()), episodes
+    verify(path)
+    recs = read(path)
+    assert len(recs) == sum(episodes.values())
+    assert sum(r["rows"]["world/quad"] for r in recs) == sum(steps.values())
+    for rec in recs:
+        n = rec["rows"]["world/quad"]
+        assert rec["steps"] == list(range(n))
+        assert rec["rows"]["plots/reward"] == n
