@@ -84,11 +84,9 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
             raise ValueError('rrd_path= and rerun_address= need render_mode="rerun"')
         self.render_mode = render_mode
         self.task = task
-        self._init_kwargs: dict[str, Any] = {"render_mode": render_mode, **params}
-        if rrd_path is not None:
-            self._init_kwargs["rrd_path"] = rrd_path
-        if rerun_address is not None:
-            self._init_kwargs["rerun_address"] = rerun_address
+        # A pickled copy (e.g. in an AsyncVectorEnv worker) does not record: copies writing
+        # one file would clobber each other.
+        self._init_kwargs: dict[str, Any] = {"render_mode": None if recording else render_mode, **params}
         if type(self) is QuadrotorEnv:
             self._init_kwargs["task"] = task
         self.params = dict(params)
@@ -104,7 +102,7 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def __reduce__(self):
         # Pickling (e.g. for AsyncVectorEnv workers) rebuilds a fresh environment from its
-        # constructor arguments; call reset() on the copy.
+        # constructor arguments, without recording; call reset() on the copy.
         return (_rebuild, (type(self), self._init_kwargs))
 
     def _info(self, state, measurement, t, reference, thrust) -> dict[str, Any]:

@@ -240,3 +240,14 @@ def test_vector_env_records_autoreset_episodes(tmp_path, hover_action):
         n = rec["rows"]["world/quad"]
         assert rec["steps"] == list(range(n))
         assert rec["rows"]["plots/reward"] == n
+
+
+def test_pickled_recording_env_does_not_record(tmp_path):
+    import pickle
+
+    env = rotorgym.envs.HoverEnv(render_mode="rerun", rrd_path=tmp_path / "p.rrd")
+    copy = pickle.loads(pickle.dumps(env))
+    assert copy.render_mode is None and not copy._native.recording
+    assert env._native.recording
+    env.close()
+    copy.close()
