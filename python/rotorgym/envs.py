@@ -29,7 +29,8 @@ Both environments share one observation and action layout:
 * **Rendering**: ``render_mode="rerun"`` logs every episode for the rerun viewer, to the
   file ``rrd_path=`` (one recording per episode; complete after ``close()``) or live to a
   running viewer at ``rerun_address=`` (``"127.0.0.1:9876"``, the viewer's default, or a
-  ``rerun+http://host:port/proxy`` URL). An episode is logged from ``reset`` to the next
+  ``rerun+http://host:port/proxy`` URL; with no viewer listening, each episode's end
+  waits about 5 s for a connection and ``close()`` raises ``OSError``). An episode is logged from ``reset`` to the next
   ``reset`` or ``close``, one row per step; ``render()`` itself does nothing. Open a file
   with ``pip install rerun-sdk==0.36.3 && rerun file.rrd``; the entity paths are in the
   README.

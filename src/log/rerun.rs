@@ -208,7 +208,9 @@ impl RerunRecorder {
     /// Streams to a running rerun viewer (`rerun` started beforehand; it listens on
     /// `127.0.0.1:9876` by default). `address` is `host:port` or a full
     /// `rerun+http://host:port/proxy` URL. Each episode opens its own connection; data
-    /// reaches the viewer in batches of [`VIEWER_FLUSH_EVERY`] steps.
+    /// reaches the viewer in batches of [`VIEWER_FLUSH_EVERY`] steps. With no viewer
+    /// listening, each episode's end waits about 5 s for a connection and
+    /// [`Recorder::finish`] returns the error.
     pub fn connect(address: &str) -> Result<Self> {
         let url = viewer_url(address);
         // Parse now so that a malformed address fails at construction, not at the first
