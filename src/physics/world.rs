@@ -22,6 +22,8 @@ use crate::model::{QuadParams, State, Thrust};
 
 const QUAD_GROUP: Group = Group::GROUP_1;
 const GROUND_GROUP: Group = Group::GROUP_2;
+/// Extra altitude, m, below which a quadrotor's collider is always enabled.
+const COLLISION_MARGIN: f64 = 0.25;
 /// Half extent of the ground slab along x and y, m (far beyond any flight volume).
 const GROUND_HALF_EXTENT: f64 = 1.0e4;
 
@@ -85,6 +87,10 @@ pub struct QuadWorld {
     params: QuadParams,
     substeps: usize,
     rotor_arms: [Vector3<f64>; 4],
+    /// Radius of the sphere around the centre that contains the collider box, m.
+    bounding_radius: f64,
+    /// Whether each quadrotor's collider is enabled (see `update_collision_shells`).
+    collider_enabled: Vec<bool>,
 }
 
 impl QuadWorld {
@@ -151,7 +157,10 @@ impl QuadWorld {
             quads.push(QuadHandles { body, collider });
         }
         let rotor_arms = params.rotor_positions().map(Vector3::from);
+        let bounding_radius = 0.5 * (lx * lx + ly * ly + lz * lz).sqrt();
         Ok(Self {
+            bounding_radius,
+            collider_enabled: vec![true; count],
             world,
             quads,
             ground,
@@ -235,12 +244,41 @@ impl QuadWorld {
     /// quadrotor `i`. `thrusts.len()` must equal [`Self::len`].
     pub fn step(&mut self, thrusts: &[Thrust]) {
         debug_assert_eq!(thrusts.len(), self.quads.len());
+        self.update_collision_shells();
         for _ in 0..self.substeps {
             for (i, thrust) in thrusts.iter().enumerate() {
                 self.apply_rotor_forces(i, thrust);
             }
             self.world.step();
         }
+    }
+
+    /// Enables the collider of every quadrotor that could reach the ground within this
+    /// control period and disables the others.
+    ///
+    /// A quadrotor's collider can only touch the ground once its altitude drops below the
+    /// box's bounding radius; one that is higher than that plus twice the distance it can
+    /// fall in one period cannot make contact in this step, so keeping it out of the broad
+    /// phase changes no result and saves most of the collision-detection cost in flight.
+    /// Mass and inertia come from the body, not the collider, so the dynamics are the same.
+    fn update_collision_shells(&mut self) {
+        let dt = self.params.dt;
+        for (k, quad) in self.quads.iter().enumerate() {
+            let body = &self.world.bodies[quad.body];
+            let altitude = -body.translation().z;
+            let sink_speed = body.linvel().z.max(0.0);
+            let reach = self.bounding_radius + COLLISION_MARGIN + 2.0 * sink_speed * dt;
+            let enable = altitude < reach;
+            if enable != self.collider_enabled[k] {
+                self.world.colliders[quad.collider].set_enabled(enable);
+                self.collider_enabled[k] = enable;
+            }
+        }
+    }
+
+    /// Number of quadrotors whose collider currently takes part in collision detection.
+    pub fn colliders_enabled(&self) -> usize {
+        self.collider_enabled.iter().filter(|e| **e).count()
     }
 
     /// Number of collider pairs in the world with an active contact.
