@@ -28,7 +28,7 @@ fn batch(c: &mut Criterion) {
             flags: [vec![false; n], vec![false; n]],
             terms: vec![0.0; n * N_TERMS],
         };
-        let mut run = |env: &mut BatchEnv, b: &mut Buffers, actions: Option<&[f32]>| {
+        let run = |env: &mut BatchEnv, b: &mut Buffers, actions: Option<&[f32]>| {
             let [reward, state, t, reference, thrust] = &mut b.f64s;
             let [terminated, truncated] = &mut b.flags;
             let mut out = BatchOutput {
