@@ -17,6 +17,7 @@ pub mod keywords;
 pub mod log;
 pub mod model;
 pub mod physics;
+pub mod render;
 pub mod rollout;
 pub mod scenario;
 
