@@ -1,7 +1,7 @@
 //! The `helix` scenario (DESIGN §3): a climbing circle.
 
 use super::warp::{lift, time_warp};
-use super::{RefPoint, Scenario};
+use super::{held_after, RefPoint, Scenario};
 use nalgebra::Vector3;
 use std::f64::consts::PI;
 
@@ -40,11 +40,7 @@ impl Scenario for Helix {
         Self::DURATION
     }
     fn reference(&self, t: f64) -> RefPoint {
-        if t > Self::DURATION {
-            RefPoint::at_rest(Self::at(Self::DURATION).position)
-        } else {
-            Self::at(t)
-        }
+        held_after(Self::DURATION, t, Self::at)
     }
 }
 

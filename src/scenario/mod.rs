@@ -60,6 +60,15 @@ impl RefPoint {
     }
 }
 
+/// `at(t)` up to `duration` (s); beyond it, the final point at rest.
+pub(crate) fn held_after(duration: f64, t: f64, at: impl Fn(f64) -> RefPoint) -> RefPoint {
+    if t > duration {
+        RefPoint::at_rest(at(duration).position)
+    } else {
+        at(t)
+    }
+}
+
 /// A reference trajectory p(t) with analytic derivatives.
 ///
 /// Implementations are cheap to evaluate (no allocation) and defined for every t ≥ 0;

@@ -1,7 +1,7 @@
 //! The `random` scenario: a seeded, smooth, feasible random reference.
 
 use super::warp::{lift, time_warp};
-use super::{start_position, RefPoint, Scenario};
+use super::{held_after, start_position, RefPoint, Scenario};
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -134,11 +134,7 @@ impl Scenario for RandomSmooth {
         Self::DURATION
     }
     fn reference(&self, t: f64) -> RefPoint {
-        if t > Self::DURATION {
-            RefPoint::at_rest(self.at(Self::DURATION).position)
-        } else {
-            self.at(t)
-        }
+        held_after(Self::DURATION, t, |t| self.at(t))
     }
 }
 

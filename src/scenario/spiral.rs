@@ -1,7 +1,7 @@
 //! The `spiral` scenario (DESIGN §3): a spiral up the surface of a sphere.
 
 use super::warp::{lift, time_warp};
-use super::{RefPoint, Scenario};
+use super::{held_after, RefPoint, Scenario};
 use nalgebra::Vector3;
 use std::f64::consts::PI;
 
@@ -55,11 +55,7 @@ impl Scenario for Spiral {
         Self::DURATION
     }
     fn reference(&self, t: f64) -> RefPoint {
-        if t > Self::DURATION {
-            RefPoint::at_rest(Self::at(Self::DURATION).position)
-        } else {
-            Self::at(t)
-        }
+        held_after(Self::DURATION, t, Self::at)
     }
 }
 
