@@ -29,6 +29,7 @@ fn main() -> rotorgym::Result<()> {
             let config = PhysicsConfig {
                 substeps,
                 solver_iterations,
+                ..Default::default()
             };
             let (mut pos, mut att, mut worst) = (0.0f64, 0.0f64, "");
             for m in standard_maneuvers() {

@@ -28,10 +28,12 @@ fn error_falls_with_more_substeps() {
         let coarse = PhysicsConfig {
             substeps: 1,
             solver_iterations: 1,
+            ..Default::default()
         };
         let fine = PhysicsConfig {
             substeps: 8,
             solver_iterations: 1,
+            ..Default::default()
         };
         let (p1, _) = compare(&params, &m, 1.5, &coarse, 50).unwrap();
         let (p8, _) = compare(&params, &m, 1.5, &fine, 50).unwrap();

@@ -122,7 +122,7 @@ impl Chunk {
             let state = self.world.state(i);
             let contact = self.world.ground_contact(i);
             let report = self.episodes[i].finish_step(&self.actions[i], &state, contact);
-            let snap = self.episodes[i].snapshot(state, self.thrusts[i]);
+            let snap = self.episodes[i].snapshot(state, self.world.applied_thrust(i));
             out.write(i, &snap, Some(&report));
             self.needs_reset[i] = report.terminated || report.truncated;
         }

@@ -9,7 +9,7 @@ pub use crate::keywords::ParamValue;
 use super::config::{EnvConfig, SensorNoise};
 
 /// Names accepted by [`EnvConfig::apply`], with their meaning and unit.
-pub const OVERRIDES: [(&str, &str); 25] = [
+pub const OVERRIDES: [(&str, &str); 28] = [
     ("mass", "mass m, kg"),
     ("inertia", "principal inertia [Ix, Iy, Iz], kg m²"),
     ("ixx", "Ix, kg m²"),
@@ -23,6 +23,12 @@ pub const OVERRIDES: [(&str, &str); 25] = [
     ("dt", "control period Ts, s"),
     ("substeps", "rapier steps per control period"),
     ("solver_iterations", "rapier solver iterations per step"),
+    (
+        "motor_time_constant",
+        "rotor thrust time constant, s (0 = no lag)",
+    ),
+    ("drag", "linear drag coefficient, N·s/m (0 = none)"),
+    ("wind", "steady wind [north, east, down], m/s"),
     (
         "sensor_noise",
         "sensor-noise scale (0 = off; 1 = 1 cm, 0.5°, 2 cm/s, 0.02 rad/s)",
@@ -65,6 +71,11 @@ impl EnvConfig {
             "dt" => p.dt = value.number(key)?,
             "substeps" => self.physics.substeps = value.count(key)?,
             "solver_iterations" => self.physics.solver_iterations = value.count(key)?,
+            "motor_time_constant" => {
+                self.physics.effects.motor_time_constant = value.number(key)?
+            }
+            "drag" => self.physics.effects.drag = value.number(key)?,
+            "wind" => self.physics.effects.wind = value.list::<3>(key)?,
             "sensor_noise" => {
                 let scale = value.number(key)?;
                 if !(scale.is_finite() && scale >= 0.0) {

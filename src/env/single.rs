@@ -52,7 +52,7 @@ impl Env {
         let state = self.world.state(0);
         let contact = self.world.ground_contact(0);
         let report = self.episode.finish_step(action, &state, contact);
-        self.last_thrust = thrust;
+        self.last_thrust = self.world.applied_thrust(0);
         (self.snapshot(state), report)
     }
 

@@ -3,7 +3,9 @@
 //! types meet the crate's nalgebra types.
 
 pub mod convert;
+mod effects;
 pub mod maneuvers;
 mod world;
 
+pub use effects::PlantEffects;
 pub use world::{PhysicsConfig, QuadWorld};

@@ -16,6 +16,7 @@ use rapier3d_f64::prelude::*;
 use super::convert::{
     from_rapier_rotation, from_rapier_vector, to_rapier_rotation, to_rapier_vector,
 };
+use super::effects::PlantEffects;
 use crate::error::{Error, Result};
 use crate::model::state::{body_to_world, euler_from_matrix, idx};
 use crate::model::{QuadParams, State, Thrust};
@@ -36,12 +37,14 @@ const GROUND_HALF_EXTENT: f64 = 1.0e4;
 /// step, at a fraction of the cost of a full step. The README's substep table measures
 /// both; the default (2 substeps × 2 solver iterations) keeps every standard manoeuvre
 /// within 1 cm and 0.5° of the fine-step RK4 model after 1.5 s.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PhysicsConfig {
     /// rapier steps per control period (1..=1000).
     pub substeps: usize,
     /// rapier solver iterations (internal substeps) per rapier step (1..=100).
     pub solver_iterations: usize,
+    /// Motor lag, drag and wind (all off by default).
+    pub effects: PlantEffects,
 }
 
 impl Default for PhysicsConfig {
@@ -49,13 +52,15 @@ impl Default for PhysicsConfig {
         Self {
             substeps: 2,
             solver_iterations: 2,
+            effects: PlantEffects::default(),
         }
     }
 }
 
 impl PhysicsConfig {
-    /// Refuses zero or absurd step counts.
+    /// Refuses zero or absurd step counts and invalid effects.
     pub fn validate(&self) -> Result<()> {
+        self.effects.validate()?;
         if self.substeps == 0 || self.substeps > 1000 {
             return Err(Error::InvalidParameter(format!(
                 "substeps must be in 1..=1000, got {}",
@@ -91,6 +96,11 @@ pub struct QuadWorld {
     bounding_radius: f64,
     /// Whether each quadrotor's collider is enabled (see `update_collision_shells`).
     collider_enabled: Vec<bool>,
+    effects: PlantEffects,
+    /// Thrust each rotor produces now (follows the command through the motor lag), N.
+    rotor_thrust: Vec<Thrust>,
+    /// Mean rotor thrust over the last control period, N.
+    mean_thrust: Vec<Thrust>,
 }
 
 impl QuadWorld {
@@ -161,6 +171,9 @@ impl QuadWorld {
         Ok(Self {
             bounding_radius,
             collider_enabled: vec![true; count],
+            effects: config.effects,
+            rotor_thrust: vec![Thrust::repeat(params.hover_thrust()); count],
+            mean_thrust: vec![Thrust::zeros(); count],
             world,
             quads,
             ground,
@@ -190,8 +203,14 @@ impl QuadWorld {
         &self.params
     }
 
+    /// Mean thrust of each rotor of quadrotor `i` over the last control period, N: the
+    /// command itself without motor lag.
+    pub fn applied_thrust(&self, i: usize) -> Thrust {
+        self.mean_thrust[i]
+    }
+
     /// Places quadrotor `i` exactly at the public state `s` (pose, body velocities, rates)
-    /// and clears its forces.
+    /// and clears its forces. With motor lag, the rotors restart at hover thrust.
     pub fn set_state(&mut self, i: usize, s: &State) {
         let r = body_to_world(s[idx::PHI], s[idx::THETA], s[idx::PSI]);
         let q = UnitQuaternion::from_matrix(&r);
@@ -204,6 +223,7 @@ impl QuadWorld {
         body.set_angvel(to_rapier_vector(&w_world), true);
         body.reset_forces(true);
         body.reset_torques(true);
+        self.rotor_thrust[i] = Thrust::repeat(self.params.hover_thrust());
     }
 
     /// The public state of quadrotor `i` read off its rigid body.
@@ -223,7 +243,16 @@ impl QuadWorld {
         s
     }
 
-    fn apply_rotor_forces(&mut self, i: usize, thrust: &Thrust) {
+    fn apply_rotor_forces(&mut self, i: usize, command: &Thrust, lag: f64) {
+        let thrust = &mut self.rotor_thrust[i];
+        if lag == 1.0 {
+            *thrust = *command;
+            self.mean_thrust[i] = *command;
+        } else {
+            *thrust += (command - *thrust) * lag;
+            self.mean_thrust[i] += *thrust / self.substeps as f64;
+        }
+        let thrust = *thrust;
         let body = &mut self.world.bodies[self.quads[i].body];
         let q = from_rapier_rotation(body.rotation());
         let com = from_rapier_vector(body.translation());
@@ -238,6 +267,10 @@ impl QuadWorld {
             yaw += QuadParams::YAW_SIGNS[k] * self.params.yaw_coeff * thrust[k];
         }
         body.add_torque(to_rapier_vector(&(yaw * down)), false);
+        if self.effects.drag > 0.0 {
+            let air = from_rapier_vector(body.linvel()) - Vector3::from(self.effects.wind);
+            body.add_force(to_rapier_vector(&(-self.effects.drag * air)), false);
+        }
     }
 
     /// Advances the world by one control period with rotor thrusts `thrusts[i]` (N) held on
@@ -245,9 +278,13 @@ impl QuadWorld {
     pub fn step(&mut self, thrusts: &[Thrust]) {
         debug_assert_eq!(thrusts.len(), self.quads.len());
         self.update_collision_shells();
+        let lag = self
+            .effects
+            .lag_fraction(self.params.dt / self.substeps as f64);
+        self.mean_thrust.fill(Thrust::zeros());
         for _ in 0..self.substeps {
             for (i, thrust) in thrusts.iter().enumerate() {
-                self.apply_rotor_forces(i, thrust);
+                self.apply_rotor_forces(i, thrust, lag);
             }
             self.world.step();
         }
