@@ -124,7 +124,7 @@ impl Chunk {
             let state = self.world.state(i);
             let contact = self.world.ground_contact(i);
             let report = self.episodes[i].finish_step(&self.actions[i], &state, contact);
-            let snap = self.episodes[i].snapshot(state, self.thrusts[i]);
+            let snap = self.episodes[i].snapshot(state, self.world.applied_thrust(i));
             out.write(i, &snap, Some(&report));
             self.needs_reset[i] = report.terminated || report.truncated;
         }
@@ -453,7 +453,7 @@ impl BatchEnv {
                     t,
                     &state,
                     &reference,
-                    &chunk.thrusts[r.local],
+                    &chunk.world.applied_thrust(r.local),
                     out.reward[r.env],
                 ),
                 None => r.recording.begin(&chunk.episodes[r.local], r.seed),

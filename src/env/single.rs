@@ -98,10 +98,17 @@ impl Env {
         let state = self.world.state(0);
         let contact = self.world.ground_contact(0);
         let report = self.episode.finish_step(action, &state, contact);
+        self.last_thrust = self.world.applied_thrust(0);
         if let (Some(r), Some((step, t, reference))) = (&mut self.recording, before) {
-            r.record(step, t, &self.state, &reference, &thrust, report.reward);
+            r.record(
+                step,
+                t,
+                &self.state,
+                &reference,
+                &self.last_thrust,
+                report.reward,
+            );
         }
-        self.last_thrust = thrust;
         (self.snapshot(state), report)
     }
 

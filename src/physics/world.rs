@@ -16,12 +16,15 @@ use rapier3d_f64::prelude::*;
 use super::convert::{
     from_rapier_rotation, from_rapier_vector, to_rapier_rotation, to_rapier_vector,
 };
+use super::effects::PlantEffects;
 use crate::error::{Error, Result};
 use crate::model::state::{body_to_world, euler_from_matrix, idx};
 use crate::model::{QuadParams, State, Thrust};
 
 const QUAD_GROUP: Group = Group::GROUP_1;
 const GROUND_GROUP: Group = Group::GROUP_2;
+/// Extra altitude, m, below which a quadrotor's collider is always enabled.
+const COLLISION_MARGIN: f64 = 0.25;
 /// Half extent of the ground slab along x and y, m (far beyond any flight volume).
 const GROUND_HALF_EXTENT: f64 = 1.0e4;
 
@@ -34,12 +37,14 @@ const GROUND_HALF_EXTENT: f64 = 1.0e4;
 /// step, at a fraction of the cost of a full step. The README's substep table measures
 /// both; the default (2 substeps × 2 solver iterations) keeps every standard manoeuvre
 /// within 1 cm and 0.5° of the fine-step RK4 model after 1.5 s.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PhysicsConfig {
     /// rapier steps per control period (1..=1000).
     pub substeps: usize,
     /// rapier solver iterations (internal substeps) per rapier step (1..=100).
     pub solver_iterations: usize,
+    /// Motor lag, drag and wind (all off by default).
+    pub effects: PlantEffects,
 }
 
 impl Default for PhysicsConfig {
@@ -47,13 +52,15 @@ impl Default for PhysicsConfig {
         Self {
             substeps: 2,
             solver_iterations: 2,
+            effects: PlantEffects::default(),
         }
     }
 }
 
 impl PhysicsConfig {
-    /// Refuses zero or absurd step counts.
+    /// Refuses zero or absurd step counts and invalid effects.
     pub fn validate(&self) -> Result<()> {
+        self.effects.validate()?;
         if self.substeps == 0 || self.substeps > 1000 {
             return Err(Error::InvalidParameter(format!(
                 "substeps must be in 1..=1000, got {}",
@@ -85,6 +92,15 @@ pub struct QuadWorld {
     params: QuadParams,
     substeps: usize,
     rotor_arms: [Vector3<f64>; 4],
+    /// Radius of the sphere around the centre that contains the collider box, m.
+    bounding_radius: f64,
+    /// Whether each quadrotor's collider is enabled (see `update_collision_shells`).
+    collider_enabled: Vec<bool>,
+    effects: PlantEffects,
+    /// Thrust each rotor produces now (follows the command through the motor lag), N.
+    rotor_thrust: Vec<Thrust>,
+    /// Mean rotor thrust over the last control period, N.
+    mean_thrust: Vec<Thrust>,
 }
 
 impl QuadWorld {
@@ -151,7 +167,13 @@ impl QuadWorld {
             quads.push(QuadHandles { body, collider });
         }
         let rotor_arms = params.rotor_positions().map(Vector3::from);
+        let bounding_radius = 0.5 * (lx * lx + ly * ly + lz * lz).sqrt();
         Ok(Self {
+            bounding_radius,
+            collider_enabled: vec![true; count],
+            effects: config.effects,
+            rotor_thrust: vec![Thrust::repeat(params.hover_thrust()); count],
+            mean_thrust: vec![Thrust::zeros(); count],
             world,
             quads,
             ground,
@@ -181,8 +203,14 @@ impl QuadWorld {
         &self.params
     }
 
+    /// Mean thrust of each rotor of quadrotor `i` over the last control period, N: the
+    /// command itself without motor lag.
+    pub fn applied_thrust(&self, i: usize) -> Thrust {
+        self.mean_thrust[i]
+    }
+
     /// Places quadrotor `i` exactly at the public state `s` (pose, body velocities, rates)
-    /// and clears its forces.
+    /// and clears its forces. With motor lag, the rotors restart at hover thrust.
     pub fn set_state(&mut self, i: usize, s: &State) {
         let r = body_to_world(s[idx::PHI], s[idx::THETA], s[idx::PSI]);
         let q = UnitQuaternion::from_matrix(&r);
@@ -195,6 +223,7 @@ impl QuadWorld {
         body.set_angvel(to_rapier_vector(&w_world), true);
         body.reset_forces(true);
         body.reset_torques(true);
+        self.rotor_thrust[i] = Thrust::repeat(self.params.hover_thrust());
     }
 
     /// The public state of quadrotor `i` read off its rigid body.
@@ -214,7 +243,16 @@ impl QuadWorld {
         s
     }
 
-    fn apply_rotor_forces(&mut self, i: usize, thrust: &Thrust) {
+    fn apply_rotor_forces(&mut self, i: usize, command: &Thrust, lag: f64) {
+        let thrust = &mut self.rotor_thrust[i];
+        if lag == 1.0 {
+            *thrust = *command;
+            self.mean_thrust[i] = *command;
+        } else {
+            *thrust += (command - *thrust) * lag;
+            self.mean_thrust[i] += *thrust / self.substeps as f64;
+        }
+        let thrust = *thrust;
         let body = &mut self.world.bodies[self.quads[i].body];
         let q = from_rapier_rotation(body.rotation());
         let com = from_rapier_vector(body.translation());
@@ -229,18 +267,55 @@ impl QuadWorld {
             yaw += QuadParams::YAW_SIGNS[k] * self.params.yaw_coeff * thrust[k];
         }
         body.add_torque(to_rapier_vector(&(yaw * down)), false);
+        if self.effects.drag > 0.0 {
+            let air = from_rapier_vector(body.linvel()) - Vector3::from(self.effects.wind);
+            body.add_force(to_rapier_vector(&(-self.effects.drag * air)), false);
+        }
     }
 
     /// Advances the world by one control period with rotor thrusts `thrusts[i]` (N) held on
     /// quadrotor `i`. `thrusts.len()` must equal [`Self::len`].
     pub fn step(&mut self, thrusts: &[Thrust]) {
         debug_assert_eq!(thrusts.len(), self.quads.len());
+        self.update_collision_shells();
+        let lag = self
+            .effects
+            .lag_fraction(self.params.dt / self.substeps as f64);
+        self.mean_thrust.fill(Thrust::zeros());
         for _ in 0..self.substeps {
             for (i, thrust) in thrusts.iter().enumerate() {
-                self.apply_rotor_forces(i, thrust);
+                self.apply_rotor_forces(i, thrust, lag);
             }
             self.world.step();
         }
+    }
+
+    /// Enables the collider of every quadrotor that could reach the ground within this
+    /// control period and disables the others.
+    ///
+    /// A quadrotor's collider can only touch the ground once its altitude drops below the
+    /// box's bounding radius; one that is higher than that plus twice the distance it can
+    /// fall in one period cannot make contact in this step, so keeping it out of the broad
+    /// phase changes no result and saves most of the collision-detection cost in flight.
+    /// Mass and inertia come from the body, not the collider, so the dynamics are the same.
+    fn update_collision_shells(&mut self) {
+        let dt = self.params.dt;
+        for (k, quad) in self.quads.iter().enumerate() {
+            let body = &self.world.bodies[quad.body];
+            let altitude = -body.translation().z;
+            let sink_speed = body.linvel().z.max(0.0);
+            let reach = self.bounding_radius + COLLISION_MARGIN + 2.0 * sink_speed * dt;
+            let enable = altitude < reach;
+            if enable != self.collider_enabled[k] {
+                self.world.colliders[quad.collider].set_enabled(enable);
+                self.collider_enabled[k] = enable;
+            }
+        }
+    }
+
+    /// Number of quadrotors whose collider currently takes part in collision detection.
+    pub fn colliders_enabled(&self) -> usize {
+        self.collider_enabled.iter().filter(|e| **e).count()
     }
 
     /// Number of collider pairs in the world with an active contact.
