@@ -27,13 +27,15 @@ Both environments share one observation and action layout:
   ``info["termination"]``.
 * **Truncation**: the scenario's end (Track) or 5 s (Hover).
 * **Rendering**: ``render_mode="rerun"`` logs every episode for the rerun viewer, to the
-  file ``rrd_path=`` (one recording per episode; complete after ``close()``) or live to a
+  file ``rrd_path=`` (default ``./rotorgym.rrd``; one recording per episode; complete
+  after ``close()``) or live to a
   running viewer at ``rerun_address=`` (``"127.0.0.1:9876"``, the viewer's default, or a
   ``rerun+http://host:port/proxy`` URL; with no viewer listening, each episode's end
   waits about 5 s for a connection and ``close()`` raises ``OSError``). An episode is logged from ``reset`` to the next
   ``reset`` or ``close``, one row per step; ``render()`` itself does nothing. Open a file
   with ``pip install rerun-sdk==0.36.3 && rerun file.rrd``; the entity paths are in the
-  README.
+  README. ``render_mode="rgb_array"`` makes ``render()`` return a 360 x 480 RGB frame drawn
+  in Rust (quadrotor, thrust, reference path, trail), e.g. for video recorders.
 * **info**: ``state`` (float64 12-vector ``[x y z phi theta psi u v w p q r]``), ``t`` (s),
   ``reference`` (reference position now, m), ``thrust`` (applied rotor thrusts, N),
   ``reward_terms`` and, with sensor noise on, ``measurement`` (the noisy state).
@@ -51,6 +53,8 @@ from gymnasium import spaces
 from . import _native
 
 _TERMS = tuple(_native.REWARD_TERMS)
+#: Where ``render_mode="rerun"`` writes when given neither ``rrd_path`` nor ``rerun_address``.
+DEFAULT_RRD_PATH = "rotorgym.rrd"
 _OPTION_KEYS = frozenset({"initial_state"})
 _OBS_HIGH = np.asarray(_native.OBS_HIGH, dtype=np.float32)
 
@@ -63,7 +67,7 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
     ``ValueError`` naming it.
     """
 
-    metadata: dict[str, Any] = {"render_modes": ["rerun"], "render_fps": 100}
+    metadata: dict[str, Any] = {"render_modes": ["rerun", "rgb_array"], "render_fps": 100}
 
     def __init__(
         self,
@@ -78,9 +82,9 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
                 f"render_mode {render_mode!r} is not supported; choose one of "
                 f"{self.metadata['render_modes']} or None"
             )
+        if render_mode == "rerun" and rrd_path is None and rerun_address is None:
+            rrd_path = DEFAULT_RRD_PATH
         recording = rrd_path is not None or rerun_address is not None
-        if render_mode == "rerun" and not recording:
-            raise ValueError('render_mode="rerun" needs rrd_path= (an .rrd file) or rerun_address= (a viewer)')
         if recording and render_mode != "rerun":
             raise ValueError('rrd_path= and rerun_address= need render_mode="rerun"')
         self.render_mode = render_mode
@@ -100,6 +104,7 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
         self.observation_space = spaces.Box(-_OBS_HIGH, _OBS_HIGH, (_native.OBS_DIM,), np.float32)
         self.dt = self._native.dt
         self.f_max = self._native.f_max
+        self._renderer = _native.NativeRenderer(self._native) if render_mode == "rgb_array" else None
 
     def __reduce__(self):
         # Pickling (e.g. for AsyncVectorEnv workers) rebuilds a fresh environment from its
@@ -135,6 +140,8 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
                 raise ValueError(f"seed must be a non-negative integer, got {seed}")
             self._seeded = True
         obs, state, measurement, t, reference, thrust = self._native.reset(seed, initial_state)
+        if self._renderer is not None:
+            self._renderer.begin(self._native, state)
         info = self._info(state, measurement, t, reference, thrust)
         info["reward_terms"] = dict.fromkeys(_TERMS, 0.0)
         return obs, info
@@ -146,14 +153,20 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
         (obs, state, measurement, t, reference, thrust, reward, terminated, truncated, terms, cause) = (
             self._native.step(a)
         )
+        if self._renderer is not None:
+            self._renderer.push(state, thrust)
         info = self._info(state, measurement, t, reference, thrust)
         info["reward_terms"] = dict(zip(_TERMS, terms.tolist()))
         if cause is not None:
             info["termination"] = cause
         return obs, reward, terminated, truncated, info
 
-    def render(self) -> None:
-        """Nothing to do: with ``render_mode="rerun"`` every step is logged as it is taken."""
+    def render(self) -> np.ndarray | None:
+        """With ``render_mode="rgb_array"``, the current frame (uint8, 360 x 480 x 3): the
+        quadrotor with its thrust, the reference path and the flown trail in a fixed 3-D view.
+        With ``"rerun"`` nothing: every step is logged as it is taken."""
+        if self._renderer is not None:
+            return self._renderer.frame()
         return None
 
     def close(self) -> None:

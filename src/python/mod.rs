@@ -13,6 +13,7 @@ use crate::model::state::state_from_slice;
 mod batch;
 mod control;
 mod env;
+mod render;
 
 /// Converts a core error into the Python exception a user expects.
 pub(crate) fn to_py_err(err: Error) -> PyErr {
@@ -88,6 +89,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::NativeEnv>()?;
     m.add_class::<batch::NativeBatchEnv>()?;
     m.add_class::<control::NativeExpert>()?;
+    m.add_class::<render::NativeRenderer>()?;
     m.add_function(wrap_pyfunction!(control::dare, m)?)?;
     m.add_function(wrap_pyfunction!(control::lqr, m)?)?;
     m.add_function(wrap_pyfunction!(control::rollout, m)?)?;

@@ -202,3 +202,29 @@ def test_stable_baselines3_env_checker():
     sb3 = pytest.importorskip("stable_baselines3.common.env_checker")
     for env_id, kwargs in IDS:
         sb3.check_env(gym.make(env_id, **kwargs).unwrapped, warn=True)
+
+
+def test_rgb_array_frames_show_the_quadrotor_and_follow_it(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # check_env also builds the "rerun" mode, which writes ./rotorgym.rrd
+    env = gym.make("rotorgym/Track-v0", scenario="helix", render_mode="rgb_array")
+    check_env(env.unwrapped)
+    assert (tmp_path / "rotorgym.rrd").exists()
+    env.reset(seed=0)
+    first = env.render()
+    assert first.shape == (360, 480, 3) and first.dtype == np.uint8
+    # The front rotor is drawn red; it is in the picture.
+    red = np.all(first == [214, 39, 40], axis=-1)
+    assert red.sum() > 10
+    expert = rotorgym.experts.make("sdre", env)
+    obs, info = env.reset(seed=0)
+    for _ in range(300):
+        obs, *_, info = env.step(expert(obs, info))
+    later = env.render()
+    moved = np.argwhere(np.all(later == [214, 39, 40], axis=-1)).mean(axis=0)
+    assert np.linalg.norm(moved - np.argwhere(red).mean(axis=0)) > 20  # the quad moved on screen
+
+
+def test_sb3_default_render_mode_is_accepted():
+    env = gym.make("rotorgym/Hover-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    assert env.render().shape == (360, 480, 3)

@@ -135,9 +135,13 @@ def test_env_render_mode_rerun(tmp_path, hover_action):
         check_episode(rec, n, solve_time=False)
 
 
-def test_env_render_mode_needs_a_destination(tmp_path):
-    with pytest.raises(ValueError, match="rrd_path"):
-        gym.make("rotorgym/Hover-v0", render_mode="rerun")
+def test_env_render_mode_defaults_to_a_file_and_paths_need_the_mode(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    env = gym.make("rotorgym/Hover-v0", render_mode="rerun")
+    env.reset(seed=0)
+    env.step(np.zeros(4, np.float32))
+    env.close()
+    verify(tmp_path / "rotorgym.rrd")
     with pytest.raises(ValueError, match="render_mode"):
         gym.make("rotorgym/Hover-v0", rrd_path=tmp_path / "x.rrd")
 
