@@ -67,6 +67,6 @@ impl NativeRenderer {
     /// The current frame, uint8 (height, width, 3).
     fn frame<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<u8>>> {
         let image = self.inner.frame();
-        Ok(PyArray1::from_vec(py, image.data).reshape([image.height, image.width, 3])?)
+        PyArray1::from_vec(py, image.data).reshape([image.height, image.width, 3])
     }
 }
