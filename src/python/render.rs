@@ -54,13 +54,18 @@ impl NativeRenderer {
         state: PyReadonlyArray1<'_, f64>,
         thrust: PyReadonlyArray1<'_, f64>,
     ) -> PyResult<()> {
-        let s = state.as_array();
-        let state = crate::model::State::from_iterator(
-            s.iter().copied().chain(std::iter::repeat(0.0)).take(12),
-        );
-        let f = thrust.as_array();
-        let thrust = Thrust::from_iterator(f.iter().copied().chain(std::iter::repeat(0.0)).take(4));
-        self.inner.push(&state, &thrust);
+        let s: Vec<f64> = state.as_array().to_vec();
+        let f: Vec<f64> = thrust.as_array().to_vec();
+        if s.len() != 12 || f.len() != 4 {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "push needs a 12-state and 4 thrusts, got {} and {}",
+                s.len(),
+                f.len()
+            )));
+        }
+        // Any state is drawable (non-finite segments are skipped).
+        let state = crate::model::State::from_column_slice(&s);
+        self.inner.push(&state, &Thrust::from_column_slice(&f));
         Ok(())
     }
 
