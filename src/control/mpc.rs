@@ -11,7 +11,7 @@ use std::time::Instant;
 use nalgebra::Vector4;
 
 use super::defaults::ControllerConfig;
-use super::qp::CondensedMpcQp;
+use super::qp::{CondensedMpcQp, MpcQpSpec};
 use super::{
     reference_state, saturate, to_dmatrix, Controller, Diagnostics, LqrFallback, SolveStatus,
 };
@@ -33,17 +33,17 @@ pub struct LinearMpc {
 /// Builds the condensed QP of a configuration.
 pub(crate) fn build_qp(params: &QuadParams, cfg: &ControllerConfig) -> Result<CondensedMpcQp> {
     let fh = params.hover_thrust();
-    let mut qp = CondensedMpcQp::new(
-        cfg.horizon,
-        cfg.control_horizon,
-        cfg.weights.q,
-        cfg.weights.r,
-        -fh,
-        params.f_max - fh,
-        cfg.max_roll,
-        cfg.max_pitch,
-        cfg.max_iter,
-    )?;
+    let mut qp = CondensedMpcQp::new(MpcQpSpec {
+        n: cfg.horizon,
+        m: cfg.control_horizon,
+        q: cfg.weights.q,
+        r: cfg.weights.r,
+        lb: -fh,
+        ub: params.f_max - fh,
+        phi_max: cfg.max_roll,
+        theta_max: cfg.max_pitch,
+        max_iter: cfg.max_iter,
+    })?;
     qp.set_shortcut(!cfg.clarabel_every_step);
     Ok(qp)
 }

@@ -104,27 +104,57 @@ fn upper_csc(h: &DMatrix<f64>, scale: f64) -> CscMatrix<f64> {
     CscMatrix::new(n, n, colptr, rowval, nzval)
 }
 
-impl CondensedMpcQp {
-    /// Creates the QP for horizons `n` (prediction) ≥ `m` (control) ≥ 1, diagonal weights
-    /// `q` (per state) and `r` (per rotor), input bounds `lb ≤ u ≤ ub` (N, deviation from
-    /// hover) and angle limits (rad).
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        n: usize,
-        m: usize,
-        q: [f64; 12],
-        r: [f64; 4],
-        lb: f64,
-        ub: f64,
-        phi_max: f64,
-        theta_max: f64,
-        max_iter: u32,
-    ) -> Result<Self> {
-        if m == 0 || n < m {
+/// Dimensions, weights and bounds of an MPC quadratic program (condensed or sparse).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MpcQpSpec {
+    /// Prediction horizon N, steps.
+    pub n: usize,
+    /// Control horizon M ≤ N, steps (inputs are held after M).
+    pub m: usize,
+    /// Diagonal state weights Q, state order.
+    pub q: [f64; 12],
+    /// Diagonal input-change weights R, per rotor.
+    pub r: [f64; 4],
+    /// Lower input bound, N (deviation from hover).
+    pub lb: f64,
+    /// Upper input bound, N (deviation from hover).
+    pub ub: f64,
+    /// Roll limit on predicted states, rad.
+    pub phi_max: f64,
+    /// Pitch limit on predicted states, rad.
+    pub theta_max: f64,
+    /// clarabel iteration limit.
+    pub max_iter: u32,
+}
+
+impl MpcQpSpec {
+    /// Refuses horizons other than N ≥ M ≥ 1.
+    pub fn validate(&self) -> Result<()> {
+        if self.m == 0 || self.n < self.m {
             return Err(Error::InvalidParameter(format!(
-                "MPC horizons must satisfy N ≥ M ≥ 1, got N = {n}, M = {m}"
+                "MPC horizons must satisfy N ≥ M ≥ 1, got N = {}, M = {}",
+                self.n, self.m
             )));
         }
+        Ok(())
+    }
+}
+
+impl CondensedMpcQp {
+    /// Creates the QP described by `spec`.
+    pub fn new(spec: MpcQpSpec) -> Result<Self> {
+        spec.validate()?;
+        let MpcQpSpec {
+            n,
+            m,
+            q,
+            r,
+            lb,
+            ub,
+            phi_max,
+            theta_max,
+            max_iter,
+        } = spec;
         Ok(Self {
             n,
             m,
@@ -535,17 +565,17 @@ mod tests {
         let m = fx["M"].as_f64().unwrap() as usize;
         let q: [f64; 12] = std::array::from_fn(|i| qm[(i, i)]);
         let r: [f64; 4] = std::array::from_fn(|i| rm[(i, i)]);
-        let mut qp = CondensedMpcQp::new(
+        let mut qp = CondensedMpcQp::new(MpcQpSpec {
             n,
             m,
             q,
             r,
-            -fh,
-            2.5 - fh,
-            std::f64::consts::PI,
-            std::f64::consts::FRAC_PI_2,
-            200,
-        )
+            lb: -fh,
+            ub: 2.5 - fh,
+            phi_max: std::f64::consts::PI,
+            theta_max: std::f64::consts::FRAC_PI_2,
+            max_iter: 200,
+        })
         .unwrap();
         qp.set_model(&ad, &bd);
         for (case, shortcut) in [
@@ -621,17 +651,17 @@ mod tests {
         let fh = fx["F_hover"].as_f64().unwrap();
         for tol in [1e-8, 1e-6, 1e-5] {
             for case in ["step1", "step3"] {
-                let mut qp = CondensedMpcQp::new(
-                    40,
-                    25,
-                    [1.0; 12],
-                    [0.05; 4],
-                    -fh,
-                    2.5 - fh,
-                    std::f64::consts::PI,
-                    std::f64::consts::FRAC_PI_2,
-                    200,
-                )
+                let mut qp = CondensedMpcQp::new(MpcQpSpec {
+                    n: 40,
+                    m: 25,
+                    q: [1.0; 12],
+                    r: [0.05; 4],
+                    lb: -fh,
+                    ub: 2.5 - fh,
+                    phi_max: std::f64::consts::PI,
+                    theta_max: std::f64::consts::FRAC_PI_2,
+                    max_iter: 200,
+                })
                 .unwrap();
                 qp.set_tolerance(tol);
                 qp.set_model(&ad, &bd);
@@ -679,7 +709,18 @@ mod tests {
         let (n, m) = (12, 5);
         let q: [f64; 12] = std::array::from_fn(|i| 1.0 + i as f64);
         let r = [0.1, 0.2, 0.3, 0.4];
-        let mut qp = CondensedMpcQp::new(n, m, q, r, -1.0, 1.0, 3.0, 1.5, 100).unwrap();
+        let mut qp = CondensedMpcQp::new(MpcQpSpec {
+            n,
+            m,
+            q,
+            r,
+            lb: -1.0,
+            ub: 1.0,
+            phi_max: 3.0,
+            theta_max: 1.5,
+            max_iter: 100,
+        })
+        .unwrap();
         qp.set_model(&to_mat12(&ad), &to_mat12x4(&bd));
         // Dense Γ built column by column from unit inputs through the prediction.
         let nz = 4 * m;

@@ -14,7 +14,7 @@ use clarabel::solver::{
 };
 use nalgebra::Vector4;
 
-use super::qp::QpSolution;
+use super::qp::{MpcQpSpec, QpSolution};
 use crate::error::{Error, Result};
 use crate::model::sdc::{Mat12, Mat12x4};
 use crate::model::{idx, State};
@@ -39,24 +39,20 @@ pub struct SparseMpcQp {
 }
 
 impl SparseMpcQp {
-    /// Same arguments as [`super::qp::CondensedMpcQp::new`].
-    #[allow(clippy::too_many_arguments)]
-    pub fn new(
-        n: usize,
-        m: usize,
-        q: [f64; 12],
-        r: [f64; 4],
-        lb: f64,
-        ub: f64,
-        phi_max: f64,
-        theta_max: f64,
-        max_iter: u32,
-    ) -> Result<Self> {
-        if m == 0 || n < m {
-            return Err(Error::InvalidParameter(format!(
-                "MPC horizons must satisfy N ≥ M ≥ 1, got N = {n}, M = {m}"
-            )));
-        }
+    /// Creates the QP described by `spec`, as [`super::qp::CondensedMpcQp::new`].
+    pub fn new(spec: MpcQpSpec) -> Result<Self> {
+        spec.validate()?;
+        let MpcQpSpec {
+            n,
+            m,
+            q,
+            r,
+            lb,
+            ub,
+            phi_max,
+            theta_max,
+            max_iter,
+        } = spec;
         Ok(Self {
             n,
             m,
@@ -296,17 +292,17 @@ mod tests {
         let ad = Mat12::from_fn(|i, j| adm[(i, j)]);
         let bd = Mat12x4::from_fn(|i, j| bdm[(i, j)]);
         let fh = fx["F_hover"].as_f64().unwrap();
-        let mut qp = SparseMpcQp::new(
-            40,
-            25,
-            [1.0; 12],
-            [0.05; 4],
-            -fh,
-            2.5 - fh,
-            std::f64::consts::PI,
-            std::f64::consts::FRAC_PI_2,
-            200,
-        )
+        let mut qp = SparseMpcQp::new(MpcQpSpec {
+            n: 40,
+            m: 25,
+            q: [1.0; 12],
+            r: [0.05; 4],
+            lb: -fh,
+            ub: 2.5 - fh,
+            phi_max: std::f64::consts::PI,
+            theta_max: std::f64::consts::FRAC_PI_2,
+            max_iter: 200,
+        })
         .unwrap();
         qp.set_model(&ad, &bd);
         for case in ["step1", "step3"] {
