@@ -1,0 +1,70 @@
+"""python/rotorgym/_native.pyi must describe the compiled module exactly."""
+
+import ast
+import inspect
+from pathlib import Path
+
+from rotorgym import _native
+
+STUB = Path(__file__).parents[2] / "python" / "rotorgym" / "_native.pyi"
+
+
+def _stub():
+    tree = ast.parse(STUB.read_text())
+    names, classes, functions = set(), {}, {}
+    for node in tree.body:
+        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            names.add(node.target.id)
+        elif isinstance(node, ast.ClassDef):
+            classes[node.name] = {n.name: n for n in node.body if isinstance(n, ast.FunctionDef)}
+        elif isinstance(node, ast.FunctionDef):
+            functions[node.name] = node
+    return names, classes, functions
+
+
+def _params(fn: ast.FunctionDef) -> list[str]:
+    args = [a.arg for a in fn.args.args + fn.args.kwonlyargs]
+    if fn.args.kwarg:
+        args.append("**" + fn.args.kwarg.arg)
+    return [a for a in args if a != "self"]
+
+
+def _runtime_params(obj) -> list[str] | None:
+    try:
+        sig = inspect.signature(obj)
+    except (TypeError, ValueError):
+        return None
+    out = []
+    for p in sig.parameters.values():
+        if p.name in ("self", "$self"):
+            continue
+        out.append("**" + p.name if p.kind is p.VAR_KEYWORD else p.name)
+    return out
+
+
+def test_every_export_is_stubbed_and_every_stub_exists():
+    names, classes, functions = _stub()
+    public = {n for n in dir(_native) if not n.startswith("_")}
+    stubbed = names | set(classes) | set(functions)
+    assert public == stubbed, f"missing stubs: {public - stubbed}; stale stubs: {stubbed - public}"
+
+
+def test_stubbed_signatures_match_the_binary():
+    _, classes, functions = _stub()
+    for name, fn in functions.items():
+        assert _runtime_params(getattr(_native, name)) == _params(fn), name
+    for cls_name, members in classes.items():
+        cls = getattr(_native, cls_name)
+        runtime = {n for n in dir(cls) if not n.startswith("_")}
+        stubbed = {n for n in members if not n.startswith("_")}
+        assert runtime == stubbed, f"{cls_name}: missing {runtime - stubbed}, stale {stubbed - runtime}"
+        for member, fn in members.items():
+            if member == "__init__":
+                got = _runtime_params(cls)
+            elif any(isinstance(d, ast.Name) and d.id == "property" for d in fn.decorator_list):
+                assert isinstance(getattr(cls, member), property) or not callable(getattr(cls, member)), member
+                continue
+            else:
+                got = _runtime_params(getattr(cls, member))
+            if got is not None:
+                assert got == _params(fn), f"{cls_name}.{member}: binary {got}, stub {_params(fn)}"
