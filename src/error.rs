@@ -18,6 +18,9 @@ pub enum Error {
     /// `step` was called before the first `reset`.
     #[error("step() called before reset(): call reset() first")]
     NotReset,
+    /// `step` was called after the episode terminated or was truncated.
+    #[error("step() called after the episode ended (terminated or truncated): call reset() first")]
+    EpisodeEnded,
     /// A numerical routine (Riccati equation, QP) failed.
     #[error("numerical failure: {0}")]
     Numerical(String),

@@ -90,6 +90,8 @@ class QuadrotorVectorEnv(VectorEnv):
             if seed is None and not self._seeded:
                 seed = int(self.np_random.integers(2**62))
             seeds = [None] * n if seed is None else [seed + i for i in range(n)]
+        if any(s is not None and s < 0 for s in seeds):
+            raise ValueError(f"seeds must be non-negative integers, got {seeds}")
         if any(s is not None for s in seeds):
             self._seeded = True
         initial = None

@@ -164,11 +164,7 @@ impl Episode {
     pub fn prepare_step(&self, action: &[f32]) -> Result<([f32; 4], Thrust)> {
         match self.status {
             Status::NotReset => return Err(Error::NotReset),
-            Status::Ended => {
-                return Err(Error::InvalidAction(
-                    "the episode has ended (terminated or truncated): call reset() first".into(),
-                ))
-            }
+            Status::Ended => return Err(Error::EpisodeEnded),
             Status::Running => {}
         }
         let a = check_action(action)?;

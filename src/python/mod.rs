@@ -18,7 +18,9 @@ mod render;
 /// Converts a core error into the Python exception a user expects.
 pub(crate) fn to_py_err(err: Error) -> PyErr {
     match err {
-        Error::NotReset | Error::Numerical(_) => PyRuntimeError::new_err(err.to_string()),
+        Error::NotReset | Error::EpisodeEnded | Error::Numerical(_) => {
+            PyRuntimeError::new_err(err.to_string())
+        }
         Error::Recording(_) => PyOSError::new_err(err.to_string()),
         _ => PyValueError::new_err(err.to_string()),
     }

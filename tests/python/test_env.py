@@ -162,6 +162,8 @@ def test_truncation_at_the_scenario_end(scenario, steps):
             break
     assert k == steps and trunc
     assert info["t"] == pytest.approx(steps * 0.01)
+    with pytest.raises(RuntimeError, match="ended"):
+        env.unwrapped.step(a)
 
 
 def test_hover_truncates_after_five_seconds():

@@ -57,6 +57,8 @@ def test_vector_env_spaces_seeds_and_errors():
     assert venv.observation_space.contains(obs_a)
     with pytest.raises(ValueError, match="shape"):
         venv.step(np.zeros((2, 4), np.float32))
+    with pytest.raises(ValueError, match="non-negative"):
+        venv.reset(seed=[1, -2, 3])
     bad = np.zeros((3, 4), np.float32)
     bad[1, 2] = np.nan
     with pytest.raises(ValueError, match="environment 1"):
