@@ -121,3 +121,28 @@ def test_sensor_noise_is_filtered_by_the_expert_observer():
     env = gym.make("rotorgym/Track-v0", scenario="helix", sensor_noise=1.0)
     _, info = env.reset(seed=0)
     assert not np.array_equal(info["measurement"], info["state"])
+
+
+@pytest.mark.parametrize("scenario", ["helix", "lines"])
+def test_tracking_scores_far_above_crashing_or_drifting(scenario):
+    """The reward ranks behaviour: an expert that tracks earns far more than a policy that
+    hovers in place (and loses the reference) or one that crashes at once."""
+    env = gym.make("rotorgym/Track-v0", scenario=scenario)
+
+    def episode_return(policy):
+        obs, info = env.reset(seed=0)
+        total, done = 0.0, False
+        while not done:
+            obs, r, term, trunc, info = env.step(policy(obs, info))
+            total += r
+            done = term or trunc
+        return total
+
+    expert = rotorgym.experts.make("nmpc", env)
+    hover = np.full(4, 2 * 0.482 * 9.81 / 4 / 2.5 - 1, np.float32)
+    tracked = episode_return(expert)
+    drifted = episode_return(lambda o, i: hover)
+    crashed = episode_return(lambda o, i: np.full(4, -1.0, np.float32))
+    assert tracked > 2 * drifted > 0
+    assert drifted > crashed
+    assert crashed < 0
