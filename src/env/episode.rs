@@ -2,7 +2,7 @@
 //! reference, action checking, observation, reward, termination and truncation. The
 //! single [`super::Env`] and the batched env both drive it.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -61,6 +61,8 @@ pub struct Episode {
     status: Status,
     /// The reference at `t`, evaluated once per step.
     now: RefPoint,
+    /// Body-to-world rotation of the last stepped true state (reused by its observation).
+    rotation: Option<(State, Matrix3<f64>)>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -121,6 +123,7 @@ impl Episode {
             last_action: [0.0; 4],
             status: Status::NotReset,
             now: RefPoint::at_rest(Vector3::zeros()),
+            rotation: None,
         })
     }
 
@@ -156,6 +159,7 @@ impl Episode {
         self.last_action = [0.0; 4];
         self.status = Status::Running;
         self.now = self.reference.reference(0.0);
+        self.rotation = None;
         initial_state.unwrap_or(start)
     }
 
@@ -190,6 +194,7 @@ impl Episode {
         let terminated = cause.is_some();
         let truncated = self.steps >= self.max_steps;
         let r = body_to_world(state[idx::PHI], state[idx::THETA], state[idx::PSI]);
+        self.rotation = Some((*state, r));
         let v_world = r * Vector3::new(state[idx::U], state[idx::V], state[idx::W]);
         let terms = self.config.reward.evaluate(&RewardInputs {
             position_error: position(state) - now.position,
@@ -230,9 +235,16 @@ impl Episode {
 
     /// Writes the observation of the measured state into `out`.
     pub fn observe(&self, measured: &State, out: &mut [f32; OBS_DIM]) {
+        let rotation = match &self.rotation {
+            // Without sensor noise the measurement is the state just stepped: reuse its
+            // rotation instead of evaluating the Euler angles' trigonometry again.
+            Some((state, r)) if state == measured => *r,
+            _ => body_to_world(measured[idx::PHI], measured[idx::THETA], measured[idx::PSI]),
+        };
         write_observation(
             out,
             measured,
+            &rotation,
             self.t,
             &self.now,
             self.reference.as_ref(),

@@ -13,9 +13,9 @@
 //! error, rate and preview blocks, 1 for the rotation matrix and the action), so the
 //! observation always lies in its Box space.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
-use crate::model::state::{body_rates, body_to_world, idx, position, State};
+use crate::model::state::{body_rates, idx, position, State};
 use crate::scenario::{RefPoint, Scenario};
 
 /// Length of the observation vector.
@@ -65,18 +65,18 @@ fn put(out: &mut [f32], at: usize, v: &Vector3<f64>, scale: f64) {
     }
 }
 
-/// Writes the observation of `state` at time `t` (s) into `out`; `now` is the reference at
-/// `t` and `reference` gives the preview.
+/// Writes the observation of `state` at time `t` (s) into `out`; `r` is the state's
+/// body-to-world rotation, `now` the reference at `t` and `reference` gives the preview.
 pub fn write_observation(
     out: &mut [f32; OBS_DIM],
     state: &State,
+    r: &Matrix3<f64>,
     t: f64,
     now: &RefPoint,
     reference: &dyn Scenario,
     last_action: &[f32; 4],
 ) {
     let p = position(state);
-    let r = body_to_world(state[idx::PHI], state[idx::THETA], state[idx::PSI]);
     let v_world = r * Vector3::new(state[idx::U], state[idx::V], state[idx::W]);
     put(out, slot::POSITION_ERROR, &(p - now.position), 1.0);
     put(
