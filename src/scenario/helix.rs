@@ -1,7 +1,7 @@
 //! The `helix` scenario (DESIGN §3): a climbing circle.
 
 use super::warp::{lift, time_warp};
-use super::{held_after, RefPoint, Scenario};
+use super::RefPoint;
 use nalgebra::Vector3;
 use std::f64::consts::PI;
 
@@ -32,22 +32,13 @@ impl Helix {
     }
 }
 
-impl Scenario for Helix {
-    fn name(&self) -> &str {
-        "helix"
-    }
-    fn duration(&self) -> f64 {
-        Self::DURATION
-    }
-    fn reference(&self, t: f64) -> RefPoint {
-        held_after(Self::DURATION, t, Self::at)
-    }
-}
+super::analytic_scenario!(Helix, "helix");
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::scenario::testutil::*;
+    use crate::scenario::Scenario;
 
     #[test]
     fn derivatives_match_finite_differences() {

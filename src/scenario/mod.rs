@@ -69,6 +69,25 @@ pub(crate) fn held_after(duration: f64, t: f64, at: impl Fn(f64) -> RefPoint) ->
     }
 }
 
+/// Implements [`Scenario`] for a unit struct with a `DURATION` constant and an
+/// `at(t) -> RefPoint` function, holding the final point after the end.
+macro_rules! analytic_scenario {
+    ($ty:ty, $name:literal) => {
+        impl $crate::scenario::Scenario for $ty {
+            fn name(&self) -> &str {
+                $name
+            }
+            fn duration(&self) -> f64 {
+                Self::DURATION
+            }
+            fn reference(&self, t: f64) -> $crate::scenario::RefPoint {
+                $crate::scenario::held_after(Self::DURATION, t, Self::at)
+            }
+        }
+    };
+}
+pub(crate) use analytic_scenario;
+
 /// A reference trajectory p(t) with analytic derivatives.
 ///
 /// Implementations are cheap to evaluate (no allocation) and defined for every t ≥ 0;

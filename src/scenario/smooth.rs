@@ -1,7 +1,7 @@
 //! The `smooth` scenario (DESIGN §3): a figure-of-eight with a gentle climb.
 
 use super::warp::{lift, time_warp};
-use super::{held_after, RefPoint, Scenario};
+use super::RefPoint;
 use nalgebra::Vector3;
 use std::f64::consts::PI;
 
@@ -33,22 +33,13 @@ impl Smooth {
     }
 }
 
-impl Scenario for Smooth {
-    fn name(&self) -> &str {
-        "smooth"
-    }
-    fn duration(&self) -> f64 {
-        Self::DURATION
-    }
-    fn reference(&self, t: f64) -> RefPoint {
-        held_after(Self::DURATION, t, Self::at)
-    }
-}
+super::analytic_scenario!(Smooth, "smooth");
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::scenario::testutil::*;
+    use crate::scenario::Scenario;
 
     #[test]
     fn derivatives_match_finite_differences() {

@@ -1,7 +1,7 @@
 //! The `spiral` scenario (DESIGN §3): a spiral up the surface of a sphere.
 
 use super::warp::{lift, time_warp};
-use super::{held_after, RefPoint, Scenario};
+use super::RefPoint;
 use nalgebra::Vector3;
 use std::f64::consts::PI;
 
@@ -47,22 +47,13 @@ impl Spiral {
     }
 }
 
-impl Scenario for Spiral {
-    fn name(&self) -> &str {
-        "spiral"
-    }
-    fn duration(&self) -> f64 {
-        Self::DURATION
-    }
-    fn reference(&self, t: f64) -> RefPoint {
-        held_after(Self::DURATION, t, Self::at)
-    }
-}
+super::analytic_scenario!(Spiral, "spiral");
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::scenario::testutil::*;
+    use crate::scenario::Scenario;
 
     #[test]
     fn derivatives_match_finite_differences() {
