@@ -91,7 +91,8 @@ pub struct QuadWorld {
     ground: ColliderHandle,
     params: QuadParams,
     substeps: usize,
-    rotor_arms: [Vector3<f64>; 4],
+    /// Rotor positions in the body frame, m (rapier vector type: used on the hot path).
+    rotor_arms: [Vector; 4],
     /// Radius of the sphere around the centre that contains the collider box, m.
     bounding_radius: f64,
     /// Whether each quadrotor's collider is enabled (see `update_collision_shells`).
@@ -166,7 +167,9 @@ impl QuadWorld {
             );
             quads.push(QuadHandles { body, collider });
         }
-        let rotor_arms = params.rotor_positions().map(Vector3::from);
+        let rotor_arms = params
+            .rotor_positions()
+            .map(|p| to_rapier_vector(&Vector3::from(p)));
         let bounding_radius = 0.5 * (lx * lx + ly * ly + lz * lz).sqrt();
         Ok(Self {
             bounding_radius,
@@ -253,20 +256,20 @@ impl QuadWorld {
             self.mean_thrust[i] += *thrust / self.substeps as f64;
         }
         let thrust = *thrust;
+        // Hot path: stay in rapier's own vector types (no conversion per rotor).
         let body = &mut self.world.bodies[self.quads[i].body];
-        let q = from_rapier_rotation(body.rotation());
-        let com = from_rapier_vector(body.translation());
+        let rotation = *body.rotation();
+        let com = body.translation();
         body.reset_forces(false);
         body.reset_torques(false);
-        let down = q * Vector3::z();
+        let down = rotation * Vector::Z;
         let mut yaw = 0.0;
         for (k, arm) in self.rotor_arms.iter().enumerate() {
-            let force = -thrust[k] * down;
-            let point = com + q * arm;
-            body.add_force_at_point(to_rapier_vector(&force), to_rapier_vector(&point), false);
+            let point = com + rotation * *arm;
+            body.add_force_at_point(down * -thrust[k], point, false);
             yaw += QuadParams::YAW_SIGNS[k] * self.params.yaw_coeff * thrust[k];
         }
-        body.add_torque(to_rapier_vector(&(yaw * down)), false);
+        body.add_torque(down * yaw, false);
         if self.effects.drag > 0.0 {
             let air = from_rapier_vector(body.linvel()) - Vector3::from(self.effects.wind);
             body.add_force(to_rapier_vector(&(-self.effects.drag * air)), false);
