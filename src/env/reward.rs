@@ -164,3 +164,41 @@ impl RewardWeights {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_flying_step_earns_at_least_0_15_and_a_termination_costs_50() {
+        let w = RewardWeights::default();
+        let worst_action = [1.0f32; 4];
+        let previous = [-1.0f32; 4];
+        let inputs = |e: f64, terminated: bool| RewardInputs {
+            position_error: Vector3::new(e, -e, e),
+            velocity_error: Vector3::new(1e3, 1e3, 1e3),
+            rates: Vector3::new(1e3, -1e3, 1e3),
+            cos_tilt: -1.0,
+            action: &worst_action,
+            previous_action: &previous,
+            terminated,
+        };
+        for e in [0.0, 0.5, 3.0, 1e6] {
+            let flying = w.evaluate(&inputs(e, false)).total();
+            assert!(flying >= 0.15 - 1e-12, "error {e}: {flying}");
+            let crashed = w.evaluate(&inputs(e, true)).total();
+            assert!((flying - crashed - 50.0).abs() < 1e-9);
+        }
+        // Perfect tracking at rest earns alive + position = 1.5.
+        let calm = RewardInputs {
+            position_error: Vector3::zeros(),
+            velocity_error: Vector3::zeros(),
+            rates: Vector3::zeros(),
+            cos_tilt: 1.0,
+            action: &[0.0; 4],
+            previous_action: &[0.0; 4],
+            terminated: false,
+        };
+        assert!((w.evaluate(&calm).total() - 1.5).abs() < 1e-12);
+    }
+}
