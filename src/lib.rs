@@ -3,7 +3,7 @@
 //! A quadrotor gym-environment backend. The quadrotor is a rapier3d rigid body
 //! ([`physics`]); the analytic 6-DoF model of the thesis ([`model`]) is the controllers'
 //! prediction model and the reference the physics is validated against. [`scenario`] holds
-//! the reference trajectories, [`env`] the Gymnasium-style reset/step, and [`control`] the
+//! the reference trajectories, [`env`](mod@env) the Gymnasium-style reset/step, and [`control`] the
 //! expert controllers.
 //!
 //! Conventions (fixed): SI units; world frame NED (z down, gravity +g along z, ground at

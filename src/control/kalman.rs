@@ -2,7 +2,7 @@
 //! x_{k+1} = A x_k + B u_k + w_k, y_k = C x_k + v_k with cov(w) = W, cov(v) = V.
 //!
 //! The a-priori error covariance P solves the dual DARE
-//! P = A P A' − A P C'(C P C' + V)⁻¹ C P A' + W, i.e. [`dare`](super::dare)(A', C', W, V);
+//! P = A P A' − A P C'(C P C' + V)⁻¹ C P A' + W, i.e. `dare`(A', C', W, V);
 //! the measurement-update gain is L = P C'(C P C' + V)⁻¹.
 
 use nalgebra::{DMatrix, DVector};

@@ -1,7 +1,7 @@
 //! The reward: documented terms, each returned separately.
 //!
 //! Per step, with e_p the position error (m), e_v the world velocity error (m/s), ω the body
-//! rates (rad/s), c the cosine of the tilt (R_b^I[2][2]) and a, a⁻ this and the previous
+//! rates (rad/s), c the cosine of the tilt (R_b^I(3,3)) and a, a⁻ this and the previous
 //! normalized action:
 //!
 //! | term | value | range |
@@ -107,7 +107,7 @@ pub struct RewardInputs<'a> {
     pub velocity_error: Vector3<f64>,
     /// Body rates, rad/s.
     pub rates: Vector3<f64>,
-    /// Cosine of the tilt angle (R_b^I[2][2]).
+    /// Cosine of the tilt angle (R_b^I(3,3)).
     pub cos_tilt: f64,
     /// This step's normalized action.
     pub action: &'a [f32; 4],

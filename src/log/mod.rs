@@ -1,6 +1,6 @@
 //! Episode logging. A [`Recorder`] receives an episode's metadata once, then one [`Frame`]
 //! per control step. [`NullRecorder`] does nothing and costs nothing; the rerun recorder
-//! (cargo feature `rerun`, [`RerunRecorder`]) writes `.rrd` files for the rerun viewer or
+//! (cargo feature `rerun`, `RerunRecorder`) writes `.rrd` files for the rerun viewer or
 //! streams to a running viewer; [`recorder`] picks one from a path or an address.
 
 use std::path::Path;
