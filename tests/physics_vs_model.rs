@@ -97,3 +97,23 @@ fn a_dropped_quadrotor_touches_the_ground() {
     );
     assert!(world.state(0)[idx::Z] < 0.0);
 }
+
+#[test]
+fn only_quadrotors_within_reach_of_the_ground_take_part_in_collision_detection() {
+    let params = QuadParams::default();
+    let mut world = QuadWorld::new(&params, &PhysicsConfig::default(), 2).unwrap();
+    world.set_state(0, &hover_state(Vector3::new(0.0, 0.0, -3.0)));
+    world.set_state(1, &hover_state(Vector3::new(1.0, 0.0, -0.5)));
+    let hover = Thrust::repeat(params.hover_thrust());
+    world.step(&[hover, Thrust::zeros()]);
+    // The high one is out of the broad phase, the low one (0.5 m, falling) is in it.
+    assert_eq!(world.colliders_enabled(), 1);
+    let mut touched = false;
+    for _ in 0..100 {
+        world.step(&[hover, Thrust::zeros()]);
+        touched |= world.ground_contact(1);
+        assert!(!world.ground_contact(0));
+    }
+    assert!(touched, "the falling quadrotor must still reach the ground");
+    assert_eq!(world.active_contact_pairs(), 1);
+}

@@ -261,6 +261,25 @@ pub(crate) mod test_support {
         load("mpc_qp_reference.json")
     }
 
+    /// The QP of the MPC fixture: its horizons, diagonal weights, thrust bounds
+    /// 0 ≤ F ≤ 2.5 N around its hover thrust, and the thesis's angle limits.
+    pub fn mpc_fixture_spec(fx: &Value) -> crate::control::qp::MpcQpSpec {
+        let qm = fixture_matrix(&fx["Q"]);
+        let rm = fixture_matrix(&fx["R"]);
+        let fh = fx["F_hover"].as_f64().unwrap();
+        crate::control::qp::MpcQpSpec {
+            n: fx["N"].as_f64().unwrap() as usize,
+            m: fx["M"].as_f64().unwrap() as usize,
+            q: std::array::from_fn(|i| qm[(i, i)]),
+            r: std::array::from_fn(|i| rm[(i, i)]),
+            lb: -fh,
+            ub: 2.5 - fh,
+            phi_max: std::f64::consts::PI,
+            theta_max: std::f64::consts::FRAC_PI_2,
+            max_iter: 200,
+        }
+    }
+
     /// A JSON number, vector or nested list as a matrix (vectors become columns).
     pub fn fixture_matrix(v: &Value) -> DMatrix<f64> {
         match v {

@@ -51,15 +51,8 @@ pub struct QpSolution {
 
 /// The condensed MPC problem with its model-dependent blocks and a reusable solver.
 pub struct CondensedMpcQp {
-    n: usize,
-    m: usize,
-    q: [f64; 12],
-    r: [f64; 4],
-    lb: f64,
-    ub: f64,
-    phi_max: f64,
-    theta_max: f64,
-    max_iter: u32,
+    /// Dimensions, weights and bounds.
+    spec: MpcQpSpec,
     tol: f64,
     a: Mat12,
     b: Mat12x4,
@@ -144,27 +137,9 @@ impl CondensedMpcQp {
     /// Creates the QP described by `spec`.
     pub fn new(spec: MpcQpSpec) -> Result<Self> {
         spec.validate()?;
-        let MpcQpSpec {
-            n,
-            m,
-            q,
-            r,
-            lb,
-            ub,
-            phi_max,
-            theta_max,
-            max_iter,
-        } = spec;
+        let (n, m) = (spec.n, spec.m);
         Ok(Self {
-            n,
-            m,
-            q,
-            r,
-            lb,
-            ub,
-            phi_max,
-            theta_max,
-            max_iter,
+            spec,
             tol: 1e-8,
             a: Mat12::zeros(),
             b: Mat12x4::zeros(),
@@ -199,16 +174,16 @@ impl CondensedMpcQp {
 
     /// Prediction horizon N.
     pub fn horizon(&self) -> usize {
-        self.n
+        self.spec.n
     }
 
     /// Sets the discrete prediction model x⁺ = A x + B u and rebuilds the Hessian.
     pub fn set_model(&mut self, a: &Mat12, b: &Mat12x4) {
         self.a = *a;
         self.b = *b;
-        let n = self.n;
-        let m = self.m;
-        let qd = SMatrix::<f64, 12, 1>::from_column_slice(&self.q);
+        let n = self.spec.n;
+        let m = self.spec.m;
+        let qd = SMatrix::<f64, 12, 1>::from_column_slice(&self.spec.q);
         self.g[0] = *b;
         self.s[0] = *b;
         for k in 1..n {
@@ -271,7 +246,7 @@ impl CondensedMpcQp {
         // R̄ (eq. 3.13).
         for jj in 0..m {
             for c in 0..4 {
-                let w = self.r[c];
+                let w = self.spec.r[c];
                 h[(4 * jj + c, 4 * jj + c)] += if jj + 1 < m { 2.0 * w } else { w };
                 if jj + 1 < m {
                     h[(4 * jj + c, 4 * (jj + 1) + c)] -= w;
@@ -294,8 +269,8 @@ impl CondensedMpcQp {
         u_prev: &Vector4<f64>,
         refs: &[State],
     ) -> (DVector<f64>, f64) {
-        let n = self.n;
-        let m = self.m;
+        let n = self.spec.n;
+        let m = self.spec.m;
         let mut xk = *x0;
         let mut c = 0.0;
         for k in 1..=n {
@@ -303,14 +278,14 @@ impl CondensedMpcQp {
             let e = xk - refs[k - 1];
             self.free[k] = e;
             for s in 0..12 {
-                c += self.q[s] * e[s] * e[s];
+                c += self.spec.q[s] * e[s] * e[s];
             }
         }
         let mut f = DVector::zeros(4 * m);
         for k in 1..=n {
             let mut qe = self.free[k];
             for s in 0..12 {
-                qe[s] *= self.q[s];
+                qe[s] *= self.spec.q[s];
             }
             for i in 0..(m - 1).min(k) {
                 let v = self.g[k - 1 - i].transpose() * qe;
@@ -326,8 +301,8 @@ impl CondensedMpcQp {
             }
         }
         for rr in 0..4 {
-            f[rr] -= self.r[rr] * u_prev[rr];
-            c += self.r[rr] * u_prev[rr] * u_prev[rr];
+            f[rr] -= self.spec.r[rr] * u_prev[rr];
+            c += self.spec.r[rr] * u_prev[rr] * u_prev[rr];
         }
         (f, c)
     }
@@ -340,14 +315,14 @@ impl CondensedMpcQp {
         u_prev: &Vector4<f64>,
         refs: &[State],
     ) -> Result<QpSolution> {
-        if refs.len() < self.n {
+        if refs.len() < self.spec.n {
             return Err(Error::InvalidParameter(format!(
                 "MPC needs {} reference states, got {}",
-                self.n,
+                self.spec.n,
                 refs.len()
             )));
         }
-        let nz = 4 * self.m;
+        let nz = 4 * self.spec.m;
         let (f, c) = self.linear_term(x0, u_prev, refs);
         if self.shortcut {
             if self.chol.is_none() {
@@ -356,13 +331,15 @@ impl CondensedMpcQp {
             if let Some(ch) = &self.chol {
                 let z = -ch.solve(&f);
                 let tol = 1e-12;
-                let inside = z.iter().all(|v| *v >= self.lb - tol && *v <= self.ub + tol);
+                let inside = z
+                    .iter()
+                    .all(|v| *v >= self.spec.lb - tol && *v <= self.spec.ub + tol);
                 if inside
                     && z.iter().all(|v| v.is_finite())
                     && !self.angles_violated(x0, z.as_slice())
                 {
                     let cost = (z.transpose() * &self.h * &z)[(0, 0)] + 2.0 * f.dot(&z) + c;
-                    let inputs = (0..self.m)
+                    let inputs = (0..self.spec.m)
                         .map(|i| Vector4::new(z[4 * i], z[4 * i + 1], z[4 * i + 2], z[4 * i + 3]))
                         .collect();
                     return Ok(QpSolution {
@@ -390,12 +367,18 @@ impl CondensedMpcQp {
                 colptr.push(rowval.len());
             }
             let a = CscMatrix::new(2 * nz, nz, colptr, rowval, nzval);
-            let mut b = vec![self.ub; nz];
-            b.extend(std::iter::repeat_n(-self.lb, nz));
+            let mut b = vec![self.spec.ub; nz];
+            b.extend(std::iter::repeat_n(-self.spec.lb, nz));
             let cones: [SupportedConeT<f64>; 1] = [NonnegativeConeT(2 * nz)];
-            let solver =
-                DefaultSolver::new(&p, &q, &a, &b, &cones, settings(self.max_iter, self.tol))
-                    .map_err(|e| Error::Numerical(format!("clarabel setup failed: {e}")))?;
+            let solver = DefaultSolver::new(
+                &p,
+                &q,
+                &a,
+                &b,
+                &cones,
+                settings(self.spec.max_iter, self.tol),
+            )
+            .map_err(|e| Error::Numerical(format!("clarabel setup failed: {e}")))?;
             self.p_values = p.nzval.clone();
             self.solver = Some(solver);
             self.p_dirty = false;
@@ -434,7 +417,7 @@ impl CondensedMpcQp {
         }
         let zv = DVector::from_column_slice(&z);
         let cost = (zv.transpose() * &self.h * &zv)[(0, 0)] + 2.0 * f.dot(&zv) + c;
-        let inputs = (0..self.m)
+        let inputs = (0..self.spec.m)
             .map(|i| Vector4::new(z[4 * i], z[4 * i + 1], z[4 * i + 2], z[4 * i + 3]))
             .collect();
         Ok(QpSolution {
@@ -447,15 +430,15 @@ impl CondensedMpcQp {
     }
 
     fn input_at(&self, z: &[f64], j: usize) -> Vector4<f64> {
-        let i = j.min(self.m - 1);
+        let i = j.min(self.spec.m - 1);
         Vector4::new(z[4 * i], z[4 * i + 1], z[4 * i + 2], z[4 * i + 3])
     }
 
     /// Predicted states x_1..x_N for inputs `z`.
     pub fn predict(&self, x0: &State, z: &[f64]) -> Vec<State> {
-        let mut out = Vec::with_capacity(self.n);
+        let mut out = Vec::with_capacity(self.spec.n);
         let mut x = *x0;
-        for k in 0..self.n {
+        for k in 0..self.spec.n {
             x = self.a * x + self.b * self.input_at(z, k);
             out.push(x);
         }
@@ -465,7 +448,8 @@ impl CondensedMpcQp {
     fn angles_violated(&self, x0: &State, z: &[f64]) -> bool {
         let tol = 1e-9;
         self.predict(x0, z).iter().any(|x| {
-            x[idx::PHI].abs() > self.phi_max + tol || x[idx::THETA].abs() > self.theta_max + tol
+            x[idx::PHI].abs() > self.spec.phi_max + tol
+                || x[idx::THETA].abs() > self.spec.theta_max + tol
         })
     }
 
@@ -474,9 +458,9 @@ impl CondensedMpcQp {
         x0: &State,
         q: &[f64],
     ) -> Result<(Vec<f64>, SolverStatus, u32)> {
-        let nz = 4 * self.m;
-        let n = self.n;
-        let m = self.m;
+        let nz = 4 * self.spec.m;
+        let n = self.spec.n;
+        let m = self.spec.m;
         // Dense rows: 2 nz box rows, then for each k: +φ, −φ, +θ, −θ.
         let rows = 2 * nz + 4 * n;
         let mut dense = DMatrix::<f64>::zeros(rows, nz);
@@ -484,15 +468,18 @@ impl CondensedMpcQp {
         for j in 0..nz {
             dense[(j, j)] = 1.0;
             dense[(nz + j, j)] = -1.0;
-            b[j] = self.ub;
-            b[nz + j] = -self.lb;
+            b[j] = self.spec.ub;
+            b[nz + j] = -self.spec.lb;
         }
         let mut xfree = *x0;
         for k in 1..=n {
             xfree = self.a * xfree;
-            for (a_i, (ang, lim)) in [(idx::PHI, self.phi_max), (idx::THETA, self.theta_max)]
-                .into_iter()
-                .enumerate()
+            for (a_i, (ang, lim)) in [
+                (idx::PHI, self.spec.phi_max),
+                (idx::THETA, self.spec.theta_max),
+            ]
+            .into_iter()
+            .enumerate()
             {
                 let r0 = 2 * nz + 4 * (k - 1) + 2 * a_i;
                 for i in 0..(m - 1).min(k) {
@@ -529,9 +516,15 @@ impl CondensedMpcQp {
         let a = CscMatrix::new(rows, nz, colptr, rowval, nzval);
         let p = upper_csc(&self.h, 2.0);
         let cones: [SupportedConeT<f64>; 1] = [NonnegativeConeT(rows)];
-        let mut solver =
-            DefaultSolver::new(&p, q, &a, &b, &cones, settings(self.max_iter, self.tol))
-                .map_err(|e| Error::Numerical(format!("clarabel setup failed: {e}")))?;
+        let mut solver = DefaultSolver::new(
+            &p,
+            q,
+            &a,
+            &b,
+            &cones,
+            settings(self.spec.max_iter, self.tol),
+        )
+        .map_err(|e| Error::Numerical(format!("clarabel setup failed: {e}")))?;
         solver.solve();
         Ok((
             solver.solution.x.clone(),
@@ -544,7 +537,7 @@ impl CondensedMpcQp {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::test_support::{fixture_matrix, mpc_fixture};
+    use crate::control::test_support::{fixture_matrix, mpc_fixture, mpc_fixture_spec};
 
     fn to_mat12(d: &DMatrix<f64>) -> Mat12 {
         Mat12::from_fn(|i, j| d[(i, j)])
@@ -558,25 +551,9 @@ mod tests {
         let fx = mpc_fixture();
         let ad = to_mat12(&fixture_matrix(&fx["Ad"]));
         let bd = to_mat12x4(&fixture_matrix(&fx["Bd"]));
-        let qm = fixture_matrix(&fx["Q"]);
-        let rm = fixture_matrix(&fx["R"]);
-        let fh = fx["F_hover"].as_f64().unwrap();
-        let n = fx["N"].as_f64().unwrap() as usize;
-        let m = fx["M"].as_f64().unwrap() as usize;
-        let q: [f64; 12] = std::array::from_fn(|i| qm[(i, i)]);
-        let r: [f64; 4] = std::array::from_fn(|i| rm[(i, i)]);
-        let mut qp = CondensedMpcQp::new(MpcQpSpec {
-            n,
-            m,
-            q,
-            r,
-            lb: -fh,
-            ub: 2.5 - fh,
-            phi_max: std::f64::consts::PI,
-            theta_max: std::f64::consts::FRAC_PI_2,
-            max_iter: 200,
-        })
-        .unwrap();
+        let spec = mpc_fixture_spec(&fx);
+        let (n, q, r) = (spec.n, spec.q, spec.r);
+        let mut qp = CondensedMpcQp::new(spec).unwrap();
         qp.set_model(&ad, &bd);
         for (case, shortcut) in [
             ("step1", true),
@@ -648,21 +625,9 @@ mod tests {
         let fx = mpc_fixture();
         let ad = to_mat12(&fixture_matrix(&fx["Ad"]));
         let bd = to_mat12x4(&fixture_matrix(&fx["Bd"]));
-        let fh = fx["F_hover"].as_f64().unwrap();
         for tol in [1e-8, 1e-6, 1e-5] {
             for case in ["step1", "step3"] {
-                let mut qp = CondensedMpcQp::new(MpcQpSpec {
-                    n: 40,
-                    m: 25,
-                    q: [1.0; 12],
-                    r: [0.05; 4],
-                    lb: -fh,
-                    ub: 2.5 - fh,
-                    phi_max: std::f64::consts::PI,
-                    theta_max: std::f64::consts::FRAC_PI_2,
-                    max_iter: 200,
-                })
-                .unwrap();
+                let mut qp = CondensedMpcQp::new(mpc_fixture_spec(&fx)).unwrap();
                 qp.set_tolerance(tol);
                 qp.set_model(&ad, &bd);
                 let rr = fixture_matrix(&fx[format!("{case}_Rref").as_str()]);

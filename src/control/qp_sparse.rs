@@ -21,15 +21,8 @@ use crate::model::{idx, State};
 
 /// The sparse MPC QP with a reusable clarabel solver.
 pub struct SparseMpcQp {
-    n: usize,
-    m: usize,
-    q: [f64; 12],
-    r: [f64; 4],
-    lb: f64,
-    ub: f64,
-    phi_max: f64,
-    theta_max: f64,
-    max_iter: u32,
+    /// Dimensions, weights and bounds.
+    spec: MpcQpSpec,
     tol: f64,
     a: Mat12,
     b: Mat12x4,
@@ -42,27 +35,8 @@ impl SparseMpcQp {
     /// Creates the QP described by `spec`, as [`super::qp::CondensedMpcQp::new`].
     pub fn new(spec: MpcQpSpec) -> Result<Self> {
         spec.validate()?;
-        let MpcQpSpec {
-            n,
-            m,
-            q,
-            r,
-            lb,
-            ub,
-            phi_max,
-            theta_max,
-            max_iter,
-        } = spec;
         Ok(Self {
-            n,
-            m,
-            q,
-            r,
-            lb,
-            ub,
-            phi_max,
-            theta_max,
-            max_iter,
+            spec,
             tol: 1e-8,
             a: Mat12::zeros(),
             b: Mat12x4::zeros(),
@@ -80,7 +54,7 @@ impl SparseMpcQp {
 
     /// Prediction horizon N.
     pub fn horizon(&self) -> usize {
-        self.n
+        self.spec.n
     }
 
     /// Sets the discrete model x⁺ = A x + B u.
@@ -91,12 +65,12 @@ impl SparseMpcQp {
     }
 
     fn nx(&self) -> usize {
-        12 * self.n
+        12 * self.spec.n
     }
 
     /// Column-major constraint matrix: equality rows, then input bounds, then angles.
     fn build_a(&self) -> CscMatrix<f64> {
-        let (n, m) = (self.n, self.m);
+        let (n, m) = (self.spec.n, self.spec.m);
         let nx = self.nx();
         let nz = nx + 4 * m;
         let n_eq = 12 * n;
@@ -149,7 +123,7 @@ impl SparseMpcQp {
     }
 
     fn build_p(&self) -> CscMatrix<f64> {
-        let (n, m) = (self.n, self.m);
+        let (n, m) = (self.spec.n, self.spec.m);
         let nx = self.nx();
         let nz = nx + 4 * m;
         let mut colptr = vec![0];
@@ -158,7 +132,7 @@ impl SparseMpcQp {
         for k in 0..n {
             for s in 0..12 {
                 rowval.push(12 * k + s);
-                nzval.push(2.0 * self.q[s]);
+                nzval.push(2.0 * self.spec.q[s]);
                 colptr.push(rowval.len());
             }
         }
@@ -167,10 +141,10 @@ impl SparseMpcQp {
                 let col = nx + 4 * j + c;
                 if j > 0 {
                     rowval.push(col - 4);
-                    nzval.push(-2.0 * self.r[c]);
+                    nzval.push(-2.0 * self.spec.r[c]);
                 }
                 rowval.push(col);
-                nzval.push(2.0 * self.r[c] * if j + 1 < m { 2.0 } else { 1.0 });
+                nzval.push(2.0 * self.spec.r[c] * if j + 1 < m { 2.0 } else { 1.0 });
                 colptr.push(rowval.len());
             }
         }
@@ -185,7 +159,7 @@ impl SparseMpcQp {
         u_prev: &Vector4<f64>,
         refs: &[State],
     ) -> Result<QpSolution> {
-        let (n, m) = (self.n, self.m);
+        let (n, m) = (self.spec.n, self.spec.m);
         if refs.len() < n {
             return Err(Error::InvalidParameter(format!(
                 "MPC needs {n} reference states, got {}",
@@ -197,28 +171,28 @@ impl SparseMpcQp {
         let mut c = 0.0;
         for k in 0..n {
             for s in 0..12 {
-                q[12 * k + s] = -2.0 * self.q[s] * refs[k][s];
-                c += self.q[s] * refs[k][s] * refs[k][s];
+                q[12 * k + s] = -2.0 * self.spec.q[s] * refs[k][s];
+                c += self.spec.q[s] * refs[k][s] * refs[k][s];
             }
         }
         for cc in 0..4 {
-            q[nx + cc] = -2.0 * self.r[cc] * u_prev[cc];
-            c += self.r[cc] * u_prev[cc] * u_prev[cc];
+            q[nx + cc] = -2.0 * self.spec.r[cc] * u_prev[cc];
+            c += self.spec.r[cc] * u_prev[cc] * u_prev[cc];
         }
         let n_eq = 12 * n;
         let mut b = vec![0.0; n_eq + 8 * m + 4 * n];
         let ax0 = self.a * x0;
         b[..12].copy_from_slice(ax0.as_slice());
         for i in 0..4 * m {
-            b[n_eq + i] = self.ub;
-            b[n_eq + 4 * m + i] = -self.lb;
+            b[n_eq + i] = self.spec.ub;
+            b[n_eq + 4 * m + i] = -self.spec.lb;
         }
         for k in 0..n {
             let r0 = n_eq + 8 * m + 4 * k;
-            b[r0] = self.phi_max;
-            b[r0 + 1] = self.phi_max;
-            b[r0 + 2] = self.theta_max;
-            b[r0 + 3] = self.theta_max;
+            b[r0] = self.spec.phi_max;
+            b[r0 + 1] = self.spec.phi_max;
+            b[r0 + 2] = self.spec.theta_max;
+            b[r0 + 3] = self.spec.theta_max;
         }
         if self.solver.is_none() {
             let p = self.build_p();
@@ -229,7 +203,7 @@ impl SparseMpcQp {
                 verbose: false,
                 presolve_enable: false,
                 input_sparse_dropzeros: false,
-                max_iter: self.max_iter,
+                max_iter: self.spec.max_iter,
                 tol_gap_abs: self.tol,
                 tol_gap_rel: self.tol,
                 tol_feas: self.tol,
@@ -282,7 +256,7 @@ impl SparseMpcQp {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::test_support::{fixture_matrix, mpc_fixture};
+    use crate::control::test_support::{fixture_matrix, mpc_fixture, mpc_fixture_spec};
 
     #[test]
     fn sparse_form_reproduces_the_reference_qp() {
@@ -291,19 +265,7 @@ mod tests {
         let bdm = fixture_matrix(&fx["Bd"]);
         let ad = Mat12::from_fn(|i, j| adm[(i, j)]);
         let bd = Mat12x4::from_fn(|i, j| bdm[(i, j)]);
-        let fh = fx["F_hover"].as_f64().unwrap();
-        let mut qp = SparseMpcQp::new(MpcQpSpec {
-            n: 40,
-            m: 25,
-            q: [1.0; 12],
-            r: [0.05; 4],
-            lb: -fh,
-            ub: 2.5 - fh,
-            phi_max: std::f64::consts::PI,
-            theta_max: std::f64::consts::FRAC_PI_2,
-            max_iter: 200,
-        })
-        .unwrap();
+        let mut qp = SparseMpcQp::new(mpc_fixture_spec(&fx)).unwrap();
         qp.set_model(&ad, &bd);
         for case in ["step1", "step3"] {
             let rr = fixture_matrix(&fx[format!("{case}_Rref").as_str()]);
