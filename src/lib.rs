@@ -13,6 +13,7 @@
 pub mod control;
 pub mod env;
 pub mod error;
+pub mod flight;
 pub mod keywords;
 pub mod log;
 pub mod model;

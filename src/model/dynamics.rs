@@ -12,18 +12,15 @@ use super::state::{body_rates, body_to_world, body_velocity, idx, State, Thrust}
 
 /// Body-frame total force (N) and moment (N·m) of the rotors.
 ///
-/// Each rotor thrust acts along −z_body; L = d (F4 − F2), M = d (F1 − F3),
-/// N = k (F1 − F2 + F3 − F4).
+/// Each rotor thrust acts along −z_body; the moments come from the layout's allocation
+/// matrix ([`QuadParams::allocation`]); for the plus layout L = d (F4 − F2),
+/// M = d (F1 − F3), N = k (F1 − F2 + F3 − F4).
 pub fn rotor_wrench(params: &QuadParams, thrust: &Thrust) -> (Vector3<f64>, Vector3<f64>) {
-    let d = params.arm;
-    let k = params.yaw_coeff;
-    let force = Vector3::new(0.0, 0.0, -thrust.sum());
-    let moment = Vector3::new(
-        d * (thrust[3] - thrust[1]),
-        d * (thrust[0] - thrust[2]),
-        k * (thrust[0] - thrust[1] + thrust[2] - thrust[3]),
-    );
-    (force, moment)
+    let w = params.allocation() * thrust;
+    (
+        Vector3::new(0.0, 0.0, -w[0]),
+        Vector3::new(w[1], w[2], w[3]),
+    )
 }
 
 /// Time derivative of the public state under rotor thrusts `thrust` (N).

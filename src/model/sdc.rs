@@ -62,20 +62,20 @@ pub fn versc(a: f64) -> f64 {
 
 /// The constant input matrix B (N → state derivative): rows w, p, q, r of thesis eq. 4.9
 /// with the physical sign on the w row.
+///
+/// The moment rows are the layout's allocation matrix ([`QuadParams::allocation`]) divided
+/// by the principal inertias, so B serves either rotor layout.
 pub fn input_matrix(params: &QuadParams) -> Mat12x4 {
     let m = params.mass;
-    let d = params.arm;
-    let k = params.yaw_coeff;
     let [ix, iy, iz] = params.inertia;
+    let alloc = params.allocation();
     let mut b = Mat12x4::zeros();
     for j in 0..4 {
-        b[(idx::W, j)] = -1.0 / m;
-        b[(idx::R, j)] = QuadParams::YAW_SIGNS[j] * k / iz;
+        b[(idx::W, j)] = -alloc[(0, j)] / m;
+        b[(idx::P, j)] = alloc[(1, j)] / ix;
+        b[(idx::Q, j)] = alloc[(2, j)] / iy;
+        b[(idx::R, j)] = alloc[(3, j)] / iz;
     }
-    b[(idx::P, 1)] = -d / ix;
-    b[(idx::P, 3)] = d / ix;
-    b[(idx::Q, 0)] = d / iy;
-    b[(idx::Q, 2)] = -d / iy;
     b
 }
 

@@ -1,0 +1,142 @@
+//! Action modes, their limits and the commands they map to.
+
+use nalgebra::Vector3;
+
+use crate::error::{Error, Result};
+use crate::model::Thrust;
+
+/// How a normalized action `a ∈ [−1, 1]⁴` is interpreted (DESIGN §8).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ActionMode {
+    /// Per-rotor thrust: F_i = (a_i + 1)/2 · f_max.
+    #[default]
+    Motor,
+    /// Collective thrust and body rates: T = (a_0 + 1)/2 · 4 f_max (N);
+    /// (p, q, r) = (a_1, a_2, a_3) ⊙ rate limits (rad/s).
+    Ctbr,
+    /// Collective thrust, roll, pitch and yaw rate: T as in `Ctbr`;
+    /// φ = a_1 · max tilt, θ = a_2 · max tilt (rad); r = a_3 · yaw-rate limit (rad/s).
+    Attitude,
+}
+
+impl ActionMode {
+    /// Names accepted by [`ActionMode::parse`].
+    pub const NAMES: [&'static str; 3] = ["motor", "ctbr", "attitude"];
+
+    /// Parses `"motor"`, `"ctbr"` or `"attitude"`.
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "motor" => Ok(Self::Motor),
+            "ctbr" => Ok(Self::Ctbr),
+            "attitude" => Ok(Self::Attitude),
+            other => Err(crate::keywords::unknown("action_mode", other, &Self::NAMES)),
+        }
+    }
+
+    /// The mode's name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Motor => "motor",
+            Self::Ctbr => "ctbr",
+            Self::Attitude => "attitude",
+        }
+    }
+}
+
+/// Limits of the `ctbr` and `attitude` commands: the values an action of ±1 maps to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CommandLimits {
+    /// Body-rate command limits (p, q, r), rad/s (`ctbr`; r also in `attitude`).
+    pub rates: [f64; 3],
+    /// Largest roll and pitch command, rad (`attitude`), below π/2.
+    pub tilt: f64,
+}
+
+impl CommandLimits {
+    /// Refuses non-positive limits and tilts of π/2 or more.
+    pub fn validate(&self) -> Result<()> {
+        if self.rates.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
+            return Err(Error::InvalidParameter(format!(
+                "rate_limits must be 3 positive finite rates (rad/s), got {:?}",
+                self.rates
+            )));
+        }
+        if !(self.tilt.is_finite() && self.tilt > 0.0 && self.tilt < std::f64::consts::FRAC_PI_2) {
+            return Err(Error::InvalidParameter(format!(
+                "max_tilt must be in (0, π/2) rad, got {}",
+                self.tilt
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Gains of the inner loops (see [`super::FlightController`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InnerLoopGains {
+    /// Rate-loop proportional gain per body axis (p, q, r), 1/s: the commanded angular
+    /// acceleration is `rate ⊙ (ω_cmd − ω) − rate_damping ⊙ ω̇` (rad/s²).
+    pub rate: [f64; 3],
+    /// Rate-loop derivative gain per body axis (dimensionless, ≥ 0) on the measured
+    /// angular acceleration ω̇ (backward difference of the gyro over one substep). It adds
+    /// damping where the motors lag; 0 where they do not.
+    pub rate_damping: [f64; 3],
+    /// Attitude-loop bandwidth (roll/pitch), 1/s: the commanded roll and pitch rates are
+    /// `attitude × (attitude error)`.
+    pub attitude: f64,
+}
+
+impl InnerLoopGains {
+    /// Refuses non-positive or non-finite gains.
+    pub fn validate(&self) -> Result<()> {
+        if self.rate.iter().any(|g| !(g.is_finite() && *g > 0.0)) {
+            return Err(Error::InvalidParameter(format!(
+                "rate_gain must be 3 positive finite gains (1/s), got {:?}",
+                self.rate
+            )));
+        }
+        if self
+            .rate_damping
+            .iter()
+            .any(|g| !(g.is_finite() && *g >= 0.0))
+        {
+            return Err(Error::InvalidParameter(format!(
+                "rate_damping must be 3 finite gains ≥ 0, got {:?}",
+                self.rate_damping
+            )));
+        }
+        if !(self.attitude.is_finite() && self.attitude > 0.0) {
+            return Err(Error::InvalidParameter(format!(
+                "attitude_gain must be a positive finite gain (1/s), got {}",
+                self.attitude
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// What the physics holds over one control period for one quadrotor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RotorCommand {
+    /// Rotor thrust commands, N, each in [0, f_max].
+    Thrust(Thrust),
+    /// Collective thrust (N) and body rates (p, q, r) (rad/s), tracked by the rate loop.
+    Rates {
+        /// Collective thrust, N.
+        collective: f64,
+        /// Body-rate command, rad/s.
+        rates: Vector3<f64>,
+    },
+    /// Collective thrust (N), roll and pitch (rad) and yaw rate (rad/s), tracked by the
+    /// attitude loop on the rate loop.
+    Attitude {
+        /// Collective thrust, N.
+        collective: f64,
+        /// Roll command φ, rad.
+        roll: f64,
+        /// Pitch command θ, rad.
+        pitch: f64,
+        /// Yaw-rate command r, rad/s.
+        yaw_rate: f64,
+    },
+}

@@ -1,0 +1,15 @@
+//! The flight controller's inner loops, run inside the physics at every substep: the body-rate
+//! loop (`action_mode="ctbr"`), the attitude loop on top of it (`action_mode="attitude"`),
+//! and the moment allocation with saturation priority. Also the inverse used by the experts:
+//! the command that makes the inner loop reproduce a planned set of rotor thrusts.
+//!
+//! Frames and units: body rates (p, q, r) in rad/s about the FRD body axes; attitude as the
+//! body FRD → world NED rotation; collective thrust in N (along −z_body); rotor thrusts in N.
+
+mod command;
+mod inner_loop;
+
+pub use command::{ActionMode, CommandLimits, InnerLoopGains, RotorCommand};
+pub use inner_loop::{
+    allocate, attitude_to_rates, plan_to_action, rates_to_thrust, FlightController, LoopMemory,
+};

@@ -1,0 +1,180 @@
+//! Airframe presets (`airframe="thesis"` or `"cf2x"`): physical parameters, motor time
+//! constant, physics substeps and the inner-loop defaults of each, with the source of every
+//! value. Any field can still be overridden by keyword.
+
+use crate::error::Result;
+use crate::flight::{CommandLimits, InnerLoopGains};
+
+use super::params::{QuadParams, RotorLayout};
+
+/// A named airframe preset.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Airframe {
+    /// Preset name, as given to `airframe=`.
+    pub name: &'static str,
+    /// One-line description.
+    pub description: &'static str,
+    /// Physical parameters (mass, inertia, arm, layout, thrust bound, coefficients).
+    pub params: QuadParams,
+    /// Rotor-speed time constant τ_m of the preset, s (0 = instantaneous motors).
+    pub motor_time_constant: f64,
+    /// rapier steps per control period that keep the physics within 1 cm and 0.5° of the
+    /// analytic model over the standard manoeuvres (README substep tables).
+    pub substeps: usize,
+    /// rapier solver iterations per step.
+    pub solver_iterations: usize,
+    /// Inner-loop gains of the `ctbr` and `attitude` action modes.
+    pub gains: InnerLoopGains,
+    /// Command limits of the `ctbr` and `attitude` action modes.
+    pub limits: CommandLimits,
+    /// Where each value comes from: (field, source).
+    pub sources: &'static [(&'static str, &'static str)],
+}
+
+/// Names accepted by [`airframe`].
+pub const AIRFRAME_NAMES: [&str; 2] = ["thesis", "cf2x"];
+
+const THESIS_SOURCES: &[(&str, &str)] = &[
+    ("mass, inertia, frame", "thesis Table 7.1"),
+    ("arm", "assumed: half the 0.53 m frame span (DESIGN §2)"),
+    (
+        "yaw_coeff",
+        "assumed 0.01 m; the thesis leaves it unstated (DESIGN §2)",
+    ),
+    ("f_max", "thesis §3.6.2 (≈ 2.5 N per rotor)"),
+    ("rotor_layout", "plus (thesis Fig. 2.1, DESIGN §1)"),
+    (
+        "motor_time_constant",
+        "0: the thesis plant has instantaneous thrust",
+    ),
+    (
+        "thrust_coefficient",
+        "unknown (0): the thesis gives no rotor speeds",
+    ),
+    (
+        "rotor_radius",
+        "assumed 0.1 m (a 0.265 m arm carries props of about 8 in)",
+    ),
+    (
+        "substeps",
+        "measured (README substep table, thesis airframe)",
+    ),
+    ("gains, limits", "chosen here (README, action modes)"),
+];
+
+const CF2X_SOURCES: &[(&str, &str)] = &[
+    (
+        "mass, arm, inertia, thrust_coefficient, yaw_coeff, f_max, rotor_radius",
+        "Crazyflie 2.x model of gym-pybullet-drones (cf2x.urdf: m = 0.027 kg, arm 0.0397 m, \
+         I = (1.4e-5, 1.4e-5, 2.17e-5) kg m², k_f = 3.16e-10 N/rpm², k_m = 7.94e-12 N m/rpm², \
+         thrust-to-weight 2.25, prop radius 23.1 mm), from J. Förster, System Identification \
+         of the Crazyflie 2.0 Nano Quadrocopter, ETH Zürich, 2015",
+    ),
+    ("rotor_layout", "X (Bitcraze Crazyflie 2.x)"),
+    (
+        "motor_time_constant",
+        "0.15 s: J. Eschmann, D. Albani, G. Loianno, Learning to Fly in Seconds, IEEE RA-L 2024 \
+         (identified Crazyflie motor model)",
+    ),
+    (
+        "frame",
+        "0.092 m motor-to-motor diagonal span plus props, 0.03 m tall (assumed collider)",
+    ),
+    ("substeps", "measured (README substep table, cf2x airframe)"),
+    (
+        "gains, limits",
+        "chosen here for τ_m = 0.15 s (README, action modes)",
+    ),
+];
+
+/// k_f of the cf2x in N/rpm² → N/(rad/s)²: rpm = ω · 60 / 2π.
+const CF2X_KF_RPM: f64 = 3.16e-10;
+const CF2X_KM_RPM: f64 = 7.94e-12;
+
+/// The preset `name` (`"thesis"` or `"cf2x"`).
+pub fn airframe(name: &str) -> Result<Airframe> {
+    match name {
+        "thesis" => Ok(Airframe {
+            name: "thesis",
+            description: "the ideal quadrotor of the thesis (0.482 kg, plus layout)",
+            params: QuadParams::default(),
+            motor_time_constant: 0.0,
+            substeps: 2,
+            solver_iterations: 2,
+            gains: InnerLoopGains {
+                rate: [20.0, 20.0, 10.0],
+                rate_damping: [0.0; 3],
+                attitude: 6.0,
+            },
+            limits: CommandLimits {
+                rates: [8.0, 8.0, 3.0],
+                tilt: 0.8,
+            },
+            sources: THESIS_SOURCES,
+        }),
+        "cf2x" => {
+            let rpm_per_rad_s = 60.0 / (2.0 * std::f64::consts::PI);
+            let mass = 0.027;
+            let gravity = 9.81;
+            Ok(Airframe {
+                name: "cf2x",
+                description: "Bitcraze Crazyflie 2.x (27 g, X layout)",
+                params: QuadParams {
+                    mass,
+                    inertia: [1.4e-5, 1.4e-5, 2.17e-5],
+                    arm: 0.0397,
+                    yaw_coeff: CF2X_KM_RPM / CF2X_KF_RPM,
+                    f_max: 2.25 * mass * gravity / 4.0,
+                    gravity,
+                    frame: [0.092, 0.092, 0.03],
+                    dt: 0.01,
+                    layout: RotorLayout::X,
+                    thrust_coefficient: CF2X_KF_RPM * rpm_per_rad_s * rpm_per_rad_s,
+                    rotor_radius: 0.0231,
+                },
+                motor_time_constant: 0.15,
+                substeps: 4,
+                solver_iterations: 2,
+                gains: InnerLoopGains {
+                    rate: [30.0, 30.0, 15.0],
+                    rate_damping: [2.0, 2.0, 1.0],
+                    attitude: 5.0,
+                },
+                limits: CommandLimits {
+                    rates: [10.0, 10.0, 3.0],
+                    tilt: 0.5,
+                },
+                sources: CF2X_SOURCES,
+            })
+        }
+        other => Err(crate::keywords::unknown("airframe", other, &AIRFRAME_NAMES)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_validate_and_carry_the_published_figures() {
+        for name in AIRFRAME_NAMES {
+            let a = airframe(name).unwrap();
+            a.params.validate().unwrap();
+            a.gains.validate().unwrap();
+            a.limits.validate().unwrap();
+            assert!(!a.sources.is_empty());
+        }
+        assert_eq!(airframe("thesis").unwrap().params, QuadParams::default());
+        let cf = airframe("cf2x").unwrap().params;
+        assert!((cf.yaw_coeff - 0.025127).abs() < 1e-5, "{}", cf.yaw_coeff);
+        assert!((cf.f_max - 0.149).abs() < 5e-4, "{}", cf.f_max);
+        // k_f in N/(rad/s)²: hover at m g / 4 needs about 14,500 rpm.
+        let hover_rpm = (cf.hover_thrust() / CF2X_KF_RPM).sqrt();
+        let hover_rad_s = (cf.hover_thrust() / cf.thrust_coefficient).sqrt();
+        assert!((hover_rad_s * 60.0 / (2.0 * std::f64::consts::PI) - hover_rpm).abs() < 1e-6);
+        assert!(airframe("phantom")
+            .unwrap_err()
+            .to_string()
+            .contains("cf2x"));
+    }
+}
