@@ -5,6 +5,7 @@ pub mod batch;
 pub mod config;
 pub mod episode;
 pub mod observation;
+pub mod plant;
 pub mod overrides;
 pub mod recording;
 pub mod reward;

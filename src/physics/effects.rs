@@ -2,17 +2,29 @@
 
 use crate::error::{Error, Result};
 
-/// Motor lag, aerodynamic drag and a steady wind.
+/// Motor lag, aerodynamics and wind (DESIGN §8). Every effect is off by default.
+///
+/// The air velocity relative to the body is v_air = v − (wind + gust), world NED, m/s.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlantEffects {
-    /// Time constant τ of the first-order rotor-thrust response, s (0 = instantaneous).
-    /// Each rotor's thrust follows its command as dF/dt = (F_cmd − F) / τ.
+    /// Time constant τ_m of the first-order rotor-*speed* response, s (0 = instantaneous):
+    /// ω̇ = (ω_cmd − ω)/τ_m with F = k_f ω² and ω_cmd = √(F_cmd/k_f), so the lag acts on √F.
     pub motor_time_constant: f64,
-    /// Linear drag coefficient c, N·s/m (0 = none): a force −c (v − wind) at the centre
-    /// of gravity, world frame.
+    /// Linear drag coefficient c, N·s/m (0 = none): a force −c v_air at the centre of
+    /// gravity, world frame.
     pub drag: f64,
+    /// Quadratic body drag coefficient c_q, N·s²/m² (0 = none): −c_q |v_air| v_air.
+    pub body_drag: f64,
+    /// Rotor (induced) drag coefficient c_r, s/m (0 = none): a force
+    /// −c_r T (v_air,x, v_air,y, 0) in the body frame, with T the collective thrust (N).
+    pub rotor_drag: f64,
+    /// Ground effect on each rotor's thrust (Cheeseman–Bennett, see `aero`).
+    pub ground_effect: bool,
     /// Steady wind velocity, NED world frame, m/s.
     pub wind: [f64; 3],
+    /// Dryden turbulence intensity σ_w (vertical gust RMS), m/s (0 = none); the horizontal
+    /// intensities follow from MIL-F-8785C's low-altitude form.
+    pub turbulence: f64,
 }
 
 impl Default for PlantEffects {
@@ -20,7 +32,11 @@ impl Default for PlantEffects {
         Self {
             motor_time_constant: 0.0,
             drag: 0.0,
+            body_drag: 0.0,
+            rotor_drag: 0.0,
+            ground_effect: false,
             wind: [0.0; 3],
+            turbulence: 0.0,
         }
     }
 }
@@ -31,6 +47,9 @@ impl PlantEffects {
         for (name, v) in [
             ("motor_time_constant", self.motor_time_constant),
             ("drag", self.drag),
+            ("body_drag", self.body_drag),
+            ("rotor_drag", self.rotor_drag),
+            ("turbulence", self.turbulence),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(Error::InvalidParameter(format!(
@@ -47,7 +66,7 @@ impl PlantEffects {
         Ok(())
     }
 
-    /// Fraction of the way a rotor's thrust moves toward its command over `h` seconds.
+    /// Fraction of the way a rotor's speed moves toward its command over `h` seconds.
     pub fn lag_fraction(&self, h: f64) -> f64 {
         if self.motor_time_constant == 0.0 {
             1.0
