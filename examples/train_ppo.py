@@ -3,17 +3,24 @@
     pip install -e '.[examples]'   # stable-baselines3, matplotlib
     python examples/train_ppo.py --steps 150000 --seed 0 --out runs/seed0
     python examples/train_ppo.py --plot runs/seed0 runs/seed1 runs/seed2 --out docs
+    # A Crazyflie on rate commands with its motor lag and a randomized plant:
+    python examples/train_ppo.py --steps 1000000 --name ppo_cf2x_ctbr_curve --out runs/cf2x \
+        --env-kwargs '{"airframe": "cf2x", "action_mode": "ctbr",
+                       "randomize": {"mass": 0.2, "inertia": 0.2, "f_max": 0.2}}'
 
 Every ``--eval-every`` steps the current policy flies ``--eval-episodes`` deterministic
 episodes on fresh seeds; the script prints and saves (docs/ppo_hover_curve.csv and .png)
 the mean return and the crash rate against training steps. ``--plot DIR ...`` merges the
-curves of several runs (one per seed) into docs/ppo_hover_curve.{csv,png}.
+curves of several runs (one per seed) into docs/ppo_hover_curve.{csv,png}. ``--env-kwargs``
+(JSON) configures both the training and the evaluation environments; ``--name`` names the
+curve files.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import json
 from pathlib import Path
 
 import gymnasium as gym
@@ -25,8 +32,12 @@ from stable_baselines3.common.callbacks import BaseCallback
 import rotorgym  # noqa: F401
 
 
+ENV_KWARGS: dict = {}
+NAME = "ppo_hover_curve"
+
+
 def evaluate(model, episodes: int, seed: int) -> tuple[float, float, float]:
-    env = gym.make("rotorgym/Hover-v0")
+    env = gym.make("rotorgym/Hover-v0", **ENV_KWARGS)
     returns, crashes, final_errors = [], 0, []
     for k in range(episodes):
         obs, info = env.reset(seed=seed + k)
@@ -56,7 +67,7 @@ class Curve(BaseCallback):
         return True
 
 
-def plot(run_dirs: list[Path], out: Path) -> None:
+def plot(run_dirs: list[Path], out: Path, title: str = "rotorgym/Hover-v0") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -66,7 +77,7 @@ def plot(run_dirs: list[Path], out: Path) -> None:
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(10, 3.4))
     merged = []
     for k, run in enumerate(run_dirs):
-        with open(run / "ppo_hover_curve.csv") as f:
+        with open(run / f"{NAME}.csv") as f:
             rows = [r for r in csv.DictReader(f)]
         seed = rows[0].get("seed", str(k))
         steps = [int(r["steps"]) for r in rows]
@@ -81,11 +92,11 @@ def plot(run_dirs: list[Path], out: Path) -> None:
     ax2.set_ylabel("crash rate")
     ax2.set_ylim(-0.05, 1.05)
     ax.legend(fontsize=8)
-    fig.suptitle("PPO (Stable-Baselines3 defaults) on rotorgym/Hover-v0: 20 evaluation episodes per point")
+    fig.suptitle(f"PPO (Stable-Baselines3 defaults) on {title}: 20 evaluation episodes per point", fontsize=9)
     fig.tight_layout()
     out.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out / "ppo_hover_curve.png", dpi=110)
-    with open(out / "ppo_hover_curve.csv", "w", newline="") as f:
+    fig.savefig(out / f"{NAME}.png", dpi=110)
+    with open(out / f"{NAME}.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=["seed", "steps", "mean_return", "crash_rate", "median_final_error_m"])
         w.writeheader()
         w.writerows(merged)
@@ -99,12 +110,17 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("docs"))
     parser.add_argument("--plot", type=Path, nargs="+", default=None, help="merge and plot these runs")
+    parser.add_argument("--env-kwargs", type=json.loads, default={}, help="JSON keyword arguments of gym.make")
+    parser.add_argument("--name", default="ppo_hover_curve", help="stem of the curve files")
     args = parser.parse_args()
+    global ENV_KWARGS, NAME
+    ENV_KWARGS, NAME = args.env_kwargs, args.name
+    title = "rotorgym/Hover-v0" + (f" {json.dumps(ENV_KWARGS)}" if ENV_KWARGS else "")
     if args.plot:
-        plot(args.plot, args.out)
+        plot(args.plot, args.out, title)
         return
     torch.set_num_threads(1)
-    env = gym.make("rotorgym/Hover-v0")
+    env = gym.make("rotorgym/Hover-v0", **ENV_KWARGS)
     model = PPO("MlpPolicy", env, seed=args.seed, verbose=0, device="cpu")
     curve = Curve(args.eval_every, args.eval_episodes)
     model.learn(total_timesteps=args.steps, callback=curve)
@@ -112,11 +128,11 @@ def main() -> None:
     curve.rows.append((model.num_timesteps, ret, crash, err))
     print(f"final: mean return {ret:.1f}, crash rate {crash:.2f}, median final error {err:.3f} m")
     args.out.mkdir(parents=True, exist_ok=True)
-    with open(args.out / "ppo_hover_curve.csv", "w", newline="") as f:
+    with open(args.out / f"{NAME}.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["seed", "steps", "mean_return", "crash_rate", "median_final_error_m"])
         w.writerows((args.seed, *row) for row in curve.rows)
-    plot([args.out], args.out)
+    plot([args.out], args.out, title)
 
 
 if __name__ == "__main__":

@@ -3,13 +3,18 @@
 
 use crate::error::{Error, Result};
 
-/// A keyword value: a number or a list of numbers (booleans arrive as 0/1).
+/// A keyword value: a number, a list of numbers (booleans arrive as 0/1), a name, or a
+/// table of named values (`randomize={...}`, `options={"plant": {...}}`).
 #[derive(Clone, Debug, PartialEq)]
 pub enum ParamValue {
     /// A single number.
     Number(f64),
     /// A list of numbers.
     List(Vec<f64>),
+    /// A name (`airframe="cf2x"`).
+    Text(String),
+    /// Named values.
+    Table(Vec<(String, ParamValue)>),
 }
 
 impl ParamValue {
@@ -17,10 +22,54 @@ impl ParamValue {
     pub fn number(&self, key: &str) -> Result<f64> {
         match self {
             Self::Number(v) => Ok(*v),
-            Self::List(_) => Err(Error::InvalidParameter(format!(
-                "{key} takes a single number, got a list"
+            other => Err(Error::InvalidParameter(format!(
+                "{key} takes a single number, got {}",
+                other.kind()
             ))),
         }
+    }
+
+    /// What kind of value this is, for error messages.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::Number(_) => "a number",
+            Self::List(_) => "a list",
+            Self::Text(_) => "a name",
+            Self::Table(_) => "a table",
+        }
+    }
+
+    /// The value as a name.
+    pub fn text(&self, key: &str) -> Result<&str> {
+        match self {
+            Self::Text(v) => Ok(v),
+            other => Err(Error::InvalidParameter(format!(
+                "{key} takes a name, got {}",
+                other.kind()
+            ))),
+        }
+    }
+
+    /// The value as a table of named values.
+    pub fn table(&self, key: &str) -> Result<&[(String, ParamValue)]> {
+        match self {
+            Self::Table(v) => Ok(v),
+            other => Err(Error::InvalidParameter(format!(
+                "{key} takes a dict of named values, got {}",
+                other.kind()
+            ))),
+        }
+    }
+
+    /// The value as a whole number ≥ 0.
+    pub fn whole(&self, key: &str) -> Result<usize> {
+        let v = self.number(key)?;
+        if !v.is_finite() || v.fract() != 0.0 || v < 0.0 {
+            return Err(Error::InvalidParameter(format!(
+                "{key} takes a whole number ≥ 0, got {v}"
+            )));
+        }
+        Ok(v as usize)
     }
 
     /// The value as a list of exactly `N` numbers.

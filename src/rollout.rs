@@ -6,6 +6,7 @@ use crate::control::{make_controller, Controller, ControllerOptions, Observed};
 use crate::env::recording::reference_path;
 use crate::env::{thrust_to_action, Env, EnvConfig, Task};
 use crate::error::{Error, Result};
+use crate::flight::{plan_to_action, ActionMode, FlightController};
 use crate::log::{EpisodeMeta, Frame, NullRecorder, Recorder};
 use crate::model::{State, Thrust};
 
@@ -50,6 +51,38 @@ impl RolloutData {
     }
 }
 
+/// Turns an expert's planned rotor thrusts into the action of the environment's action
+/// mode that makes its inner loops reproduce the plan (see [`plan_to_action`]).
+#[derive(Clone, Debug)]
+pub struct ExpertActions {
+    mode: ActionMode,
+    limits: crate::flight::CommandLimits,
+    inner_loops: FlightController,
+}
+
+impl ExpertActions {
+    /// The mapping for environments of `config`.
+    pub fn new(config: &EnvConfig) -> Self {
+        Self {
+            mode: config.action.mode,
+            limits: config.action.limits,
+            inner_loops: FlightController::new(
+                &config.params,
+                &config.action.gains,
+                config.params.dt / config.physics.substeps as f64,
+            ),
+        }
+    }
+
+    /// The action (each in [−1, 1]) for the planned thrusts `plan` (N) from `state`.
+    pub fn action(&self, plan: &Thrust, state: &State) -> [f32; 4] {
+        match self.mode {
+            ActionMode::Motor => thrust_to_action(plan, self.inner_loops.params().f_max),
+            mode => plan_to_action(mode, &self.limits, &self.inner_loops, plan, state),
+        }
+    }
+}
+
 /// Builds the expert `name` for the environment configuration `config`: the controller
 /// with its per-scenario defaults and `options`, behind a Kalman observer when the
 /// environment has sensor noise.
@@ -63,7 +96,7 @@ pub fn make_expert(
         Task::Hover => "hover",
     };
     let controller = make_controller(name, scenario, &config.params, options)?;
-    Ok(match &config.sensor_noise {
+    Ok(match &config.noise() {
         Some(noise) => Box::new(Observed::new(controller, &config.params, noise)?),
         None => controller,
     })
@@ -90,6 +123,12 @@ pub fn rollout(
         reference_path: &path,
     });
     let mut data = RolloutData::default();
+    // The default plant in motor mode takes the planned thrusts exactly; other modes, a
+    // delay or a randomized plant go through the environment's action path.
+    let direct = config.action.mode == ActionMode::Motor
+        && config.action_delay == 0
+        && config.randomization.is_empty();
+    let actions = ExpertActions::new(config);
     for step in 0..steps {
         let thrust = controller.act(&snap.measurement, snap.t, env.episode().reference());
         if thrust.iter().any(|f| !f.is_finite()) {
@@ -100,21 +139,24 @@ pub fn rollout(
             )));
         }
         let diag = controller.diagnostics();
-        let action = thrust_to_action(&thrust, config.params.f_max);
-        let (next, report) = env.step_thrust(&action, thrust);
+        let (next, report) = if direct {
+            env.step_thrust(&thrust_to_action(&thrust, config.params.f_max), thrust)
+        } else {
+            env.step(&actions.action(&thrust, &snap.measurement))?
+        };
         recorder.record(&Frame {
             step: step as u64,
             t: snap.t,
             state: &snap.state,
             reference: &snap.reference,
-            thrust: &thrust,
+            thrust: &next.thrust,
             reward: report.reward,
             solve_time: Some(diag.last_solve_time),
         });
         data.t.push(snap.t);
         data.state.push(snap.state);
         data.reference.push(snap.reference);
-        data.thrust.push(thrust);
+        data.thrust.push(next.thrust);
         data.reward.push(report.reward);
         data.solve_time.push(diag.last_solve_time);
         snap = next;

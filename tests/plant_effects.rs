@@ -25,32 +25,67 @@ fn without_effects_the_applied_thrust_is_the_command() {
 }
 
 #[test]
-fn motor_lag_follows_a_first_order_response() {
+fn rotor_speed_follows_the_closed_form_first_order_response() {
+    // ω̇ = (ω_cmd − ω)/τ with F = k_f ω²: ω(t) = ω_cmd + (ω_0 − ω_cmd) e^(−t/τ), so
+    // √F(t) = √F_cmd + (√F_h − √F_cmd) e^(−t/τ) from hover, whatever k_f is. The thrust the
+    // world reports is the mean of F over the period's substeps.
     let tau = 0.05;
     let (params, mut w) = world(PlantEffects {
         motor_time_constant: tau,
         ..Default::default()
     });
-    let h = params.hover_thrust();
-    let cmd = Thrust::repeat(2.0);
-    // After k control periods from hover, the thrust is cmd + (h − cmd) e^(−t/τ); the mean
-    // over the period lags it. Check the end-of-period value through the mean of the next
-    // period bounds and the limit.
-    let mut last = Thrust::repeat(h);
-    for k in 1..=40 {
+    let substeps = PhysicsConfig::default().substeps;
+    let h_sub = params.dt / substeps as f64;
+    let root = |t: f64, cmd: f64| {
+        let (s0, s1) = (params.hover_thrust().sqrt(), cmd.sqrt());
+        s1 + (s0 - s1) * (-t / tau).exp()
+    };
+    let cmd = Thrust::new(2.0, 0.5, 1.5, 0.0);
+    for k in 0..40 {
         w.step(&[cmd]);
-        let mean = w.applied_thrust(0)[0];
-        let t_end = k as f64 * params.dt;
-        let at_end = 2.0 + (h - 2.0) * (-t_end / tau).exp();
-        let at_start = 2.0 + (h - 2.0) * (-(t_end - params.dt) / tau).exp();
-        assert!(
-            mean > at_start - 1e-12 && mean < at_end + 1e-12,
-            "k={k}: {mean} not in [{at_start}, {at_end}]"
-        );
-        assert!(mean >= last[0]);
-        last = w.applied_thrust(0);
+        for r in 0..4 {
+            let mean: f64 = (1..=substeps)
+                .map(|j| root((k * substeps + j) as f64 * h_sub, cmd[r]).powi(2))
+                .sum::<f64>()
+                / substeps as f64;
+            let got = w.applied_thrust(0)[r];
+            assert!((got - mean).abs() < 1e-12, "k={k} rotor {r}: {got} vs {mean}");
+        }
     }
-    assert!((last[0] - 2.0).abs() < 0.01);
+    // No rotor speed without a thrust coefficient.
+    assert!(w.rotor_speed(0).iter().all(|v| v.is_nan()));
+}
+
+#[test]
+fn cf2x_rotor_speed_is_reported_in_rad_per_s() {
+    let a = rotorgym::model::airframe("cf2x").unwrap();
+    let config = PhysicsConfig {
+        substeps: a.substeps,
+        effects: PlantEffects {
+            motor_time_constant: a.motor_time_constant,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let p = &a.params;
+    let mut w = QuadWorld::new(p, &config, 1).unwrap();
+    w.set_state(0, &hover_state(Vector3::new(0.0, 0.0, -1.0)));
+    // At hover: ω = √(m g / 4 / k_f) ≈ 1516 rad/s (14,480 rpm).
+    let omega = w.rotor_speed(0);
+    let expected = (p.hover_thrust() / p.thrust_coefficient).sqrt();
+    for o in omega {
+        assert!((o - expected).abs() < 1e-9, "{o} vs {expected}");
+    }
+    assert!((expected * 60.0 / (2.0 * std::f64::consts::PI) - 14_480.0).abs() < 50.0);
+    // A step to f_max: after τ the speed has covered 1 − 1/e of the way.
+    let steps = (a.motor_time_constant / p.dt).round() as usize;
+    for _ in 0..steps {
+        w.step(&[Thrust::repeat(p.f_max)]);
+    }
+    let target = (p.f_max / p.thrust_coefficient).sqrt();
+    let t = steps as f64 * p.dt;
+    let closed = target + (expected - target) * (-t / a.motor_time_constant).exp();
+    assert!((w.rotor_speed(0)[0] - closed).abs() < 1e-6 * closed);
 }
 
 #[test]

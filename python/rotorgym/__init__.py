@@ -19,7 +19,10 @@ __all__ = [
     "QuadrotorVectorEnv",
     "TrackEnv",
     "TrackVectorEnv",
+    "ACTION_MODES",
+    "AIRFRAMES",
     "PARAMETERS",
+    "PLANT_PARAMETERS",
     "Rollout",
     "control",
     "experts",
@@ -29,6 +32,12 @@ __all__ = [
 
 #: Keyword parameters accepted by every environment: name -> meaning and unit.
 PARAMETERS: dict[str, str] = dict(_native.PARAMETERS)
+#: Airframe presets: name -> {"description", "parameters", "sources"}.
+AIRFRAMES: dict[str, dict] = dict(_native.AIRFRAMES)
+#: Action modes accepted by ``action_mode=``.
+ACTION_MODES: tuple[str, ...] = tuple(_native.ACTION_MODES)
+#: Order of ``info["plant_vector"]`` (and the names ``randomize=`` and ``options["plant"]`` take).
+PLANT_PARAMETERS: tuple[str, ...] = tuple(_native.PLANT_PARAMETERS)
 #: Scenario names accepted by ``rotorgym/Track-v0``.
 SCENARIOS: tuple[str, ...] = ("smooth", "helix", "lines", "spiral", "random")
 

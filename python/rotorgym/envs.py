@@ -38,7 +38,15 @@ Both environments share one observation and action layout:
   in Rust (quadrotor, thrust, reference path, trail), e.g. for video recorders.
 * **info**: ``state`` (float64 12-vector ``[x y z phi theta psi u v w p q r]``), ``t`` (s),
   ``reference`` (reference position now, m), ``thrust`` (applied rotor thrusts, N),
-  ``reward_terms`` and, with sensor noise on, ``measurement`` (the noisy state).
+  ``quaternion`` (attitude body FRD -> world NED, ``[w, x, y, z]``), ``reward_terms``,
+  ``rotor_speed`` (rad/s, where the airframe's thrust coefficient is known) and, with
+  sensor noise on, ``measurement`` (the noisy state). The reset's info also holds
+  ``plant`` (dict of the episode's plant parameters) and ``plant_vector`` (float32, in the
+  order of ``rotorgym.PLANT_PARAMETERS``).
+* **Airframes and action modes**: ``airframe="thesis"|"cf2x"``, ``rotor_layout="plus"|"x"``,
+  ``action_mode="motor"|"ctbr"|"attitude"`` (see the README); ``randomize={name: half-width
+  or [lo, hi]}`` draws a new plant at each reset; ``reset(options={"plant": {...}})`` fixes
+  values for one episode.
 """
 
 from __future__ import annotations
@@ -55,7 +63,31 @@ from . import _native
 _TERMS = tuple(_native.REWARD_TERMS)
 #: Where ``render_mode="rerun"`` writes when given neither ``rrd_path`` nor ``rerun_address``.
 DEFAULT_RRD_PATH = "rotorgym.rrd"
-_OPTION_KEYS = frozenset({"initial_state"})
+_OPTION_KEYS = frozenset({"initial_state", "plant"})
+_PLANT_NAMES = tuple(_native.PLANT_PARAMETERS)
+
+
+def _has_rotor_speed(params: dict[str, Any]) -> bool:
+    """Whether the environment made from ``params`` knows its thrust coefficient."""
+    if "thrust_coefficient" in params:
+        return float(params["thrust_coefficient"]) > 0.0
+    airframe = params.get("airframe", "thesis")
+    preset = _native.AIRFRAMES.get(airframe)
+    return preset is not None and preset["parameters"]["thrust_coefficient"] > 0.0
+
+
+def _plant_option(options: dict[str, Any]) -> dict[str, Any] | None:
+    plant = options.get("plant")
+    if plant is None:
+        return None
+    if not isinstance(plant, dict):
+        raise ValueError(f'options["plant"] must be a dict of plant parameters, got {type(plant).__name__}')
+    return plant
+
+
+def plant_dict(vector: np.ndarray) -> dict[str, float]:
+    """The plant vector as a dict (names of ``rotorgym.PLANT_PARAMETERS``)."""
+    return {name: float(v) for name, v in zip(_PLANT_NAMES, vector)}
 _OBS_HIGH = np.asarray(_native.OBS_HIGH, dtype=np.float32)
 
 
@@ -99,7 +131,11 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
         if recording:
             self._native.record(None if rrd_path is None else os.fspath(rrd_path), rerun_address)
         self._seeded = False
-        self._noisy = float(params.get("sensor_noise", 0.0)) > 0.0
+        self._noisy = float(params.get("sensor_noise", 0.0)) > 0.0 or "sensor_noise" in params.get(
+            "randomize", {}
+        )
+        self._rotor_speed = self._native.has_rotor_speed
+        self.action_mode = self._native.action_mode
         self.action_space = spaces.Box(-1.0, 1.0, (4,), np.float32)
         self.observation_space = spaces.Box(-_OBS_HIGH, _OBS_HIGH, (_native.OBS_DIM,), np.float32)
         self.dt = self._native.dt
@@ -111,8 +147,10 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
         # constructor arguments, without recording; call reset() on the copy.
         return (_rebuild, (type(self), self._init_kwargs))
 
-    def _info(self, state, measurement, t, reference, thrust) -> dict[str, Any]:
-        info = {"state": state, "t": t, "reference": reference, "thrust": thrust}
+    def _info(self, state, measurement, t, reference, thrust, quaternion, rotor_speed) -> dict[str, Any]:
+        info = {"state": state, "t": t, "reference": reference, "thrust": thrust, "quaternion": quaternion}
+        if self._rotor_speed:
+            info["rotor_speed"] = rotor_speed
         if self._noisy:
             info["measurement"] = measurement
         return info
@@ -122,6 +160,7 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         initial_state = None
+        plant = None
         if options:
             unknown = set(options) - _OPTION_KEYS
             if unknown:
@@ -133,29 +172,46 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
                         "initial_state must have shape (12,) "
                         f"[x y z phi theta psi u v w p q r], got {initial_state.shape}"
                     )
+            plant = _plant_option(options)
         if seed is None and not self._seeded:
             seed = int(self.np_random.integers(2**63))
         if seed is not None:
             if seed < 0:
                 raise ValueError(f"seed must be a non-negative integer, got {seed}")
             self._seeded = True
-        obs, state, measurement, t, reference, thrust = self._native.reset(seed, initial_state)
+        (obs, state, measurement, t, reference, thrust, quaternion, rotor_speed, plant_vector) = self._native.reset(
+            seed, initial_state, plant
+        )
         if self._renderer is not None:
             self._renderer.begin(self._native, state)
-        info = self._info(state, measurement, t, reference, thrust)
+        info = self._info(state, measurement, t, reference, thrust, quaternion, rotor_speed)
         info["reward_terms"] = dict.fromkeys(_TERMS, 0.0)
+        info["plant"] = plant_dict(plant_vector)
+        info["plant_vector"] = plant_vector
         return obs, info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         a = np.asarray(action, dtype=np.float32)
         if a.shape != (4,):
             raise ValueError(f"action must have shape (4,), got {a.shape}")
-        (obs, state, measurement, t, reference, thrust, reward, terminated, truncated, terms, cause) = (
-            self._native.step(a)
-        )
+        (
+            obs,
+            state,
+            measurement,
+            t,
+            reference,
+            thrust,
+            quaternion,
+            rotor_speed,
+            reward,
+            terminated,
+            truncated,
+            terms,
+            cause,
+        ) = self._native.step(a)
         if self._renderer is not None:
             self._renderer.push(state, thrust)
-        info = self._info(state, measurement, t, reference, thrust)
+        info = self._info(state, measurement, t, reference, thrust, quaternion, rotor_speed)
         info["reward_terms"] = dict(zip(_TERMS, terms.tolist()))
         if cause is not None:
             info["termination"] = cause

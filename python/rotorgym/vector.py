@@ -7,7 +7,12 @@ next-step mode: the step after an episode ends ignores that environment's action
 it, and returns its reset observation with reward 0.
 
 ``info`` is a dict of arrays: ``state`` (N, 12), ``t`` (N,), ``reference`` (N, 3),
-``thrust`` (N, 4) and ``reward_terms`` (a dict of (N,) arrays, step only).
+``thrust`` (N, 4), ``quaternion`` (N, 4; ``[w, x, y, z]``, body FRD -> world NED),
+``plant_vector`` (N, 17; each env's episode plant in the order of
+``rotorgym.PLANT_PARAMETERS``), ``rotor_speed`` (N, 4; rad/s, where the airframe's thrust
+coefficient is known) and ``reward_terms`` (a dict of (N,) arrays, step only). Each env
+draws its own plant under ``randomize=``; ``reset(options={"plant": {...}})`` fixes values
+for every env's episode.
 
 ``render_mode="rerun"`` logs the environments ``record_envs`` (default ``[0]``) for the
 rerun viewer, to the file ``rrd_path=`` or live to the viewer at ``rerun_address=``, as
@@ -26,7 +31,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _native
-from .envs import _OBS_HIGH, _TERMS
+from .envs import _OBS_HIGH, _OPTION_KEYS, _TERMS, _has_rotor_speed, _plant_option
 
 
 class QuadrotorVectorEnv(VectorEnv):
@@ -62,6 +67,7 @@ class QuadrotorVectorEnv(VectorEnv):
             raise ValueError('record_envs=, rrd_path= and rerun_address= need render_mode="rerun"')
         self.render_mode = render_mode
         self._native = _native.NativeBatchEnv(task, num_envs, 0, num_chunks, **params)
+        self._rotor_speed = _has_rotor_speed(params)
         if recording:
             envs = [0] if record_envs is None else [int(i) for i in record_envs]
             self._native.record(envs, None if rrd_path is None else os.fspath(rrd_path), rerun_address)
@@ -95,20 +101,34 @@ class QuadrotorVectorEnv(VectorEnv):
         if any(s is not None for s in seeds):
             self._seeded = True
         initial = None
+        plant = None
         if options:
-            unknown = set(options) - {"initial_state"}
+            unknown = set(options) - _OPTION_KEYS
             if unknown:
-                raise ValueError(f"unknown reset options {sorted(unknown)}; valid: ['initial_state']")
+                raise ValueError(f"unknown reset options {sorted(unknown)}; valid: {sorted(_OPTION_KEYS)}")
             if options.get("initial_state") is not None:
                 initial = np.ascontiguousarray(options["initial_state"], dtype=np.float64)
-        obs, state, t, reference, thrust = self._native.reset(seeds, initial)
-        return obs, {"state": state, "t": t, "reference": reference, "thrust": thrust}
+            plant = _plant_option(options)
+        obs, state, t, reference, thrust, quaternion, rotor_speed, plant_vector = self._native.reset(
+            seeds, initial, plant
+        )
+        info = {"state": state, "t": t, "reference": reference, "thrust": thrust}
+        return obs, self._extras(info, quaternion, rotor_speed, plant_vector)
+
+    def _extras(self, info: dict[str, Any], quaternion, rotor_speed, plant_vector) -> dict[str, Any]:
+        info["quaternion"] = quaternion
+        info["plant_vector"] = plant_vector
+        if self._rotor_speed:
+            info["rotor_speed"] = rotor_speed
+        return info
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         a = np.asarray(actions, dtype=np.float32)
         if a.shape != (self.num_envs, 4):
             raise ValueError(f"actions must have shape ({self.num_envs}, 4), got {a.shape}")
-        obs, reward, terminated, truncated, state, t, reference, thrust, terms = self._native.step(a)
+        (obs, reward, terminated, truncated, state, t, reference, thrust, terms, quaternion, rotor_speed, plant) = (
+            self._native.step(a)
+        )
         info = {
             "state": state,
             "t": t,
@@ -116,7 +136,7 @@ class QuadrotorVectorEnv(VectorEnv):
             "thrust": thrust,
             "reward_terms": {name: terms[:, k] for k, name in enumerate(_TERMS)},
         }
-        return obs, reward, terminated, truncated, info
+        return obs, reward, terminated, truncated, self._extras(info, quaternion, rotor_speed, plant)
 
     def render(self) -> None:
         """Nothing to do: with ``render_mode="rerun"`` every step is logged as it is taken."""

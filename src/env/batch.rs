@@ -13,12 +13,15 @@
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
+use crate::flight::RotorCommand;
+use crate::keywords::ParamValue;
 use crate::log::Recorder;
 use crate::model::{State, Thrust};
 use crate::physics::QuadWorld;
 
-use super::config::EnvConfig;
+use super::config::{EnvConfig, MAX_NUM_ENVS};
 use super::episode::{check_action, Episode, Snapshot, StepReport};
+use super::plant::PLANT_VECTOR_NAMES;
 use super::observation::OBS_DIM;
 use super::recording::EnvRecording;
 use super::reward::RewardTerms;
@@ -29,6 +32,8 @@ pub const MAX_BODIES_PER_WORLD: usize = 128;
 
 /// Number of reward terms per environment in [`BatchOutput::reward_terms`].
 pub const N_TERMS: usize = RewardTerms::NAMES.len();
+/// Number of plant parameters per environment in [`BatchOutput::plant`].
+pub const N_PLANT: usize = PLANT_VECTOR_NAMES.len();
 
 /// Output buffers of a batch step or reset, each `num_envs` × (per-env width), row-major.
 pub struct BatchOutput<'a> {
@@ -50,6 +55,13 @@ pub struct BatchOutput<'a> {
     pub thrust: &'a mut [f64],
     /// Reward terms, `num_envs × N_TERMS` in the order of [`RewardTerms::NAMES`].
     pub reward_terms: &'a mut [f64],
+    /// Attitude quaternions (body FRD → world NED) `[w, x, y, z]`, `num_envs × 4`.
+    pub quaternion: &'a mut [f64],
+    /// Rotor speeds, rad/s (NaN where unknown), `num_envs × 4`.
+    pub rotor_speed: &'a mut [f64],
+    /// Each environment's episode plant, `num_envs × N_PLANT` in the order of
+    /// [`PLANT_VECTOR_NAMES`].
+    pub plant: &'a mut [f32],
 }
 
 /// The slice of [`BatchOutput`] that belongs to one chunk.
@@ -63,10 +75,16 @@ struct ChunkOutput<'a> {
     reference: &'a mut [f64],
     thrust: &'a mut [f64],
     reward_terms: &'a mut [f64],
+    quaternion: &'a mut [f64],
+    rotor_speed: &'a mut [f64],
+    plant: &'a mut [f32],
 }
 
 impl ChunkOutput<'_> {
-    fn write(&mut self, i: usize, snap: &Snapshot, report: Option<&StepReport>) {
+    fn write(&mut self, i: usize, snap: &Snapshot, report: Option<&StepReport>, plant: &[f32; N_PLANT]) {
+        self.quaternion[i * 4..(i + 1) * 4].copy_from_slice(&snap.quaternion);
+        self.rotor_speed[i * 4..(i + 1) * 4].copy_from_slice(&snap.rotor_speed);
+        self.plant[i * N_PLANT..(i + 1) * N_PLANT].copy_from_slice(plant);
         self.observation[i * OBS_DIM..(i + 1) * OBS_DIM].copy_from_slice(&snap.observation);
         self.state[i * 12..(i + 1) * 12].copy_from_slice(snap.state.as_slice());
         self.t[i] = snap.t;
@@ -84,23 +102,35 @@ impl ChunkOutput<'_> {
 struct Chunk {
     world: QuadWorld,
     episodes: Vec<Episode>,
-    thrusts: Vec<Thrust>,
+    commands: Vec<RotorCommand>,
     actions: Vec<[f32; 4]>,
     needs_reset: Vec<bool>,
+    /// Each episode's plant vector (refreshed at its resets).
+    plants: Vec<[f32; N_PLANT]>,
 }
 
 impl Chunk {
-    fn reset_one(&mut self, i: usize, seed: Option<u64>, initial: Option<State>) -> Snapshot {
-        let start = self.episodes[i].reset(seed, initial);
+    fn reset_one(
+        &mut self,
+        i: usize,
+        seed: Option<u64>,
+        initial: Option<State>,
+        fixed: &[(String, ParamValue)],
+    ) -> Result<Snapshot> {
+        let episode = &mut self.episodes[i];
+        let start = episode.reset_with_plant(seed, initial, fixed)?;
+        let plant = episode.plant();
+        self.world
+            .set_plant(i, &plant.params, &plant.effects, episode.gust_seed());
         self.world.set_state(i, &start);
+        self.plants[i] = plant.to_vector();
         self.needs_reset[i] = false;
-        self.thrusts[i] = Thrust::zeros();
-        self.episodes[i].snapshot(start, Thrust::zeros())
+        self.commands[i] = RotorCommand::Thrust(Thrust::zeros());
+        Ok(self.episodes[i].snapshot(&self.world.reading(i), true))
     }
 
     fn step(&mut self, actions: &[f32], out: &mut ChunkOutput) {
         let n = self.episodes.len();
-        let f_max = self.world.params().f_max;
         for i in 0..n {
             let a: [f32; 4] = actions[i * 4..i * 4 + 4]
                 .try_into()
@@ -108,24 +138,25 @@ impl Chunk {
             self.actions[i] = a;
             // A body waiting for its reset coasts at zero thrust; it is reset below, after
             // the world step, so its state never sees this step.
-            self.thrusts[i] = if self.needs_reset[i] {
-                Thrust::zeros()
+            self.commands[i] = if self.needs_reset[i] {
+                RotorCommand::Thrust(Thrust::zeros())
             } else {
-                super::episode::action_to_thrust(&a, f_max)
+                self.episodes[i].command(&a)
             };
         }
-        self.world.step(&self.thrusts);
+        self.world.step_commands(&self.commands);
         for i in 0..n {
             if self.needs_reset[i] {
-                let snap = self.reset_one(i, None, None);
-                out.write(i, &snap, None);
+                let snap = self
+                    .reset_one(i, None, None, &[])
+                    .expect("no fixed plant values to refuse");
+                out.write(i, &snap, None, &self.plants[i]);
                 continue;
             }
-            let state = self.world.state(i);
-            let contact = self.world.ground_contact(i);
-            let report = self.episodes[i].finish_step(&self.actions[i], &state, contact);
-            let snap = self.episodes[i].snapshot(state, self.world.applied_thrust(i));
-            out.write(i, &snap, Some(&report));
+            let reading = self.world.reading(i);
+            let report = self.episodes[i].finish_step(&self.actions[i], &reading);
+            let snap = self.episodes[i].snapshot(&reading, false);
+            out.write(i, &snap, Some(&report), &self.plants[i]);
             self.needs_reset[i] = report.terminated || report.truncated;
         }
     }
@@ -169,10 +200,10 @@ impl BatchEnv {
     /// world's cost per body grows past that). `seed` seeds environment i's generator with
     /// `seed + i` until reset with seeds.
     pub fn new(config: &EnvConfig, num_envs: usize, num_chunks: usize, seed: u64) -> Result<Self> {
-        if num_envs == 0 {
-            return Err(Error::InvalidParameter(
-                "num_envs must be at least 1".into(),
-            ));
+        if num_envs == 0 || num_envs > MAX_NUM_ENVS {
+            return Err(Error::InvalidParameter(format!(
+                "num_envs must be in 1..={MAX_NUM_ENVS}, got {num_envs}"
+            )));
         }
         config.validate()?;
         let chunks_wanted = if num_chunks == 0 {
@@ -189,7 +220,7 @@ impl BatchEnv {
         let mut next = 0u64;
         for c in 0..chunks_wanted {
             let n = base + usize::from(c < extra);
-            let world = QuadWorld::new(&config.params, &config.physics, n)?;
+            let world = super::config::build_world(config, n)?;
             let episodes = (0..n)
                 .map(|k| Episode::new(config.clone(), seed.wrapping_add(next + k as u64)))
                 .collect::<Result<Vec<_>>>()?;
@@ -197,9 +228,10 @@ impl BatchEnv {
             chunks.push(Chunk {
                 world,
                 episodes,
-                thrusts: vec![Thrust::zeros(); n],
+                commands: vec![RotorCommand::Thrust(Thrust::zeros()); n],
                 actions: vec![[0.0; 4]; n],
                 needs_reset: vec![false; n],
+                plants: vec![config.nominal_plant().to_vector(); n],
             });
         }
         Ok(Self {
@@ -316,7 +348,10 @@ impl BatchEnv {
             && out.t.len() == n
             && out.reference.len() == n * 3
             && out.thrust.len() == n * 4
-            && out.reward_terms.len() == n * N_TERMS;
+            && out.reward_terms.len() == n * N_TERMS
+            && out.quaternion.len() == n * 4
+            && out.rotor_speed.len() == n * 4
+            && out.plant.len() == n * N_PLANT;
         if ok {
             Ok(())
         } else {
@@ -337,6 +372,9 @@ impl BatchEnv {
         let mut reference = split(out.reference, &sizes, 3).into_iter();
         let mut thrust = split(out.thrust, &sizes, 4).into_iter();
         let mut terms = split(out.reward_terms, &sizes, N_TERMS).into_iter();
+        let mut quaternion = split(out.quaternion, &sizes, 4).into_iter();
+        let mut rotor_speed = split(out.rotor_speed, &sizes, 4).into_iter();
+        let mut plant = split(out.plant, &sizes, N_PLANT).into_iter();
         (0..sizes.len())
             .map(|_| ChunkOutput {
                 observation: obs.next().expect("sized"),
@@ -348,6 +386,9 @@ impl BatchEnv {
                 reference: reference.next().expect("sized"),
                 thrust: thrust.next().expect("sized"),
                 reward_terms: terms.next().expect("sized"),
+                quaternion: quaternion.next().expect("sized"),
+                rotor_speed: rotor_speed.next().expect("sized"),
+                plant: plant.next().expect("sized"),
             })
             .collect()
     }
@@ -360,6 +401,26 @@ impl BatchEnv {
         initial_states: &[Option<State>],
         out: &mut BatchOutput,
     ) -> Result<()> {
+        self.reset_with_plant(seeds, initial_states, &[], out)
+    }
+
+    /// [`BatchEnv::reset`] with plant values fixed for every environment's episode
+    /// (`options={"plant": {...}}`). Bad values are refused before anything changes.
+    pub fn reset_with_plant(
+        &mut self,
+        seeds: &[Option<u64>],
+        initial_states: &[Option<State>],
+        fixed: &[(String, ParamValue)],
+        out: &mut BatchOutput,
+    ) -> Result<()> {
+        if !fixed.is_empty() {
+            // Refuse bad values up front so that no environment is half reset.
+            self.chunks[0].episodes[0]
+                .config()
+                .nominal_plant()
+                .with_fixed(fixed)?
+                .validate()?;
+        }
         self.check_buffers(out)?;
         let n = self.num_envs;
         if seeds.len() != n || initial_states.len() != n {
@@ -373,8 +434,9 @@ impl BatchEnv {
         let mut offset = 0;
         for (chunk, mut o) in self.chunks.iter_mut().zip(outs) {
             for i in 0..chunk.episodes.len() {
-                let snap = chunk.reset_one(i, seeds[offset + i], initial_states[offset + i]);
-                o.write(i, &snap, None);
+                let snap =
+                    chunk.reset_one(i, seeds[offset + i], initial_states[offset + i], fixed)?;
+                o.write(i, &snap, None, &chunk.plants[i]);
             }
             offset += chunk.episodes.len();
         }

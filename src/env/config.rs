@@ -1,9 +1,16 @@
 //! Environment configuration: task, plant, physics, reward and limits.
 
+use rand::SeedableRng;
+
 use crate::error::{Error, Result};
-use crate::model::QuadParams;
+use crate::flight::{ActionMode, CommandLimits, InnerLoopGains};
+use crate::model::state::idx;
+use crate::model::{airframe, QuadParams};
 use crate::physics::PhysicsConfig;
 use crate::scenario::ScenarioName;
+
+use super::plant::Plant;
+use super::randomize::Randomization;
 
 use super::reward::RewardWeights;
 use super::termination::FlightVolume;
@@ -62,53 +69,171 @@ impl SensorNoise {
     }
 }
 
+/// How actions are interpreted and tracked (`action_mode=` and the inner loops).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ActionConfig {
+    /// The action mode.
+    pub mode: ActionMode,
+    /// What an action of ±1 means in `ctbr` and `attitude`.
+    pub limits: CommandLimits,
+    /// Inner-loop gains of `ctbr` and `attitude`.
+    pub gains: InnerLoopGains,
+}
+
 /// Full configuration of an environment.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EnvConfig {
     /// The task.
     pub task: Task,
-    /// The plant.
+    /// The airframe preset the plant started from (`"thesis"` or `"cf2x"`).
+    pub airframe: &'static str,
+    /// The nominal plant.
     pub params: QuadParams,
-    /// Physics time stepping.
+    /// Physics time stepping and the nominal plant effects.
     pub physics: PhysicsConfig,
     /// Reward weights.
     pub reward: RewardWeights,
     /// Flight volume and tracking-loss limit.
     pub volume: FlightVolume,
-    /// Sensor noise, off by default.
-    pub sensor_noise: Option<SensorNoise>,
+    /// Sensor-noise scale of [`SensorNoise::scaled`] (0 = off, the default).
+    pub sensor_noise: f64,
+    /// Action mode, limits and inner-loop gains.
+    pub action: ActionConfig,
+    /// Transport delay of the action, whole control steps (0 = none).
+    pub action_delay: usize,
+    /// Domain randomization of each episode's plant (empty by default).
+    pub randomization: Randomization,
 }
 
+/// Largest transport delay of the action, control steps.
+pub const MAX_ACTION_DELAY: usize = 100;
+/// Largest number of environments in one batch.
+pub const MAX_NUM_ENVS: usize = 1 << 17;
+/// Hover must stay feasible with this margin for every plant randomization can draw:
+/// 4 f_max > margin · m g.
+pub const HOVER_MARGIN: f64 = 1.2;
+
 impl EnvConfig {
-    /// The default configuration for a task.
+    /// The default configuration for a task: the thesis airframe.
     pub fn new(task: Task) -> Self {
-        Self {
+        Self::for_airframe(task, "thesis").expect("the thesis preset exists")
+    }
+
+    /// The configuration of the airframe preset `name` for a task.
+    pub fn for_airframe(task: Task, name: &str) -> Result<Self> {
+        let a = airframe(name)?;
+        let mut physics = PhysicsConfig::default();
+        physics.substeps = a.substeps;
+        physics.solver_iterations = a.solver_iterations;
+        physics.effects.motor_time_constant = a.motor_time_constant;
+        Ok(Self {
             task,
-            params: QuadParams::default(),
-            physics: PhysicsConfig::default(),
+            airframe: a.name,
+            params: a.params,
+            physics,
             reward: RewardWeights::default(),
             volume: FlightVolume::default(),
-            sensor_noise: None,
+            sensor_noise: 0.0,
+            action: ActionConfig {
+                mode: ActionMode::Motor,
+                limits: a.limits,
+                gains: a.gains,
+            },
+            action_delay: 0,
+            randomization: Randomization::default(),
+        })
+    }
+
+    /// The sensor noise, `None` when off.
+    pub fn noise(&self) -> Option<SensorNoise> {
+        (self.sensor_noise > 0.0).then(|| SensorNoise::scaled(self.sensor_noise))
+    }
+
+    /// The nominal plant: what every episode flies without randomization.
+    pub fn nominal_plant(&self) -> Plant {
+        Plant {
+            params: self.params.clone(),
+            effects: self.physics.effects,
+            sensor_noise: self.sensor_noise,
+            action_delay: self.action_delay,
         }
     }
 
-    /// Validates every part.
+    /// Validates every part and the checks across parameters.
     pub fn validate(&self) -> Result<()> {
         self.params.validate()?;
         self.physics.validate()?;
         self.reward.validate()?;
         self.volume.validate()?;
-        if let Some(noise) = &self.sensor_noise {
-            if noise
-                .per_component()
-                .iter()
-                .any(|s| !s.is_finite() || *s < 0.0)
-            {
+        self.action.limits.validate()?;
+        self.action.gains.validate()?;
+        if !(self.sensor_noise.is_finite() && self.sensor_noise >= 0.0) {
+            return Err(Error::InvalidParameter(format!(
+                "sensor_noise must be a finite scale ≥ 0, got {}",
+                self.sensor_noise
+            )));
+        }
+        if self.action_delay > MAX_ACTION_DELAY {
+            return Err(Error::InvalidParameter(format!(
+                "action_delay = {} steps exceeds the cap of {} steps",
+                self.action_delay,
+                MAX_ACTION_DELAY
+            )));
+        }
+        self.randomization
+            .validate(&self.nominal_plant(), HOVER_MARGIN)?;
+        self.check_volume_holds_the_task()
+    }
+
+    /// Refuses a flight volume that does not contain the task's starts and references
+    /// (checked on 16 seeded draws of the task, at 200 instants each).
+    fn check_volume_holds_the_task(&self) -> Result<()> {
+        let v = &self.volume;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
+        for _ in 0..16 {
+            let (reference, start) = super::episode::draw_reference(&self.task, &mut rng);
+            let inside = |p: &nalgebra::Vector3<f64>| {
+                p.x.abs() <= v.half_width && p.y.abs() <= v.half_width && -p.z <= v.ceiling
+            };
+            let p0 = nalgebra::Vector3::new(start[idx::X], start[idx::Y], start[idx::Z]);
+            if !inside(&p0) {
                 return Err(Error::InvalidParameter(format!(
-                    "sensor noise standard deviations must be finite and ≥ 0, got {noise:?}"
+                    "the flight volume (half_width = {} m, ceiling = {} m) does not contain the \
+                     start {p0:?} of the {} task",
+                    v.half_width,
+                    v.ceiling,
+                    reference.name()
                 )));
+            }
+            let duration = reference.duration();
+            for k in 0..=200 {
+                let t = duration * k as f64 / 200.0;
+                let p = reference.reference(t).position;
+                if !inside(&p) {
+                    return Err(Error::InvalidParameter(format!(
+                        "the flight volume (half_width = {} m, ceiling = {} m) does not contain \
+                         the {} reference at t = {t:.2} s, {p:?}",
+                        v.half_width,
+                        v.ceiling,
+                        reference.name()
+                    )));
+                }
             }
         }
         Ok(())
     }
+}
+
+/// The rapier world of `count` quadrotors of `config`, with the inner loops of its action
+/// mode installed.
+pub(crate) fn build_world(config: &EnvConfig, count: usize) -> Result<crate::physics::QuadWorld> {
+    let mut world = crate::physics::QuadWorld::new(&config.params, &config.physics, count)?;
+    if config.action.mode != ActionMode::Motor {
+        world.set_flight_controller(Some(crate::flight::FlightController::new(
+            &config.params,
+            &config.action.gains,
+            world.substep(),
+        )));
+    }
+    Ok(world)
 }

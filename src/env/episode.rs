@@ -2,16 +2,23 @@
 //! reference, action checking, observation, reward, termination and truncation. The
 //! single [`super::Env`] and the batched env both drive it.
 
-use nalgebra::{Matrix3, Vector3};
-use rand::SeedableRng;
+use std::collections::VecDeque;
+
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::{Error, Result};
+use crate::flight::{action_to_command, hover_action, RotorCommand};
+use crate::keywords::ParamValue;
 use crate::model::state::{body_rates, body_to_world, idx, position, State};
 use crate::model::Thrust;
+use crate::physics::BodyReading;
 use crate::scenario::{self, sample_hover, RefPoint, Scenario};
 
-use super::config::{EnvConfig, Task};
+use super::config::{EnvConfig, SensorNoise, Task};
+use super::plant::Plant;
+use super::randomize::Randomization;
 use super::observation::{write_observation, OBS_DIM};
 use super::reward::{RewardInputs, RewardTerms};
 use super::termination::TerminationCause;
@@ -46,6 +53,24 @@ pub struct Snapshot {
     pub reference: Vector3<f64>,
     /// Rotor thrusts applied during the last step, N (zero after a reset).
     pub thrust: Thrust,
+    /// Attitude quaternion (body FRD → world NED), `[w, x, y, z]`.
+    pub quaternion: [f64; 4],
+    /// Rotor speeds now, rad/s (NaN where the thrust coefficient is unknown).
+    pub rotor_speed: [f64; 4],
+}
+
+/// |θ| (rad) beyond which the attitude matrix is taken from the body's quaternion instead
+/// of the ZYX Euler angles, whose roll and yaw lose precision toward θ = ±π/2.
+pub const EULER_SAFE_PITCH: f64 = 1.5;
+
+/// The body-to-world rotation of `state`, from its Euler angles away from the Euler
+/// singularity and from `attitude` near it (the two agree to rounding where both are valid).
+pub fn attitude_matrix(state: &State, attitude: &UnitQuaternion<f64>) -> Matrix3<f64> {
+    if state[idx::THETA].abs() < EULER_SAFE_PITCH {
+        body_to_world(state[idx::PHI], state[idx::THETA], state[idx::PSI])
+    } else {
+        attitude.to_rotation_matrix().into_inner()
+    }
 }
 
 /// Episode bookkeeping of one environment.
@@ -53,6 +78,15 @@ pub struct Episode {
     config: EnvConfig,
     rng: ChaCha8Rng,
     noise_rng: ChaCha8Rng,
+    randomization: Randomization,
+    /// The plant of the current episode.
+    plant: Plant,
+    /// Sensor noise of the current episode.
+    noise: Option<SensorNoise>,
+    /// Seed of the current episode's turbulence (drawn at reset when turbulence is on).
+    gust_seed: u64,
+    /// Actions waiting out the transport delay, oldest first.
+    delayed: VecDeque<[f32; 4]>,
     reference: Box<dyn Scenario>,
     t: f64,
     steps: u64,
@@ -72,9 +106,27 @@ enum Status {
     Ended,
 }
 
-/// Normalized action in [−1, 1] → rotor thrust F = (a + 1)/2 · F_max, after clipping.
+/// Normalized action in [−1, 1] → rotor thrust F = (a + 1)/2 · F_max, after clipping
+/// (`action_mode="motor"`).
 pub fn action_to_thrust(action: &[f32; 4], f_max: f64) -> Thrust {
     Thrust::from_fn(|i, _| (f64::from(action[i].clamp(-1.0, 1.0)) + 1.0) * 0.5 * f_max)
+}
+
+/// The task's reference and start drawn from `rng`.
+pub(crate) fn draw_reference(task: &Task, rng: &mut ChaCha8Rng) -> (Box<dyn Scenario>, State) {
+    match task {
+        Task::Track(name) => {
+            let r = scenario::make(*name, rng);
+            let mut s = State::zeros();
+            s.fixed_rows_mut::<3>(idx::X)
+                .copy_from(&r.reference(0.0).position);
+            (r, s)
+        }
+        Task::Hover => {
+            let (task, start) = sample_hover(rng);
+            (Box::new(task), start)
+        }
+    }
 }
 
 /// Rotor thrust (N) → normalized action, the inverse of [`action_to_thrust`] on [0, F_max].
@@ -108,14 +160,22 @@ fn seeded(seed: u64) -> (ChaCha8Rng, ChaCha8Rng) {
 
 impl Episode {
     /// A new episode driver; `seed` seeds the generator used by resets without a seed.
+    /// The configuration's randomization draws each episode's plant around its nominal one.
     pub fn new(config: EnvConfig, seed: u64) -> Result<Self> {
         config.validate()?;
+        let plant = config.nominal_plant();
+        let randomization = config.randomization.clone();
         let (mut rng, noise_rng) = seeded(seed);
-        let reference = Self::draw_reference(&config.task, &mut rng).0;
+        let reference = draw_reference(&config.task, &mut rng).0;
         Ok(Self {
+            noise: config.noise(),
             config,
             rng,
             noise_rng,
+            randomization,
+            plant,
+            gust_seed: 0,
+            delayed: VecDeque::new(),
             reference,
             t: 0.0,
             steps: 0,
@@ -127,31 +187,51 @@ impl Episode {
         })
     }
 
-    fn draw_reference(task: &Task, rng: &mut ChaCha8Rng) -> (Box<dyn Scenario>, State) {
-        match task {
-            Task::Track(name) => {
-                let r = scenario::make(*name, rng);
-                let mut s = State::zeros();
-                s.fixed_rows_mut::<3>(idx::X)
-                    .copy_from(&r.reference(0.0).position);
-                (r, s)
-            }
-            Task::Hover => {
-                let (task, start) = sample_hover(rng);
-                (Box::new(task), start)
-            }
-        }
-    }
-
     /// Starts a new episode and returns its initial state.
     ///
     /// `seed` reseeds the generator (Gymnasium semantics: without a seed the generator
     /// continues). `initial_state` overrides the start exactly.
     pub fn reset(&mut self, seed: Option<u64>, initial_state: Option<State>) -> State {
+        self.reset_with_plant(seed, initial_state, &[])
+            .expect("no fixed plant values to refuse")
+    }
+
+    /// [`Episode::reset`] with plant values fixed for this episode (`options={"plant":
+    /// {...}}`). The episode's plant is drawn (randomization) from the seeded stream after
+    /// the reference, then `fixed` overrides it. On error nothing changes.
+    pub fn reset_with_plant(
+        &mut self,
+        seed: Option<u64>,
+        initial_state: Option<State>,
+        fixed: &[(String, ParamValue)],
+    ) -> Result<State> {
+        let (mut rng, mut noise_rng) = (self.rng.clone(), self.noise_rng.clone());
         if let Some(seed) = seed {
-            (self.rng, self.noise_rng) = seeded(seed);
+            (rng, noise_rng) = seeded(seed);
         }
-        let (reference, start) = Self::draw_reference(&self.config.task, &mut self.rng);
+        let (reference, start) = draw_reference(&self.config.task, &mut rng);
+        let nominal = self.config.nominal_plant();
+        let mut plant = self.randomization.draw(&nominal, &mut rng);
+        if !fixed.is_empty() {
+            plant = plant.with_fixed(fixed)?;
+            plant.validate()?;
+            if 4.0 * plant.params.f_max <= plant.params.mass * plant.params.gravity {
+                return Err(Error::InvalidParameter(format!(
+                    "the fixed plant cannot hover: 4 f_max = {} N ≤ m g = {} N",
+                    4.0 * plant.params.f_max,
+                    plant.params.mass * plant.params.gravity
+                )));
+            }
+        }
+        if plant.effects.turbulence > 0.0 {
+            self.gust_seed = rng.random();
+        }
+        (self.rng, self.noise_rng) = (rng, noise_rng);
+        self.noise = (plant.sensor_noise > 0.0).then(|| SensorNoise::scaled(plant.sensor_noise));
+        self.delayed.clear();
+        let hold = hover_action(self.config.action.mode, &plant.params);
+        self.delayed.extend(std::iter::repeat_n(hold, plant.action_delay));
+        self.plant = plant;
         self.reference = reference;
         self.t = 0.0;
         self.steps = 0;
@@ -160,29 +240,39 @@ impl Episode {
         self.status = Status::Running;
         self.now = self.reference.reference(0.0);
         self.rotation = None;
-        initial_state.unwrap_or(start)
+        Ok(initial_state.unwrap_or(start))
     }
 
-    /// Validates an action and converts it to rotor thrusts, refusing to step an episode
-    /// that was never reset or has ended. Nothing changes on error.
-    pub fn prepare_step(&self, action: &[f32]) -> Result<([f32; 4], Thrust)> {
+    /// Validates an action, refusing to step an episode that was never reset or has ended.
+    /// Nothing changes on error.
+    pub fn prepare_step(&self, action: &[f32]) -> Result<[f32; 4]> {
         match self.status {
             Status::NotReset => return Err(Error::NotReset),
             Status::Ended => return Err(Error::EpisodeEnded),
             Status::Running => {}
         }
-        let a = check_action(action)?;
-        Ok((a, action_to_thrust(&a, self.config.params.f_max)))
+        check_action(action)
+    }
+
+    /// The command the physics holds this step for the validated `action`: the action of
+    /// `action_delay` steps ago (the hover action during the first steps), mapped by the
+    /// action mode onto the nominal plant's thrust scale.
+    pub fn command(&mut self, action: &[f32; 4]) -> RotorCommand {
+        let applied = if self.delayed.is_empty() {
+            *action
+        } else {
+            self.delayed.push_back(*action);
+            self.delayed.pop_front().expect("non-empty")
+        };
+        let a = &self.config.action;
+        action_to_command(a.mode, &a.limits, &applied, self.config.params.f_max)
     }
 
     /// Books a step that the physics has just taken with `action` and returns the report;
-    /// `state` is the new true state and `ground_contact` rapier's contact flag.
-    pub fn finish_step(
-        &mut self,
-        action: &[f32; 4],
-        state: &State,
-        ground_contact: bool,
-    ) -> StepReport {
+    /// `body` is what the physics reports of the quadrotor now.
+    pub fn finish_step(&mut self, action: &[f32; 4], body: &BodyReading) -> StepReport {
+        let state = &body.state;
+        let ground_contact = body.ground_contact;
         self.steps += 1;
         self.t = self.steps as f64 * self.config.params.dt;
         self.now = self.reference.reference(self.t);
@@ -193,7 +283,7 @@ impl Episode {
             .check(state, ground_contact, &now.position);
         let terminated = cause.is_some();
         let truncated = self.steps >= self.max_steps;
-        let r = body_to_world(state[idx::PHI], state[idx::THETA], state[idx::PSI]);
+        let r = attitude_matrix(state, &body.attitude);
         self.rotation = Some((*state, r));
         let v_world = r * Vector3::new(state[idx::U], state[idx::V], state[idx::W]);
         let terms = self.config.reward.evaluate(&RewardInputs {
@@ -220,7 +310,7 @@ impl Episode {
 
     /// The state as measured: the true state plus sensor noise when it is configured.
     pub fn measure(&mut self, state: &State) -> State {
-        match &self.config.sensor_noise {
+        match &self.noise {
             None => *state,
             Some(noise) => {
                 use rand_distr::{Distribution, StandardNormal};
@@ -252,20 +342,34 @@ impl Episode {
         );
     }
 
-    /// Measures `state` and builds the snapshot returned to the user; `thrust` is what was
-    /// applied during the last step (N).
-    pub fn snapshot(&mut self, state: State, thrust: Thrust) -> Snapshot {
+    /// Measures the body's state and builds the snapshot returned to the user; after a
+    /// reset the reported thrust is zero.
+    pub fn snapshot(&mut self, body: &BodyReading, after_reset: bool) -> Snapshot {
+        let state = body.state;
         let measurement = self.measure(&state);
         let mut observation = [0.0f32; OBS_DIM];
         self.observe(&measurement, &mut observation);
+        let q = body.attitude.quaternion();
         Snapshot {
             observation,
             state,
             measurement,
             t: self.t,
             reference: self.reference_position(),
-            thrust,
+            thrust: if after_reset { Thrust::zeros() } else { body.thrust },
+            quaternion: [q.w, q.i, q.j, q.k],
+            rotor_speed: body.rotor_speed,
         }
+    }
+
+    /// The plant of the current episode.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// Seed of the current episode's turbulence.
+    pub fn gust_seed(&self) -> u64 {
+        self.gust_seed
     }
 
     /// Simulated time since the episode start, s.

@@ -6,10 +6,39 @@ use crate::error::{Error, Result};
 use crate::keywords::unknown;
 pub use crate::keywords::ParamValue;
 
-use super::config::{EnvConfig, SensorNoise};
+use crate::flight::ActionMode;
+use crate::model::RotorLayout;
+
+use super::config::EnvConfig;
+use super::randomize::Randomization;
 
 /// Names accepted by [`EnvConfig::apply`], with their meaning and unit.
-pub const OVERRIDES: [(&str, &str); 28] = [
+pub const OVERRIDES: [(&str, &str); 47] = [
+    (
+        "airframe",
+        "airframe preset: \"thesis\" (default) or \"cf2x\"; applied before the other keywords",
+    ),
+    ("rotor_layout", "rotor layout: \"plus\" or \"x\""),
+    (
+        "action_mode",
+        "\"motor\" (per-rotor thrust), \"ctbr\" (collective thrust and body rates) or \"attitude\"",
+    ),
+    ("rate_limits", "ctbr/attitude body-rate command limits [p, q, r], rad/s"),
+    ("max_tilt", "attitude-mode roll and pitch command limit, rad"),
+    ("rate_gain", "rate-loop proportional gains [p, q, r], 1/s"),
+    ("rate_damping", "rate-loop derivative gains [p, q, r], dimensionless"),
+    ("attitude_gain", "attitude-loop gain, 1/s"),
+    ("action_delay", "transport delay of the action, whole control steps"),
+    ("thrust_coefficient", "k_f of F = k_f ω², N/(rad/s)² (0 = unknown)"),
+    ("rotor_radius", "propeller radius for the ground effect, m"),
+    ("body_drag", "quadratic body drag coefficient, N·s²/m² (0 = none)"),
+    ("rotor_drag", "rotor (induced) drag coefficient, s/m (0 = none)"),
+    ("ground_effect", "Cheeseman–Bennett ground effect on each rotor (bool)"),
+    ("turbulence", "Dryden turbulence intensity σ_w, m/s (0 = none)"),
+    (
+        "randomize",
+        "domain randomization: {name: relative half-width or [lo, hi]} drawn at each reset",
+    ),
     ("mass", "mass m, kg"),
     ("inertia", "principal inertia [Ix, Iy, Iz], kg m²"),
     ("ixx", "Ix, kg m²"),
@@ -25,7 +54,7 @@ pub const OVERRIDES: [(&str, &str); 28] = [
     ("solver_iterations", "rapier solver iterations per step"),
     (
         "motor_time_constant",
-        "rotor thrust time constant, s (0 = no lag)",
+        "rotor-speed time constant τ_m, s (0 = no lag)",
     ),
     ("drag", "linear drag coefficient, N·s/m (0 = none)"),
     ("wind", "steady wind [north, east, down], m/s"),
@@ -76,6 +105,10 @@ impl EnvConfig {
             }
             "drag" => self.physics.effects.drag = value.number(key)?,
             "wind" => self.physics.effects.wind = value.list::<3>(key)?,
+            "body_drag" => self.physics.effects.body_drag = value.number(key)?,
+            "rotor_drag" => self.physics.effects.rotor_drag = value.number(key)?,
+            "ground_effect" => self.physics.effects.ground_effect = value.boolean(key)?,
+            "turbulence" => self.physics.effects.turbulence = value.number(key)?,
             "sensor_noise" => {
                 let scale = value.number(key)?;
                 if !(scale.is_finite() && scale >= 0.0) {
@@ -83,8 +116,27 @@ impl EnvConfig {
                         "sensor_noise must be a finite scale ≥ 0, got {scale}"
                     )));
                 }
-                self.sensor_noise = (scale > 0.0).then(|| SensorNoise::scaled(scale));
+                self.sensor_noise = scale;
             }
+            "airframe" => {
+                let name = value.text(key)?;
+                if name != self.airframe {
+                    return Err(Error::InvalidParameter(format!(
+                        "airframe={name:?} must be given once, before other parameters"
+                    )));
+                }
+            }
+            "rotor_layout" => self.params.layout = RotorLayout::parse(value.text(key)?)?,
+            "action_mode" => self.action.mode = ActionMode::parse(value.text(key)?)?,
+            "rate_limits" => self.action.limits.rates = value.list::<3>(key)?,
+            "max_tilt" => self.action.limits.tilt = value.number(key)?,
+            "rate_gain" => self.action.gains.rate = value.list::<3>(key)?,
+            "rate_damping" => self.action.gains.rate_damping = value.list::<3>(key)?,
+            "attitude_gain" => self.action.gains.attitude = value.number(key)?,
+            "action_delay" => self.action_delay = value.whole(key)?,
+            "thrust_coefficient" => self.params.thrust_coefficient = value.number(key)?,
+            "rotor_radius" => self.params.rotor_radius = value.number(key)?,
+            "randomize" => self.randomization = Randomization::parse(value.table(key)?)?,
             "half_width" => self.volume.half_width = value.number(key)?,
             "ceiling" => self.volume.ceiling = value.number(key)?,
             "max_tracking_error" => self.volume.max_tracking_error = value.number(key)?,
@@ -104,9 +156,14 @@ impl EnvConfig {
         Ok(())
     }
 
-    /// Builds a configuration for `task` from keyword overrides, validated.
+    /// Builds a configuration for `task` from keyword overrides, validated. The airframe
+    /// preset (`airframe=`) is applied first, whatever the order of the keywords.
     pub fn from_overrides(task: super::Task, overrides: &[(String, ParamValue)]) -> Result<Self> {
-        let mut config = Self::new(task);
+        let airframe = match overrides.iter().find(|(k, _)| k == "airframe") {
+            Some((key, value)) => value.text(key)?,
+            None => "thesis",
+        };
+        let mut config = Self::for_airframe(task, airframe)?;
         for (key, value) in overrides {
             config.apply(key, value)?;
         }

@@ -1,6 +1,8 @@
 //! The single environment: one quadrotor in its own rapier world.
 
 use crate::error::Result;
+use crate::flight::RotorCommand;
+use crate::keywords::ParamValue;
 use crate::log::Recorder;
 use crate::model::{State, Thrust};
 use crate::physics::QuadWorld;
@@ -25,7 +27,7 @@ pub struct Env {
 impl Env {
     /// Builds an environment; `seed` seeds resets that are not given one.
     pub fn new(config: EnvConfig, seed: u64) -> Result<Self> {
-        let world = QuadWorld::new(&config.params, &config.physics, 1)?;
+        let world = super::config::build_world(&config, 1)?;
         let episode = Episode::new(config, seed)?;
         Ok(Self {
             episode,
@@ -66,39 +68,61 @@ impl Env {
 
     /// Starts an episode (see [`Episode::reset`]).
     pub fn reset(&mut self, seed: Option<u64>, initial_state: Option<State>) -> Snapshot {
-        let start = self.episode.reset(seed, initial_state);
+        self.reset_with_plant(seed, initial_state, &[])
+            .expect("no fixed plant values to refuse")
+    }
+
+    /// Starts an episode with plant values fixed for it (see
+    /// [`Episode::reset_with_plant`]). On error nothing changes.
+    pub fn reset_with_plant(
+        &mut self,
+        seed: Option<u64>,
+        initial_state: Option<State>,
+        fixed: &[(String, ParamValue)],
+    ) -> Result<Snapshot> {
+        let start = self.episode.reset_with_plant(seed, initial_state, fixed)?;
+        let plant = self.episode.plant();
+        self.world
+            .set_plant(0, &plant.params, &plant.effects, self.episode.gust_seed());
         self.world.set_state(0, &start);
         self.last_thrust = Thrust::zeros();
         self.seed = seed.unwrap_or(self.seed);
         if let Some(r) = &mut self.recording {
             r.begin(&self.episode, self.seed);
         }
-        self.snapshot(start)
+        let reading = self.world.reading(0);
+        self.state = reading.state;
+        Ok(self.episode.snapshot(&reading, true))
     }
 
     /// Applies a normalized action for one control period. On error nothing changes.
     pub fn step(&mut self, action: &[f32]) -> Result<(Snapshot, StepReport)> {
-        let (action, thrust) = self.episode.prepare_step(action)?;
-        Ok(self.step_thrust(&action, thrust))
+        let action = self.episode.prepare_step(action)?;
+        let command = self.episode.command(&action);
+        Ok(self.step_command(&action, command))
     }
 
     /// Applies rotor thrusts (N, already within [0, F_max]) for one control period, with
-    /// `action` the normalized action they came from. The episode must be running.
+    /// `action` the normalized action they came from, bypassing the action mode and delay.
+    /// The episode must be running.
     pub(crate) fn step_thrust(
         &mut self,
         action: &[f32; 4],
         thrust: Thrust,
     ) -> (Snapshot, StepReport) {
+        self.step_command(action, RotorCommand::Thrust(thrust))
+    }
+
+    fn step_command(&mut self, action: &[f32; 4], command: RotorCommand) -> (Snapshot, StepReport) {
         // What the recorder needs from before the step (nothing when not recording).
         let before = self.recording.is_some().then(|| {
             let e = &self.episode;
             (e.steps(), e.time(), e.reference_position())
         });
-        self.world.step(std::slice::from_ref(&thrust));
-        let state = self.world.state(0);
-        let contact = self.world.ground_contact(0);
-        let report = self.episode.finish_step(action, &state, contact);
-        self.last_thrust = self.world.applied_thrust(0);
+        self.world.step_commands(std::slice::from_ref(&command));
+        let reading = self.world.reading(0);
+        let report = self.episode.finish_step(action, &reading);
+        self.last_thrust = reading.thrust;
         if let (Some(r), Some((step, t, reference))) = (&mut self.recording, before) {
             r.record(
                 step,
@@ -109,12 +133,8 @@ impl Env {
                 report.reward,
             );
         }
-        (self.snapshot(state), report)
-    }
-
-    fn snapshot(&mut self, state: State) -> Snapshot {
-        self.state = state;
-        self.episode.snapshot(state, self.last_thrust)
+        self.state = reading.state;
+        (self.episode.snapshot(&reading, false), report)
     }
 
     /// The episode driver (reference, time, configuration).

@@ -8,4 +8,4 @@ pub mod maneuvers;
 mod world;
 
 pub use effects::PlantEffects;
-pub use world::{PhysicsConfig, QuadWorld};
+pub use world::{BodyReading, PhysicsConfig, QuadWorld, MAX_SOLVER_ITERATIONS, MAX_SUBSTEPS};

@@ -10,14 +10,19 @@
 //! torque. The thrusts are held over a control period (zero-order hold) while the body-frame
 //! directions are re-evaluated at every physics substep.
 
-use ::nalgebra::{UnitQuaternion, Vector3};
+use ::nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 use rapier3d_f64::prelude::*;
 
+use super::aero::{body_drag_world, ground_effect_factor, rotor_drag_body};
 use super::convert::{
     from_rapier_rotation, from_rapier_vector, to_rapier_rotation, to_rapier_vector,
 };
 use super::effects::PlantEffects;
+use super::turbulence::{dryden_scales, turbulence_airspeed, wind_axes, DrydenGust};
 use crate::error::{Error, Result};
+use crate::flight::{FlightController, LoopMemory, RotorCommand};
 use crate::model::state::{body_to_world, euler_from_matrix, idx};
 use crate::model::{QuadParams, State, Thrust};
 
@@ -27,6 +32,11 @@ const GROUND_GROUP: Group = Group::GROUP_2;
 const COLLISION_MARGIN: f64 = 0.25;
 /// Half extent of the ground slab along x and y, m (far beyond any flight volume).
 const GROUND_HALF_EXTENT: f64 = 1.0e4;
+
+/// Largest number of rapier steps per control period.
+pub const MAX_SUBSTEPS: usize = 100;
+/// Largest number of rapier solver iterations per step.
+pub const MAX_SOLVER_ITERATIONS: usize = 20;
 
 /// Time-stepping of the rapier world.
 ///
@@ -39,9 +49,10 @@ const GROUND_HALF_EXTENT: f64 = 1.0e4;
 /// within 1 cm and 0.5° of the fine-step RK4 model after 1.5 s.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PhysicsConfig {
-    /// rapier steps per control period (1..=1000).
+    /// rapier steps per control period (1..=[`MAX_SUBSTEPS`]).
     pub substeps: usize,
-    /// rapier solver iterations (internal substeps) per rapier step (1..=100).
+    /// rapier solver iterations (internal substeps) per rapier step
+    /// (1..=[`MAX_SOLVER_ITERATIONS`]).
     pub solver_iterations: usize,
     /// Motor lag, drag and wind (all off by default).
     pub effects: PlantEffects,
@@ -61,15 +72,15 @@ impl PhysicsConfig {
     /// Refuses zero or absurd step counts and invalid effects.
     pub fn validate(&self) -> Result<()> {
         self.effects.validate()?;
-        if self.substeps == 0 || self.substeps > 1000 {
+        if self.substeps == 0 || self.substeps > MAX_SUBSTEPS {
             return Err(Error::InvalidParameter(format!(
-                "substeps must be in 1..=1000, got {}",
+                "substeps must be in 1..={MAX_SUBSTEPS}, got {}",
                 self.substeps
             )));
         }
-        if self.solver_iterations == 0 || self.solver_iterations > 100 {
+        if self.solver_iterations == 0 || self.solver_iterations > MAX_SOLVER_ITERATIONS {
             return Err(Error::InvalidParameter(format!(
-                "solver_iterations must be in 1..=100, got {}",
+                "solver_iterations must be in 1..={MAX_SOLVER_ITERATIONS}, got {}",
                 self.solver_iterations
             )));
         }
@@ -77,35 +88,96 @@ impl PhysicsConfig {
     }
 }
 
-/// Handles of one quadrotor in the world.
-#[derive(Clone, Copy, Debug)]
-struct QuadHandles {
+/// What the physics reports about one body after a step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyReading {
+    /// The public state.
+    pub state: State,
+    /// Attitude (body FRD → world NED).
+    pub attitude: UnitQuaternion<f64>,
+    /// Whether the body touches the ground (an active rapier contact).
+    pub ground_contact: bool,
+    /// Mean rotor thrusts over the last control period, N (ground effect included).
+    pub thrust: Thrust,
+    /// Rotor speeds now, rad/s (NaN where the thrust coefficient is unknown).
+    pub rotor_speed: [f64; 4],
+}
+
+/// The plant one body flies (it may differ from the world's nominal plant when randomized).
+#[derive(Clone, Debug)]
+struct BodyPlant {
+    params: QuadParams,
+    effects: PlantEffects,
+    /// Rotor positions in the body frame, m (rapier vector type: used on the hot path).
+    arms: [Vector; 4],
+    /// True thrust bound over the nominal one: commands are fractions of the bound.
+    thrust_scale: f64,
+    /// Fraction of the way the rotor speed moves toward its command in one substep.
+    lag: f64,
+    /// Gust axes (u, v, w) → world NED.
+    gust_axes: Matrix3<f64>,
+    /// Frozen-turbulence airspeed of the Dryden filters, m/s.
+    gust_airspeed: f64,
+    /// Whether any aerodynamic force or ground effect is on (skips the air-data work).
+    aero: bool,
+}
+
+impl BodyPlant {
+    fn new(params: &QuadParams, effects: &PlantEffects, nominal_f_max: f64, h: f64) -> Self {
+        let e = effects;
+        Self {
+            arms: params
+                .rotor_positions()
+                .map(|p| to_rapier_vector(&Vector3::from(p))),
+            thrust_scale: params.f_max / nominal_f_max,
+            lag: e.lag_fraction(h),
+            gust_axes: wind_axes(&e.wind),
+            gust_airspeed: turbulence_airspeed(&e.wind),
+            aero: e.drag > 0.0
+                || e.body_drag > 0.0
+                || e.rotor_drag > 0.0
+                || e.ground_effect
+                || e.turbulence > 0.0,
+            params: params.clone(),
+            effects: *effects,
+        }
+    }
+}
+
+/// One quadrotor in the world: its rapier handles, plant, motors and inner-loop memory.
+#[derive(Clone, Debug)]
+struct QuadBody {
     body: RigidBodyHandle,
     collider: ColliderHandle,
+    /// Whether the collider is enabled (see `update_collision_shells`).
+    collider_enabled: bool,
+    plant: BodyPlant,
+    /// Thrust each rotor produces now (follows the command through the motor lag), N.
+    rotor_thrust: Thrust,
+    /// Mean rotor thrust over the last control period (ground effect included), N.
+    mean_thrust: Thrust,
+    /// Rate-loop memory of the inner loops.
+    memory: LoopMemory,
+    gust: DrydenGust,
+    gust_rng: ChaCha8Rng,
 }
 
 /// A rapier world with `n` quadrotors and the ground.
 pub struct QuadWorld {
     world: PhysicsWorld,
-    quads: Vec<QuadHandles>,
+    quads: Vec<QuadBody>,
     ground: ColliderHandle,
     params: QuadParams,
     substeps: usize,
-    /// Rotor positions in the body frame, m (rapier vector type: used on the hot path).
-    rotor_arms: [Vector; 4],
     /// Radius of the sphere around the centre that contains the collider box, m.
     bounding_radius: f64,
-    /// Whether each quadrotor's collider is enabled (see `update_collision_shells`).
-    collider_enabled: Vec<bool>,
-    effects: PlantEffects,
-    /// Thrust each rotor produces now (follows the command through the motor lag), N.
-    rotor_thrust: Vec<Thrust>,
-    /// Mean rotor thrust over the last control period, N.
-    mean_thrust: Vec<Thrust>,
+    /// The inner loops of the `ctbr` and `attitude` modes (nominal plant), if set.
+    flight_controller: Option<FlightController>,
 }
 
 impl QuadWorld {
-    /// Builds a world with `count` quadrotors, all at hover at the origin until set.
+    /// Builds a world with `count` quadrotors, all at hover at the origin until set, each
+    /// flying the nominal plant `params` with `config.effects` until [`Self::set_plant`].
     ///
     /// The number of rapier steps per control period `params.dt` and rapier's internal
     /// solver iterations come from `config`.
@@ -113,11 +185,12 @@ impl QuadWorld {
         params.validate()?;
         config.validate()?;
         let substeps = config.substeps;
+        let h = params.dt / substeps as f64;
         let mut world = PhysicsWorld {
             gravity: Vector::new(0.0, 0.0, params.gravity),
             ..PhysicsWorld::default()
         };
-        world.integration_parameters.dt = params.dt / substeps as f64;
+        world.integration_parameters.dt = h;
         world.integration_parameters.num_solver_iterations = config.solver_iterations;
         // Continuous collision detection is for fast thin bodies; a quadrotor at flight speeds
         // moves a few centimetres a substep, far less than its 0.15 m height.
@@ -143,16 +216,12 @@ impl QuadWorld {
             Some(ground_body),
         );
         let [lx, ly, lz] = params.frame;
+        let plant = BodyPlant::new(params, &config.effects, params.f_max, h);
         let mut quads = Vec::with_capacity(count);
         for _ in 0..count {
-            let mass_props = MassProperties::new(
-                Vector::ZERO,
-                params.mass,
-                Vector::new(params.inertia[0], params.inertia[1], params.inertia[2]),
-            );
             let body = world.insert_body(
                 RigidBodyBuilder::dynamic()
-                    .additional_mass_properties(mass_props)
+                    .additional_mass_properties(mass_properties(params))
                     .can_sleep(false),
             );
             let collider = world.insert_collider(
@@ -165,24 +234,27 @@ impl QuadWorld {
                     )),
                 Some(body),
             );
-            quads.push(QuadHandles { body, collider });
+            quads.push(QuadBody {
+                body,
+                collider,
+                collider_enabled: true,
+                plant: plant.clone(),
+                rotor_thrust: Thrust::repeat(params.hover_thrust()),
+                mean_thrust: Thrust::zeros(),
+                memory: LoopMemory::default(),
+                gust: DrydenGust::new(),
+                gust_rng: ChaCha8Rng::seed_from_u64(0),
+            });
         }
-        let rotor_arms = params
-            .rotor_positions()
-            .map(|p| to_rapier_vector(&Vector3::from(p)));
         let bounding_radius = 0.5 * (lx * lx + ly * ly + lz * lz).sqrt();
         Ok(Self {
             bounding_radius,
-            collider_enabled: vec![true; count],
-            effects: config.effects,
-            rotor_thrust: vec![Thrust::repeat(params.hover_thrust()); count],
-            mean_thrust: vec![Thrust::zeros(); count],
             world,
             quads,
             ground,
             params: params.clone(),
             substeps,
-            rotor_arms,
+            flight_controller: None,
         })
     }
 
@@ -201,36 +273,106 @@ impl QuadWorld {
         self.substeps
     }
 
-    /// The parameters the bodies were built with.
+    /// Length of one physics substep, s.
+    pub fn substep(&self) -> f64 {
+        self.params.dt / self.substeps as f64
+    }
+
+    /// The nominal parameters the world was built with.
     pub fn params(&self) -> &QuadParams {
         &self.params
     }
 
-    /// Mean thrust of each rotor of quadrotor `i` over the last control period, N: the
-    /// command itself without motor lag.
+    /// Installs the inner loops that track [`RotorCommand::Rates`] and
+    /// [`RotorCommand::Attitude`] at every substep.
+    pub fn set_flight_controller(&mut self, controller: Option<FlightController>) {
+        self.flight_controller = controller;
+    }
+
+    /// Makes quadrotor `i` fly `params` and `effects` (a randomized plant) from now on:
+    /// mass and inertia of its rigid body, rotor positions, thrust bound, motor lag,
+    /// aerodynamics and wind; its turbulence restarts from `gust_seed`, drawn from the
+    /// stationary distribution. The collider keeps the nominal frame.
+    pub fn set_plant(&mut self, i: usize, params: &QuadParams, effects: &PlantEffects, gust_seed: u64) {
+        let h = self.substep();
+        let quad = &mut self.quads[i];
+        if quad.plant.params != *params {
+            self.world.bodies[quad.body].set_additional_mass_properties(mass_properties(params), true);
+        }
+        quad.plant = BodyPlant::new(params, effects, self.params.f_max, h);
+        quad.gust_rng = ChaCha8Rng::seed_from_u64(gust_seed);
+    }
+
+    /// Mean thrust of each rotor of quadrotor `i` over the last control period, N (ground
+    /// effect included): the command itself without motor lag.
     pub fn applied_thrust(&self, i: usize) -> Thrust {
-        self.mean_thrust[i]
+        self.quads[i].mean_thrust
+    }
+
+    /// Rotor speeds of quadrotor `i` now, rad/s: ω = √(F/k_f); NaN when the thrust
+    /// coefficient k_f of its plant is unknown (0).
+    pub fn rotor_speed(&self, i: usize) -> [f64; 4] {
+        let q = &self.quads[i];
+        let kf = q.plant.params.thrust_coefficient;
+        std::array::from_fn(|k| {
+            if kf > 0.0 {
+                (q.rotor_thrust[k].max(0.0) / kf).sqrt()
+            } else {
+                f64::NAN
+            }
+        })
     }
 
     /// Places quadrotor `i` exactly at the public state `s` (pose, body velocities, rates)
-    /// and clears its forces. With motor lag, the rotors restart at hover thrust.
+    /// and clears its forces and inner-loop memory. The rotors restart at hover
+    /// (each F = m g / 4 of its plant).
     pub fn set_state(&mut self, i: usize, s: &State) {
         let r = body_to_world(s[idx::PHI], s[idx::THETA], s[idx::PSI]);
         let q = UnitQuaternion::from_matrix(&r);
         let v_world = r * Vector3::new(s[idx::U], s[idx::V], s[idx::W]);
         let w_world = r * Vector3::new(s[idx::P], s[idx::Q], s[idx::R]);
-        let body = &mut self.world.bodies[self.quads[i].body];
+        let quad = &mut self.quads[i];
+        let body = &mut self.world.bodies[quad.body];
         body.set_translation(Vector::new(s[idx::X], s[idx::Y], s[idx::Z]), true);
         body.set_rotation(to_rapier_rotation(&q), true);
         body.set_linvel(to_rapier_vector(&v_world), true);
         body.set_angvel(to_rapier_vector(&w_world), true);
         body.reset_forces(true);
         body.reset_torques(true);
-        self.rotor_thrust[i] = Thrust::repeat(self.params.hover_thrust());
+        quad.rotor_thrust = Thrust::repeat(quad.plant.params.hover_thrust());
+        quad.memory = LoopMemory::default();
+        quad.gust = DrydenGust::new();
+        let turbulence = quad.plant.effects.turbulence;
+        if turbulence > 0.0 {
+            let scales = dryden_scales(-s[idx::Z], turbulence);
+            quad.gust
+                .reset(&mut quad.gust_rng, &scales, quad.plant.gust_airspeed);
+        }
+    }
+
+    /// Everything the environment reads off quadrotor `i` after a step.
+    pub fn reading(&self, i: usize) -> BodyReading {
+        let (state, attitude) = self.state_and_attitude(i);
+        BodyReading {
+            state,
+            attitude,
+            ground_contact: self.ground_contact(i),
+            thrust: self.applied_thrust(i),
+            rotor_speed: self.rotor_speed(i),
+        }
+    }
+
+    /// The attitude of quadrotor `i` (body FRD → world NED).
+    pub fn attitude(&self, i: usize) -> UnitQuaternion<f64> {
+        from_rapier_rotation(self.world.bodies[self.quads[i].body].rotation())
     }
 
     /// The public state of quadrotor `i` read off its rigid body.
     pub fn state(&self, i: usize) -> State {
+        self.state_and_attitude(i).0
+    }
+
+    fn state_and_attitude(&self, i: usize) -> (State, UnitQuaternion<f64>) {
         let body = &self.world.bodies[self.quads[i].body];
         let q = from_rapier_rotation(body.rotation());
         let r = q.to_rotation_matrix().into_inner();
@@ -243,36 +385,91 @@ impl QuadWorld {
         s.fixed_rows_mut::<3>(idx::PHI).copy_from(&euler);
         s.fixed_rows_mut::<3>(idx::U).copy_from(&v_body);
         s.fixed_rows_mut::<3>(idx::P).copy_from(&w_body);
-        s
+        (s, q)
     }
 
-    fn apply_rotor_forces(&mut self, i: usize, command: &Thrust, lag: f64) {
-        let thrust = &mut self.rotor_thrust[i];
-        if lag == 1.0 {
-            *thrust = *command;
-            self.mean_thrust[i] = *command;
-        } else {
-            *thrust += (command - *thrust) * lag;
-            self.mean_thrust[i] += *thrust / self.substeps as f64;
+    /// Rotor thrust commands (N, on the nominal scale) for `command` at this substep.
+    fn thrust_command(&mut self, i: usize, command: &RotorCommand) -> Thrust {
+        match (command, &self.flight_controller) {
+            (RotorCommand::Thrust(f), _) => *f,
+            (_, Some(fc)) => {
+                let quad = &mut self.quads[i];
+                let body = &self.world.bodies[quad.body];
+                let attitude = from_rapier_rotation(body.rotation());
+                let rates = attitude.inverse_transform_vector(&from_rapier_vector(body.angvel()));
+                fc.thrust(command, &attitude, &rates, &mut quad.memory)
+            }
+            // Without inner loops a rate or attitude command cannot be tracked: hold hover.
+            (_, None) => Thrust::repeat(self.params.hover_thrust()),
         }
-        let thrust = *thrust;
+    }
+
+    fn apply_rotor_forces(&mut self, i: usize, command: &RotorCommand) {
+        let nominal = self.thrust_command(i, command);
+        let quad = &mut self.quads[i];
+        let plant = &quad.plant;
+        let command_n = if plant.thrust_scale != 1.0 {
+            nominal * plant.thrust_scale
+        } else {
+            nominal
+        };
+        let held = matches!(command, RotorCommand::Thrust(_));
+        let thrust = &mut quad.rotor_thrust;
+        if plant.lag == 1.0 {
+            *thrust = command_n;
+        } else {
+            // First-order rotor speed: √F follows √F_cmd (ω ∝ √F for any k_f).
+            for k in 0..4 {
+                let s = thrust[k].max(0.0).sqrt();
+                let s = s + (command_n[k].max(0.0).sqrt() - s) * plant.lag;
+                thrust[k] = s * s;
+            }
+        }
+        let mut thrust = *thrust;
         // Hot path: stay in rapier's own vector types (no conversion per rotor).
-        let body = &mut self.world.bodies[self.quads[i].body];
+        let body = &mut self.world.bodies[quad.body];
         let rotation = *body.rotation();
         let com = body.translation();
+        if plant.effects.ground_effect {
+            for (k, arm) in plant.arms.iter().enumerate() {
+                let height = -(com + rotation * *arm).z;
+                thrust[k] *= ground_effect_factor(height, plant.params.rotor_radius);
+            }
+        }
+        if held && plant.lag == 1.0 && !plant.effects.ground_effect {
+            quad.mean_thrust = thrust;
+        } else {
+            quad.mean_thrust += thrust / self.substeps as f64;
+        }
         body.reset_forces(false);
         body.reset_torques(false);
         let down = rotation * Vector::Z;
         let mut yaw = 0.0;
-        for (k, arm) in self.rotor_arms.iter().enumerate() {
+        for (k, arm) in plant.arms.iter().enumerate() {
             let point = com + rotation * *arm;
             body.add_force_at_point(down * -thrust[k], point, false);
-            yaw += QuadParams::YAW_SIGNS[k] * self.params.yaw_coeff * thrust[k];
+            yaw += QuadParams::YAW_SIGNS[k] * plant.params.yaw_coeff * thrust[k];
         }
         body.add_torque(down * yaw, false);
-        if self.effects.drag > 0.0 {
-            let air = from_rapier_vector(body.linvel()) - Vector3::from(self.effects.wind);
-            body.add_force(to_rapier_vector(&(-self.effects.drag * air)), false);
+        if plant.aero {
+            let e = &plant.effects;
+            let mut air = from_rapier_vector(body.linvel()) - Vector3::from(e.wind);
+            if e.turbulence > 0.0 {
+                let h = self.params.dt / self.substeps as f64;
+                let scales = dryden_scales(-com.z, e.turbulence);
+                let gust = quad.gust.step(&mut quad.gust_rng, h, &scales, plant.gust_airspeed);
+                air -= plant.gust_axes * gust;
+            }
+            let mut force = -e.drag * air;
+            if e.body_drag > 0.0 {
+                force += body_drag_world(e.body_drag, &air);
+            }
+            if e.rotor_drag > 0.0 {
+                let r = from_rapier_rotation(&rotation);
+                let air_body = r.inverse_transform_vector(&air);
+                force += r * rotor_drag_body(e.rotor_drag, thrust.sum(), &air_body);
+            }
+            body.add_force(to_rapier_vector(&force), false);
         }
     }
 
@@ -280,14 +477,24 @@ impl QuadWorld {
     /// quadrotor `i`. `thrusts.len()` must equal [`Self::len`].
     pub fn step(&mut self, thrusts: &[Thrust]) {
         debug_assert_eq!(thrusts.len(), self.quads.len());
+        self.step_with(|i| RotorCommand::Thrust(thrusts[i]));
+    }
+
+    /// Advances the world by one control period with `commands[i]` held on quadrotor `i`;
+    /// rate and attitude commands are tracked by the inner loops at every substep.
+    pub fn step_commands(&mut self, commands: &[RotorCommand]) {
+        debug_assert_eq!(commands.len(), self.quads.len());
+        self.step_with(|i| commands[i]);
+    }
+
+    fn step_with(&mut self, command: impl Fn(usize) -> RotorCommand) {
         self.update_collision_shells();
-        let lag = self
-            .effects
-            .lag_fraction(self.params.dt / self.substeps as f64);
-        self.mean_thrust.fill(Thrust::zeros());
+        for quad in &mut self.quads {
+            quad.mean_thrust = Thrust::zeros();
+        }
         for _ in 0..self.substeps {
-            for (i, thrust) in thrusts.iter().enumerate() {
-                self.apply_rotor_forces(i, thrust, lag);
+            for i in 0..self.quads.len() {
+                self.apply_rotor_forces(i, &command(i));
             }
             self.world.step();
         }
@@ -303,22 +510,22 @@ impl QuadWorld {
     /// Mass and inertia come from the body, not the collider, so the dynamics are the same.
     fn update_collision_shells(&mut self) {
         let dt = self.params.dt;
-        for (k, quad) in self.quads.iter().enumerate() {
+        for quad in &mut self.quads {
             let body = &self.world.bodies[quad.body];
             let altitude = -body.translation().z;
             let sink_speed = body.linvel().z.max(0.0);
             let reach = self.bounding_radius + COLLISION_MARGIN + 2.0 * sink_speed * dt;
             let enable = altitude < reach;
-            if enable != self.collider_enabled[k] {
+            if enable != quad.collider_enabled {
                 self.world.colliders[quad.collider].set_enabled(enable);
-                self.collider_enabled[k] = enable;
+                quad.collider_enabled = enable;
             }
         }
     }
 
     /// Number of quadrotors whose collider currently takes part in collision detection.
     pub fn colliders_enabled(&self) -> usize {
-        self.collider_enabled.iter().filter(|e| **e).count()
+        self.quads.iter().filter(|q| q.collider_enabled).count()
     }
 
     /// Number of collider pairs in the world with an active contact.
@@ -335,4 +542,13 @@ impl QuadWorld {
             .contact_pair(self.ground, self.quads[i].collider)
             .is_some_and(|pair| pair.has_any_active_contact())
     }
+}
+
+/// Mass and principal inertia of a quadrotor body at its centre of gravity.
+fn mass_properties(params: &QuadParams) -> MassProperties {
+    MassProperties::new(
+        Vector::ZERO,
+        params.mass,
+        Vector::new(params.inertia[0], params.inertia[1], params.inertia[2]),
+    )
 }

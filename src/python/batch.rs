@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
 use super::{config_for, to_py_err};
-use crate::env::batch::N_TERMS;
+use crate::env::batch::{N_PLANT, N_TERMS};
 use crate::env::{BatchEnv, BatchOutput, OBS_DIM};
 use crate::model::state::state_from_slice;
 
@@ -28,6 +28,9 @@ struct Arrays<'py> {
     reference: Bound<'py, PyArray2<f64>>,
     thrust: Bound<'py, PyArray2<f64>>,
     terms: Bound<'py, PyArray2<f64>>,
+    quaternion: Bound<'py, PyArray2<f64>>,
+    rotor_speed: Bound<'py, PyArray2<f64>>,
+    plant: Bound<'py, PyArray2<f32>>,
 }
 
 impl<'py> Arrays<'py> {
@@ -42,6 +45,9 @@ impl<'py> Arrays<'py> {
             reference: PyArray2::zeros(py, [n, 3], false),
             thrust: PyArray2::zeros(py, [n, 4], false),
             terms: PyArray2::zeros(py, [n, N_TERMS], false),
+            quaternion: PyArray2::zeros(py, [n, 4], false),
+            rotor_speed: PyArray2::zeros(py, [n, 4], false),
+            plant: PyArray2::zeros(py, [n, N_PLANT], false),
         }
     }
 
@@ -60,6 +66,9 @@ impl<'py> Arrays<'py> {
         let mut reference = self.reference.readwrite();
         let mut thrust = self.thrust.readwrite();
         let mut terms = self.terms.readwrite();
+        let mut quaternion = self.quaternion.readwrite();
+        let mut rotor_speed = self.rotor_speed.readwrite();
+        let mut plant = self.plant.readwrite();
         let mut out = BatchOutput {
             observation: obs.as_slice_mut()?,
             reward: reward.as_slice_mut()?,
@@ -70,6 +79,9 @@ impl<'py> Arrays<'py> {
             reference: reference.as_slice_mut()?,
             thrust: thrust.as_slice_mut()?,
             reward_terms: terms.as_slice_mut()?,
+            quaternion: quaternion.as_slice_mut()?,
+            rotor_speed: rotor_speed.as_slice_mut()?,
+            plant: plant.as_slice_mut()?,
         };
         py.detach(|| f(&mut out)).map_err(to_py_err)
     }
@@ -92,6 +104,11 @@ impl<'py> Arrays<'py> {
         if with_step {
             items.push(self.terms.into_any());
         }
+        items.extend([
+            self.quaternion.into_any(),
+            self.rotor_speed.into_any(),
+            self.plant.into_any(),
+        ]);
         PyTuple::new(py, items)
     }
 }
@@ -113,14 +130,17 @@ impl NativeBatchEnv {
         })
     }
 
-    /// Resets every environment; returns (obs, state, t, reference, thrust).
-    #[pyo3(signature = (seeds, initial_states=None))]
+    /// Resets every environment; returns (obs, state, t, reference, thrust, quaternion,
+    /// rotor_speed, plant). `plant` fixes plant values for every environment's episode.
+    #[pyo3(signature = (seeds, initial_states=None, plant=None))]
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
         seeds: Vec<Option<u64>>,
         initial_states: Option<PyReadonlyArray2<'py, f64>>,
+        plant: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
+        let fixed = super::overrides_from_dict(plant)?;
         let n = self.inner.num_envs();
         let starts = match initial_states {
             None => vec![None; n],
@@ -143,12 +163,12 @@ impl NativeBatchEnv {
         };
         let arrays = Arrays::new(py, n);
         let inner = &mut self.inner;
-        arrays.fill(py, |out| inner.reset(&seeds, &starts, out))?;
+        arrays.fill(py, |out| inner.reset_with_plant(&seeds, &starts, &fixed, out))?;
         arrays.into_tuple(py, false)
     }
 
     /// Steps every environment; returns (obs, reward, terminated, truncated, state, t,
-    /// reference, thrust, reward_terms).
+    /// reference, thrust, reward_terms, quaternion, rotor_speed, plant).
     fn step<'py>(
         &mut self,
         py: Python<'py>,

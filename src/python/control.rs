@@ -8,7 +8,6 @@ use pyo3::types::PyDict;
 use super::env::NativeEnv;
 use super::{config_for, overrides_from_dict, to_py_err};
 use crate::control::{Controller, ControllerOptions};
-use crate::env::thrust_to_action;
 use crate::model::state::state_from_slice;
 
 type Matrix<'py> = Bound<'py, PyArray2<f64>>;
@@ -67,7 +66,7 @@ fn options(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<ControllerOptions> {
 pub struct NativeExpert {
     // A Mutex makes the (Send) controller shareable as Python requires; it is never contended.
     inner: std::sync::Mutex<Box<dyn Controller>>,
-    f_max: f64,
+    actions: crate::rollout::ExpertActions,
 }
 
 impl NativeExpert {
@@ -91,7 +90,7 @@ impl NativeExpert {
             crate::rollout::make_expert(name, config, &options(kwargs)?).map_err(to_py_err)?;
         Ok(Self {
             inner: std::sync::Mutex::new(inner),
-            f_max: config.params.f_max,
+            actions: crate::rollout::ExpertActions::new(config),
         })
     }
 
@@ -108,7 +107,7 @@ impl NativeExpert {
         let thrust = self
             .controller()
             .act(&state, t, env.inner.episode().reference());
-        let action = thrust_to_action(&thrust, self.f_max);
+        let action = self.actions.action(&thrust, &state);
         Ok((
             PyArray1::from_slice(py, &action),
             PyArray1::from_slice(py, thrust.as_slice()),

@@ -25,21 +25,29 @@ impl NativeEnv {
         })
     }
 
-    /// Starts an episode; returns (obs, state, measurement, t, reference, thrust).
-    #[pyo3(signature = (seed=None, initial_state=None))]
+    /// Starts an episode; returns (obs, state, measurement, t, reference, thrust,
+    /// quaternion, rotor_speed, plant_vector). `plant` fixes plant values for the episode.
+    #[pyo3(signature = (seed=None, initial_state=None, plant=None))]
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
         seed: Option<u64>,
         initial_state: Option<PyReadonlyArray1<'py, f64>>,
+        plant: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let initial = parse_state(initial_state)?;
-        let snap = self.inner.reset(seed, initial);
-        PyTuple::new(py, snapshot_items(py, &snap)?)
+        let fixed = super::overrides_from_dict(plant)?;
+        let snap = self
+            .inner
+            .reset_with_plant(seed, initial, &fixed)
+            .map_err(to_py_err)?;
+        let mut items = snapshot_items(py, &snap)?;
+        items.push(PyArray1::from_slice(py, &self.inner.episode().plant().to_vector()).into_any());
+        PyTuple::new(py, items)
     }
 
-    /// One control period; returns (obs, state, measurement, t, reference, thrust, reward,
-    /// terminated, truncated, reward_terms, cause).
+    /// One control period; returns (obs, state, measurement, t, reference, thrust,
+    /// quaternion, rotor_speed, reward, terminated, truncated, reward_terms, cause).
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -116,5 +124,17 @@ impl NativeEnv {
     #[getter]
     fn f_max(&self) -> f64 {
         self.inner.episode().config().params.f_max
+    }
+
+    /// The action mode (`"motor"`, `"ctbr"` or `"attitude"`).
+    #[getter]
+    fn action_mode(&self) -> &'static str {
+        self.inner.episode().config().action.mode.as_str()
+    }
+
+    /// Whether rotor speeds are known (the thrust coefficient is set).
+    #[getter]
+    fn has_rotor_speed(&self) -> bool {
+        self.inner.episode().config().params.thrust_coefficient > 0.0
     }
 }

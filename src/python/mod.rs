@@ -26,7 +26,25 @@ pub(crate) fn to_py_err(err: Error) -> PyErr {
     }
 }
 
-/// Reads keyword overrides from a dict of numbers or lists of numbers.
+/// One keyword value: a number (or bool), a list of numbers, a name, or a dict of these.
+fn param_value(key: &str, value: &Bound<'_, PyAny>) -> PyResult<ParamValue> {
+    if let Ok(v) = value.extract::<f64>() {
+        Ok(ParamValue::Number(v))
+    } else if let Ok(v) = value.extract::<String>() {
+        Ok(ParamValue::Text(v))
+    } else if let Ok(d) = value.cast::<PyDict>() {
+        Ok(ParamValue::Table(overrides_from_dict(Some(d))?))
+    } else if let Ok(v) = value.extract::<Vec<f64>>() {
+        Ok(ParamValue::List(v))
+    } else {
+        Err(PyValueError::new_err(format!(
+            "parameter {key:?} must be a number, a list of numbers, a name or a dict, got {}",
+            value.get_type().name()?
+        )))
+    }
+}
+
+/// Reads keyword overrides from a dict of numbers, lists of numbers, names or dicts.
 pub(crate) fn overrides_from_dict(
     kwargs: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Vec<(String, ParamValue)>> {
@@ -34,16 +52,7 @@ pub(crate) fn overrides_from_dict(
     if let Some(kwargs) = kwargs {
         for (key, value) in kwargs.iter() {
             let key: String = key.extract()?;
-            let value = if let Ok(v) = value.extract::<f64>() {
-                ParamValue::Number(v)
-            } else if let Ok(v) = value.extract::<Vec<f64>>() {
-                ParamValue::List(v)
-            } else {
-                return Err(PyValueError::new_err(format!(
-                    "parameter {key:?} must be a number or a list of numbers, got {}",
-                    value.get_type().name()?
-                )));
-            };
+            let value = param_value(&key, &value)?;
             out.push((key, value));
         }
     }
@@ -63,7 +72,8 @@ pub(crate) fn config_for(task: &str, kwargs: Option<&Bound<'_, PyDict>>) -> PyRe
     EnvConfig::from_overrides(task, &overrides_from_dict(kwargs)?).map_err(to_py_err)
 }
 
-/// (observation, state, measurement, t, reference, thrust) as Python objects.
+/// (observation, state, measurement, t, reference, thrust, quaternion, rotor_speed) as
+/// Python objects.
 pub(crate) fn snapshot_items<'py>(
     py: Python<'py>,
     s: &Snapshot,
@@ -75,7 +85,48 @@ pub(crate) fn snapshot_items<'py>(
         s.t.into_pyobject(py)?.into_any(),
         PyArray1::from_slice(py, s.reference.as_slice()).into_any(),
         PyArray1::from_slice(py, s.thrust.as_slice()).into_any(),
+        PyArray1::from_slice(py, &s.quaternion).into_any(),
+        PyArray1::from_slice(py, &s.rotor_speed).into_any(),
     ])
+}
+
+/// The airframe presets as a dict: name → {description, parameters, sources}.
+fn airframes(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let out = PyDict::new(py);
+    for name in crate::model::AIRFRAME_NAMES {
+        let a = crate::model::airframe(name).map_err(to_py_err)?;
+        let p = &a.params;
+        let fields = PyDict::new(py);
+        fields.set_item("mass", p.mass)?;
+        fields.set_item("inertia", p.inertia.to_vec())?;
+        fields.set_item("arm", p.arm)?;
+        fields.set_item("yaw_coeff", p.yaw_coeff)?;
+        fields.set_item("f_max", p.f_max)?;
+        fields.set_item("frame", p.frame.to_vec())?;
+        fields.set_item("rotor_layout", p.layout.as_str())?;
+        fields.set_item("thrust_coefficient", p.thrust_coefficient)?;
+        fields.set_item("rotor_radius", p.rotor_radius)?;
+        fields.set_item("motor_time_constant", a.motor_time_constant)?;
+        fields.set_item("substeps", a.substeps)?;
+        fields.set_item("solver_iterations", a.solver_iterations)?;
+        fields.set_item("rate_gain", a.gains.rate.to_vec())?;
+        fields.set_item("rate_damping", a.gains.rate_damping.to_vec())?;
+        fields.set_item("attitude_gain", a.gains.attitude)?;
+        fields.set_item("rate_limits", a.limits.rates.to_vec())?;
+        fields.set_item("max_tilt", a.limits.tilt)?;
+        let entry = PyDict::new(py);
+        entry.set_item("description", a.description)?;
+        entry.set_item("parameters", fields)?;
+        entry.set_item(
+            "sources",
+            a.sources
+                .iter()
+                .map(|(k, v)| (k.to_string(), v.to_string()))
+                .collect::<Vec<_>>(),
+        )?;
+        out.set_item(name, entry)?;
+    }
+    Ok(out)
 }
 
 /// The recorder for an optional `.rrd` path (see [`crate::log::recorder`]).
@@ -101,6 +152,13 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
         crate::control::CONTROLLER_KEYWORDS.to_vec(),
     )?;
     m.add("OBS_DIM", crate::env::OBS_DIM)?;
+    m.add("AIRFRAMES", airframes(m.py())?)?;
+    m.add("ACTION_MODES", crate::flight::ActionMode::NAMES.to_vec())?;
+    m.add("ROTOR_LAYOUTS", crate::model::RotorLayout::NAMES.to_vec())?;
+    m.add(
+        "PLANT_PARAMETERS",
+        crate::env::plant::PLANT_VECTOR_NAMES.to_vec(),
+    )?;
     m.add("RERUN", crate::log::RERUN_ENABLED)?;
     m.add("OBS_HIGH", crate::env::observation::OBS_HIGH.to_vec())?;
     m.add(
