@@ -6,6 +6,7 @@ pub mod config;
 pub mod episode;
 pub mod observation;
 pub mod plant;
+pub mod randomize;
 pub mod overrides;
 pub mod recording;
 pub mod reward;
