@@ -176,7 +176,11 @@ impl Plant {
                 }
                 "wind" => {
                     let v = value.list::<3>(key)?;
-                    vec![("wind_north", v[0]), ("wind_east", v[1]), ("wind_down", v[2])]
+                    vec![
+                        ("wind_north", v[0]),
+                        ("wind_east", v[1]),
+                        ("wind_down", v[2]),
+                    ]
                 }
                 name if PLANT_VECTOR_NAMES.contains(&name) => vec![(name, value.number(key)?)],
                 other => return Err(unknown("plant parameter", other, &PLANT_KEYS)),
@@ -193,10 +197,7 @@ impl Plant {
         plant.validate().map_err(|err| match err {
             Error::InvalidParameter(msg) => {
                 let keys: Vec<&str> = fixed.iter().map(|(k, _)| k.as_str()).collect();
-                Error::InvalidParameter(format!(
-                    "plant with fixed {}: {msg}",
-                    keys.join(", ")
-                ))
+                Error::InvalidParameter(format!("plant with fixed {}: {msg}", keys.join(", ")))
             }
             other => other,
         })?;
@@ -285,7 +286,10 @@ mod tests {
     fn with_fixed_applies_values() {
         let fixed = vec![
             ("mass".to_string(), ParamValue::Number(0.6)),
-            ("inertia".to_string(), ParamValue::List(vec![0.007, 0.008, 0.012])),
+            (
+                "inertia".to_string(),
+                ParamValue::List(vec![0.007, 0.008, 0.012]),
+            ),
             ("wind".to_string(), ParamValue::List(vec![1.0, -2.0, 0.5])),
             ("action_delay".to_string(), ParamValue::Number(3.0)),
             ("drag".to_string(), ParamValue::Number(0.1)),
@@ -307,8 +311,16 @@ mod tests {
             ("mass", ParamValue::Number(-0.1), "mass"),
             ("mass", ParamValue::List(vec![1.0]), "mass"),
             ("inertia", ParamValue::List(vec![0.01, 0.01]), "inertia"),
-            ("inertia", ParamValue::List(vec![0.001, 0.001, 0.01]), "inertia"),
-            ("wind", ParamValue::List(vec![f64::INFINITY, 0.0, 0.0]), "wind"),
+            (
+                "inertia",
+                ParamValue::List(vec![0.001, 0.001, 0.01]),
+                "inertia",
+            ),
+            (
+                "wind",
+                ParamValue::List(vec![f64::INFINITY, 0.0, 0.0]),
+                "wind",
+            ),
             ("action_delay", ParamValue::Number(0.5), "action_delay"),
             ("action_delay", ParamValue::Number(1000.0), "action_delay"),
             ("f_max", ParamValue::Number(1.0), "f_max"),

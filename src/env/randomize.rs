@@ -45,7 +45,10 @@ fn slots(name: &str) -> &'static [usize] {
         "inertia" => &ALL[1..4],
         "wind" => &ALL[11..14],
         _ => {
-            let i = PLANT_VECTOR_NAMES.iter().position(|n| *n == name).unwrap_or(0);
+            let i = PLANT_VECTOR_NAMES
+                .iter()
+                .position(|n| *n == name)
+                .unwrap_or(0);
             &ALL[i..i + 1]
         }
     }
@@ -55,7 +58,7 @@ fn slots(name: &str) -> &'static [usize] {
 /// randomness.
 fn sample<R: Rng>(spread: Spread, nominal: f64, rng: &mut R) -> f64 {
     match spread {
-        Spread::Relative(h) if h == 0.0 => nominal,
+        Spread::Relative(0.0) => nominal,
         Spread::Relative(h) => nominal * (1.0 + rng.random_range(-h..=h)),
         Spread::Range(lo, hi) if lo == hi => lo,
         Spread::Range(lo, hi) => rng.random_range(lo..=hi),
@@ -224,13 +227,11 @@ impl Randomization {
                     lo[i]
                 )));
             }
-            if (7..=10).contains(&i) || i >= 14 {
-                if lo[i] < 0.0 {
-                    return Err(invalid(format!(
-                        "randomize allows a negative {name} (down to {})",
-                        lo[i]
-                    )));
-                }
+            if ((7..=10).contains(&i) || i >= 14) && lo[i] < 0.0 {
+                return Err(invalid(format!(
+                    "randomize allows a negative {name} (down to {})",
+                    lo[i]
+                )));
             }
         }
         if hi[16] > MAX_ACTION_DELAY as f64 {
@@ -323,7 +324,10 @@ mod tests {
     }
 
     fn dict(entries: &[(&str, ParamValue)]) -> Vec<(String, ParamValue)> {
-        entries.iter().map(|(k, v)| (k.to_string(), v.clone())).collect()
+        entries
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.clone()))
+            .collect()
     }
 
     fn num(h: f64) -> ParamValue {
@@ -361,7 +365,9 @@ mod tests {
         for (name, value) in &spreads {
             let i = PLANT_VECTOR_NAMES.iter().position(|n| n == name).unwrap();
             bounds[i] = match value {
-                ParamValue::Number(h) if rel.contains(name) => (nom[i] * (1.0 - h), nom[i] * (1.0 + h)),
+                ParamValue::Number(h) if rel.contains(name) => {
+                    (nom[i] * (1.0 - h), nom[i] * (1.0 + h))
+                }
                 ParamValue::List(v) => (v[0], v[1]),
                 _ => unreachable!(),
             };
@@ -387,20 +393,29 @@ mod tests {
             plant.validate().unwrap();
             for (i, v) in plant.values().into_iter().enumerate() {
                 let (lo, hi) = bounds[i];
-                assert!(lo <= v && v <= hi, "{} = {v} outside [{lo}, {hi}]", PLANT_VECTOR_NAMES[i]);
+                assert!(
+                    lo <= v && v <= hi,
+                    "{} = {v} outside [{lo}, {hi}]",
+                    PLANT_VECTOR_NAMES[i]
+                );
                 seen[i] = (seen[i].0.min(v), seen[i].1.max(v));
             }
         }
         for (i, ((lo, hi), (min, max))) in bounds.iter().zip(seen).enumerate() {
             // Each parameter really varies over (most of) its range.
-            assert!(max - min > 0.9 * (hi - lo), "{} spans only [{min}, {max}]", PLANT_VECTOR_NAMES[i]);
+            assert!(
+                max - min > 0.9 * (hi - lo),
+                "{} spans only [{min}, {max}]",
+                PLANT_VECTOR_NAMES[i]
+            );
         }
         assert_eq!(seen[16], (0.0, 3.0), "action_delay reaches both ends");
     }
 
     #[test]
     fn inertia_scales_together_and_wind_components_are_independent() {
-        let r = Randomization::parse(&dict(&[("wind", range(-1.0, 1.0)), ("inertia", num(0.3))])).unwrap();
+        let r = Randomization::parse(&dict(&[("wind", range(-1.0, 1.0)), ("inertia", num(0.3))]))
+            .unwrap();
         r.validate(&nominal(), 1.2).unwrap();
         assert_eq!(r.names(), vec!["inertia", "wind"]);
         let nom = nominal().params.inertia;
@@ -408,8 +423,8 @@ mod tests {
             let plant = r.draw(&nominal(), &mut ChaCha8Rng::seed_from_u64(seed));
             let s = plant.params.inertia[0] / nom[0];
             assert!((0.7..=1.3).contains(&s));
-            for k in 0..3 {
-                assert!((plant.params.inertia[k] - s * nom[k]).abs() < 1e-15);
+            for (i, n) in plant.params.inertia.iter().zip(nom) {
+                assert!((i - s * n).abs() < 1e-15);
             }
             let w = plant.effects.wind;
             assert!(w.iter().all(|c| (-1.0..=1.0).contains(c)));
@@ -424,11 +439,14 @@ mod tests {
     #[test]
     fn same_seed_same_plant_different_seeds_differ_any_dict_order() {
         let (r, _) = full();
-        let draw = |r: &Randomization, seed| r.draw(&nominal(), &mut ChaCha8Rng::seed_from_u64(seed));
+        let draw =
+            |r: &Randomization, seed| r.draw(&nominal(), &mut ChaCha8Rng::seed_from_u64(seed));
         assert_eq!(draw(&r, 7), draw(&r, 7));
         assert_ne!(draw(&r, 7), draw(&r, 8));
-        let a = Randomization::parse(&dict(&[("mass", num(0.1)), ("drag", range(0.0, 1.0))])).unwrap();
-        let b = Randomization::parse(&dict(&[("drag", range(0.0, 1.0)), ("mass", num(0.1))])).unwrap();
+        let a =
+            Randomization::parse(&dict(&[("mass", num(0.1)), ("drag", range(0.0, 1.0))])).unwrap();
+        let b =
+            Randomization::parse(&dict(&[("drag", range(0.0, 1.0)), ("mass", num(0.1))])).unwrap();
         assert_eq!(a, b);
         assert_eq!(draw(&a, 3), draw(&b, 3));
     }
@@ -439,13 +457,20 @@ mod tests {
         let m0 = nominal().params.mass;
         let mut rng = ChaCha8Rng::seed_from_u64(42);
         let n = 10_000;
-        let masses: Vec<f64> = (0..n).map(|_| r.draw(&nominal(), &mut rng).params.mass).collect();
+        let masses: Vec<f64> = (0..n)
+            .map(|_| r.draw(&nominal(), &mut rng).params.mass)
+            .collect();
         let mean = masses.iter().sum::<f64>() / n as f64;
         let var = masses.iter().map(|m| (m - mean).powi(2)).sum::<f64>() / n as f64;
-        let (min, max) = masses.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &m| (a.min(m), b.max(m)));
+        let (min, max) = masses
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), &m| (a.min(m), b.max(m)));
         assert!((mean / m0 - 1.0).abs() < 0.005, "mean {mean}");
         // Uniform on ±h: variance (h m0)² / 3.
-        assert!((var / ((0.2 * m0).powi(2) / 3.0) - 1.0).abs() < 0.05, "variance {var}");
+        assert!(
+            (var / ((0.2 * m0).powi(2) / 3.0) - 1.0).abs() < 0.05,
+            "variance {var}"
+        );
         assert!(min >= 0.8 * m0 && min < 0.802 * m0, "min {min}");
         assert!(max <= 1.2 * m0 && max > 1.198 * m0, "max {max}");
         let mut bins = [0usize; 10];
@@ -464,15 +489,21 @@ mod tests {
         let mut rng = fresh();
         assert_eq!(empty.draw(&nominal(), &mut rng), nominal());
         assert_eq!(rng.next_u64(), fresh().next_u64());
-        let fixed = Randomization::parse(&dict(&[("mass", num(0.0)), ("drag", range(0.1, 0.1))])).unwrap();
+        let fixed =
+            Randomization::parse(&dict(&[("mass", num(0.0)), ("drag", range(0.1, 0.1))])).unwrap();
         assert!(!fixed.is_empty());
         let mut rng = fresh();
         let plant = fixed.draw(&nominal(), &mut rng);
-        assert_eq!((plant.params.mass, plant.effects.drag), (nominal().params.mass, 0.1));
+        assert_eq!(
+            (plant.params.mass, plant.effects.drag),
+            (nominal().params.mass, 0.1)
+        );
         assert_eq!(rng.next_u64(), fresh().next_u64());
         // A real spread does consume randomness.
         let mut rng = fresh();
-        Randomization::parse(&dict(&[("mass", num(0.1))])).unwrap().draw(&nominal(), &mut rng);
+        Randomization::parse(&dict(&[("mass", num(0.1))]))
+            .unwrap()
+            .draw(&nominal(), &mut rng);
         assert_ne!(rng.next_u64(), fresh().next_u64());
     }
 
@@ -496,7 +527,10 @@ mod tests {
         for (entries, named) in [
             (dict(&[("mass", num(0.1)), ("mass", num(0.2))]), "mass"),
             (dict(&[("inertia", num(0.1)), ("izz", num(0.2))]), "izz"),
-            (dict(&[("wind_east", range(0.0, 1.0)), ("wind", range(0.0, 1.0))]), "wind_east"),
+            (
+                dict(&[("wind_east", range(0.0, 1.0)), ("wind", range(0.0, 1.0))]),
+                "wind_east",
+            ),
         ] {
             let msg = message(Randomization::parse(&entries).map(|_| ()));
             assert!(msg.contains(named), "{msg}");
@@ -519,7 +553,10 @@ mod tests {
         for (key, value, named) in validate_errors {
             let r = Randomization::parse(&dict(&[(key, value.clone())])).unwrap();
             let msg = message(r.validate(&nominal(), 1.2));
-            assert!(named.iter().all(|n| msg.contains(n)), "{key} = {value:?}: {msg}");
+            assert!(
+                named.iter().all(|n| msg.contains(n)),
+                "{key} = {value:?}: {msg}"
+            );
         }
         // Scaled together, inertia keeps the nominal's (valid) triangle inequality.
         let r = Randomization::parse(&dict(&[("inertia", num(0.5))])).unwrap();
