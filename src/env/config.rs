@@ -9,7 +9,7 @@ use crate::model::{airframe, QuadParams};
 use crate::physics::PhysicsConfig;
 use crate::scenario::ScenarioName;
 
-use super::plant::Plant;
+use super::plant::{Plant, MAX_ACTION_DELAY};
 use super::randomize::Randomization;
 
 use super::reward::RewardWeights;
@@ -105,8 +105,6 @@ pub struct EnvConfig {
     pub randomization: Randomization,
 }
 
-/// Largest transport delay of the action, control steps.
-pub const MAX_ACTION_DELAY: usize = 100;
 /// Largest number of environments in one batch.
 pub const MAX_NUM_ENVS: usize = 1 << 17;
 /// Hover must stay feasible with this margin for every plant randomization can draw:
