@@ -11,5 +11,6 @@ mod inner_loop;
 
 pub use command::{ActionMode, CommandLimits, InnerLoopGains, RotorCommand};
 pub use inner_loop::{
-    allocate, attitude_to_rates, plan_to_action, rates_to_thrust, FlightController, LoopMemory,
+    action_to_command, allocate, attitude_to_rates, hover_action, plan_to_action, rates_to_thrust,
+    FlightController, LoopMemory,
 };
