@@ -235,7 +235,15 @@ pub fn action_to_command(
     action: &[f32; 4],
     f_max: f64,
 ) -> RotorCommand {
-    let a = action.map(|v| f64::from(v.clamp(-1.0, 1.0)));
+    command_of(
+        mode,
+        limits,
+        &action.map(|v| f64::from(v.clamp(-1.0, 1.0))),
+        f_max,
+    )
+}
+
+fn command_of(mode: ActionMode, limits: &CommandLimits, a: &[f64; 4], f_max: f64) -> RotorCommand {
     let collective = (a[0] + 1.0) * 0.5 * 4.0 * f_max;
     match mode {
         ActionMode::Motor => {
@@ -361,4 +369,332 @@ fn plan_to_action_f64(
         clip(x[1] / limits.tilt),
         clip(cmd[2] / limits.rates[2]),
     ])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{airframe, rk4_step, RotorLayout};
+    use rand::{Rng, SeedableRng};
+
+    /// thesis and cf2x presets, each in both layouts.
+    fn plants() -> Vec<(QuadParams, InnerLoopGains, CommandLimits)> {
+        let mut out = Vec::new();
+        for name in ["thesis", "cf2x"] {
+            let a = airframe(name).unwrap();
+            for layout in [RotorLayout::Plus, RotorLayout::X] {
+                let p = QuadParams {
+                    layout,
+                    ..a.params.clone()
+                };
+                out.push((p, a.gains, a.limits));
+            }
+        }
+        out
+    }
+
+    /// (T, L, M, N) by hand from DESIGN §1/§8: r_i × (0, 0, −F_i) plus yaw torques k s_i F_i.
+    fn wrench_by_hand(p: &QuadParams, f: &Thrust) -> Vector4<f64> {
+        let (d, c) = (p.arm, p.arm / 2f64.sqrt());
+        let r: [[f64; 2]; 4] = match p.layout {
+            RotorLayout::Plus => [[d, 0.0], [0.0, d], [-d, 0.0], [0.0, -d]],
+            RotorLayout::X => [[c, c], [-c, c], [-c, -c], [c, -c]],
+        };
+        let mut m = Vector3::zeros();
+        for i in 0..4 {
+            m += Vector3::new(r[i][0], r[i][1], 0.0).cross(&Vector3::new(0.0, 0.0, -f[i]));
+        }
+        m.z += p.yaw_coeff * (f[0] - f[1] + f[2] - f[3]);
+        Vector4::new(f.sum(), m.x, m.y, m.z)
+    }
+
+    fn moments(w: &Vector4<f64>) -> Vector3<f64> {
+        Vector3::new(w[1], w[2], w[3])
+    }
+
+    #[test]
+    fn allocation_inverts_the_hand_computed_wrench() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        for (p, _, _) in plants() {
+            for _ in 0..100 {
+                let f = Thrust::from_fn(|_, _| rng.random_range(0.05..0.95) * p.f_max);
+                let w = wrench_by_hand(&p, &f);
+                let scale = w.abs().max();
+                assert!((p.allocation() * f - w).abs().max() <= 1e-14 * scale);
+                let back = allocate(&p, w[0], &moments(&w));
+                assert!((back - f).abs().max() <= 1e-12 * p.f_max, "{back} vs {f}");
+            }
+        }
+    }
+
+    #[test]
+    fn saturation_stays_in_range_and_keeps_roll_pitch_before_collective_before_yaw() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+        for (p, _, _) in plants() {
+            let (fm, a) = (p.f_max, p.allocation());
+            for _ in 0..2000 {
+                let t = rng.random_range(-2.0..6.0) * fm;
+                let m = Vector3::from_fn(|i, _| {
+                    rng.random_range(-3.0..3.0) * fm * if i == 2 { p.yaw_coeff } else { p.arm }
+                });
+                let f = allocate(&p, t, &m);
+                assert!(
+                    f.iter().all(|x| x.is_finite() && (0.0..=fm).contains(x)),
+                    "{f}"
+                );
+            }
+            let hover = Thrust::repeat(p.hover_thrust());
+            assert_eq!(allocate(&p, f64::NAN, &Vector3::zeros()), hover);
+            assert_eq!(
+                allocate(&p, 1.0, &Vector3::new(0.0, f64::INFINITY, 0.0)),
+                hover
+            );
+            // Infeasible yaw at hover: T, L, M exact, yaw reduced to the largest that fits.
+            let (t, l, mm) = (4.0 * p.hover_thrust(), 0.2 * fm * p.arm, -0.1 * fm * p.arm);
+            let n = 3.0 * fm * p.yaw_coeff;
+            let f = allocate(&p, t, &Vector3::new(l, mm, n));
+            let w = a * f;
+            let tol = 1e-12 * fm;
+            assert!((w[0] - t).abs() < tol && (w[1] - l).abs() < tol && (w[2] - mm).abs() < tol);
+            assert!(w[3] > 0.0 && w[3] < n, "yaw {} of {n}", w[3]);
+            assert!(
+                f.iter().any(|x| *x < tol || *x > fm - tol),
+                "yaw not maximal: {f}"
+            );
+            // Full throttle with roll: roll kept, collective lowered just enough.
+            let f = allocate(&p, 4.0 * fm, &Vector3::new(l, 0.0, 0.0));
+            let w = a * f;
+            assert!((w[1] - l).abs() < tol && w[2].abs() < tol && w[0] < 4.0 * fm);
+            assert!(f.iter().filter(|x| **x > fm - tol).count() >= 1);
+            // Roll/pitch beyond reach: scaled down together, collective nearest to request.
+            let big = Vector3::new(5.0 * fm * p.arm, -2.5 * fm * p.arm, 0.0);
+            let w = a * allocate(&p, 4.0 * p.hover_thrust(), &big);
+            assert!((w[1] / w[2] - big.x / big.y).abs() < 1e-9 && w[1] > 0.0);
+            assert!(
+                (w[0] - 2.0 * fm).abs() < 1e-9 * fm,
+                "tilt limit is at mid collective"
+            );
+        }
+    }
+
+    /// Simulates the rate loop on the analytic model: every `h` seconds the loop is
+    /// evaluated and its thrust held over one RK4 step. Returns p(t_k).
+    fn rate_step(p: &QuadParams, g: &InnerLoopGains, h: f64, cmd: f64, n: usize) -> Vec<f64> {
+        let fc = FlightController::new(p, g, h);
+        let mut x = State::zeros();
+        let mut mem = LoopMemory::default();
+        let command = RotorCommand::Rates {
+            collective: p.mass * p.gravity,
+            rates: Vector3::new(cmd, 0.0, 0.0),
+        };
+        let mut out = vec![0.0];
+        for _ in 0..n {
+            let q = UnitQuaternion::from_euler_angles(x[3], x[4], x[5]);
+            let f = fc.thrust(&command, &q, &crate::model::state::body_rates(&x), &mut mem);
+            x = rk4_step(p, &x, &f, h);
+            out.push(x[idx::P]);
+        }
+        out
+    }
+
+    #[test]
+    fn rate_step_matches_the_first_order_closed_form() {
+        let c = 0.2;
+        for (p, g, _) in plants() {
+            let g = InnerLoopGains {
+                rate_damping: [0.0; 3],
+                ..g
+            };
+            let a = airframe(if p.mass > 0.1 { "thesis" } else { "cf2x" }).unwrap();
+            let (h, kp) = (p.dt / a.substeps as f64, g.rate[0]);
+            let resp = rate_step(&p, &g, h, c, 200);
+            let (mut sampled, mut cont) = (0.0f64, 0.0f64);
+            for (k, pk) in resp.iter().enumerate() {
+                // ZOH: p_{k+1} = p_k + h K_p (c − p_k) exactly.
+                sampled = sampled.max((pk - c * (1.0 - (1.0 - h * kp).powi(k as i32))).abs());
+                cont = cont.max((pk - c * (1.0 - (-kp * h * k as f64).exp())).abs());
+            }
+            assert!(sampled < 1e-12, "sampled error {sampled}");
+            // First-order ZOH error: max_k |(1 − hK_p)^k − e^{−hK_p k}| ≈ hK_p / (2e).
+            assert!(cont < 0.25 * h * kp * c, "continuous error {cont}");
+            eprintln!(
+                "rate step {} h={h}: sampled {sampled:.1e}, continuous {:.2e}",
+                p.layout.as_str(),
+                cont / c
+            );
+            // A fine step converges to the continuous e^{−K_p t}.
+            let resp = rate_step(&p, &g, 1e-5, c, 20_000);
+            let t = |k: usize| k as f64 * 1e-5;
+            let err = (0..resp.len()).map(|k| (resp[k] - c * (1.0 - (-kp * t(k)).exp())).abs());
+            let err = err.fold(0.0, f64::max);
+            assert!(err < 0.25 * 1e-5 * kp * c, "fine-step error {err}");
+            eprintln!(
+                "rate step {}: fine-step error {:.2e}",
+                p.layout.as_str(),
+                err / c
+            );
+        }
+    }
+
+    #[test]
+    fn rate_damping_stretches_the_time_constant_to_one_plus_kd_over_kp() {
+        let (c, kd) = (0.2, 0.5);
+        for (p, g, _) in plants() {
+            let g = InnerLoopGains {
+                rate_damping: [kd; 3],
+                ..g
+            };
+            let (h, kp) = (1e-4, g.rate[0]);
+            let resp = rate_step(&p, &g, h, c, 10_000);
+            // Exact recurrence: p_{k+1} = p_k + h K_p (c − p_k) − K_d (p_k − p_{k−1}).
+            let (mut prev, mut cur, mut worst) = (0.0, 0.0, 0.0f64);
+            let tau = (1.0 + kd) / kp;
+            let mut cont = 0.0f64;
+            for (k, pk) in resp.iter().enumerate() {
+                worst = worst.max((pk - cur).abs());
+                cont = cont.max((pk - c * (1.0 - (-(k as f64) * h / tau).exp())).abs());
+                let next = cur + h * kp * (c - cur) - kd * (cur - prev);
+                (prev, cur) = (cur, next);
+            }
+            assert!(worst < 1e-12, "recurrence error {worst}");
+            assert!(cont < 2e-3 * c, "continuous (1+K_d)/K_p error {cont}");
+            eprintln!(
+                "damped rate step {}: continuous error {:.2e}",
+                p.layout.as_str(),
+                cont / c
+            );
+        }
+    }
+
+    #[test]
+    fn attitude_step_matches_the_linear_cascade() {
+        let step = 0.05;
+        for (p, g, _) in plants() {
+            let g = InnerLoopGains {
+                rate_damping: [0.0; 3],
+                ..g
+            };
+            let h = 1e-4;
+            let fc = FlightController::new(&p, &g, h);
+            let (mut x, mut mem) = (State::zeros(), LoopMemory::default());
+            let command = RotorCommand::Attitude {
+                collective: p.mass * p.gravity,
+                roll: step,
+                pitch: 0.0,
+                yaw_rate: 0.0,
+            };
+            // φ'' + K_p φ' + K_p K_att φ = K_p K_att φ_c, from rest.
+            let (kp, ka) = (g.rate[0], g.attitude);
+            let (sigma, disc) = (kp / 2.0, kp * kp / 4.0 - kp * ka);
+            let closed = |t: f64| {
+                let y = if disc < 0.0 {
+                    let wd = (-disc).sqrt();
+                    (-sigma * t).exp() * ((wd * t).cos() + sigma / wd * (wd * t).sin())
+                } else {
+                    let (r1, r2) = (-sigma + disc.sqrt(), -sigma - disc.sqrt());
+                    (r2 * (r1 * t).exp() - r1 * (r2 * t).exp()) / (r2 - r1)
+                };
+                step * (1.0 - y)
+            };
+            let mut err = 0.0f64;
+            for k in 0..10_000 {
+                let q = UnitQuaternion::from_euler_angles(x[3], x[4], x[5]);
+                let f = fc.thrust(&command, &q, &crate::model::state::body_rates(&x), &mut mem);
+                x = rk4_step(&p, &x, &f, h);
+                err = err.max((x[idx::PHI] - closed((k + 1) as f64 * h)).abs());
+            }
+            assert!(err < 5e-3 * step, "cascade error {err}");
+            assert!(x[idx::THETA].abs() < 1e-12 && x[idx::PSI].abs() < 1e-9);
+            eprintln!(
+                "attitude step {}: error {:.2e} of step",
+                p.layout.as_str(),
+                err / step
+            );
+        }
+    }
+
+    #[test]
+    fn attitude_loop_is_finite_and_continuous_through_vertical_pitch() {
+        let g = airframe("thesis").unwrap().gains;
+        for (roll_c, yaw) in [(0.0, 0.0), (0.3, 1.0), (-0.2, -2.5)] {
+            let n = 2000;
+            let mut last: Option<Vector3<f64>> = None;
+            for k in 0..=n {
+                let theta = 1.3 + 0.6 * k as f64 / n as f64; // through π/2
+                let q = UnitQuaternion::from_euler_angles(0.1, theta, yaw);
+                let out = attitude_to_rates(&g, roll_c, -0.2, 0.5, &q);
+                assert!(out.iter().all(|v| v.is_finite()));
+                if let Some(prev) = last {
+                    let jump = (out - prev).norm();
+                    assert!(
+                        jump < 4.0 * g.attitude * 0.6 / n as f64,
+                        "jump {jump} at {theta}"
+                    );
+                }
+                last = Some(out);
+            }
+        }
+        // Zero error when the command is the current roll/pitch, whatever the yaw.
+        let q = UnitQuaternion::from_euler_angles(0.3, -0.4, 2.0);
+        assert!(attitude_to_rates(&g, 0.3, -0.4, 0.0, &q).norm() < 1e-14);
+    }
+
+    #[test]
+    fn plan_to_action_reproduces_the_plan_through_the_inner_loops() {
+        for (p, g, limits) in plants() {
+            let fc = FlightController::new(&p, &g, 0.005);
+            let mut x = State::zeros();
+            x.fixed_rows_mut::<6>(3)
+                .copy_from_slice(&[0.15, -0.1, 0.7, 0.4, -0.2, 0.3]);
+            x.fixed_rows_mut::<3>(idx::P)
+                .copy_from_slice(&[0.3, -0.2, 0.1]);
+            let h = p.hover_thrust();
+            let plan = Thrust::new(1.02 * h, 0.97 * h, 1.01 * h, 0.995 * h);
+            let want = p.allocation() * plan;
+            let q = UnitQuaternion::from_euler_angles(x[3], x[4], x[5]);
+            let w = crate::model::state::body_rates(&x);
+            for mode in [ActionMode::Motor, ActionMode::Ctbr, ActionMode::Attitude] {
+                let a = plan_to_action_f64(mode, &limits, &fc, &plan, &x).unwrap();
+                assert!(a.iter().all(|v| v.abs() < 0.999), "{mode:?} clips: {a:?}");
+                let cmd = command_of(mode, &limits, &a, p.f_max);
+                let got = p.allocation() * fc.thrust(&cmd, &q, &w, &mut LoopMemory::default());
+                let rel = (got - want).component_div(&want).abs().max();
+                assert!(rel < 1e-9, "{mode:?} {}: rel {rel:e}", p.layout.as_str());
+                // Through the f32 action the same up to f32 rounding.
+                let a32 = plan_to_action(mode, &limits, &fc, &plan, &x);
+                let cmd = action_to_command(mode, &limits, &a32, p.f_max);
+                let got = p.allocation() * fc.thrust(&cmd, &q, &w, &mut LoopMemory::default());
+                assert!(((got - want).component_div(&want)).abs().max() < 1e-4);
+            }
+            let mut bad = x;
+            bad[idx::Q] = f64::NAN;
+            for mode in [ActionMode::Motor, ActionMode::Ctbr, ActionMode::Attitude] {
+                let a = plan_to_action(mode, &limits, &fc, &plan, &bad);
+                assert_eq!(a, hover_action(mode, &p));
+                let cmd = action_to_command(mode, &limits, &a, p.f_max);
+                let f = fc.thrust(
+                    &cmd,
+                    &UnitQuaternion::identity(),
+                    &Vector3::zeros(),
+                    &mut LoopMemory::default(),
+                );
+                assert!(
+                    (f - Thrust::repeat(h)).abs().max() < 1e-6 * h,
+                    "{mode:?} hover {f}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn motor_actions_map_bit_for_bit() {
+        let p = QuadParams::default();
+        let lim = airframe("thesis").unwrap().limits;
+        let a = [-1.5f32, -0.3, 0.123_456_7, 2.0];
+        let want = Thrust::from_fn(|i, _| (f64::from(a[i].clamp(-1.0, 1.0)) + 1.0) * 0.5 * p.f_max);
+        assert_eq!(
+            action_to_command(ActionMode::Motor, &lim, &a, p.f_max),
+            RotorCommand::Thrust(want)
+        );
+    }
 }
