@@ -5,7 +5,7 @@
 //! FRD → world NED rotations; collective thrust T in N along −z_body; moments (L, M, N) in
 //! N·m about the FRD body axes; rotor thrusts F1..F4 in N.
 
-use nalgebra::{Matrix4, Quaternion, UnitQuaternion, Vector3, Vector4};
+use nalgebra::{Matrix2, Matrix4, Quaternion, UnitQuaternion, Vector2, Vector3, Vector4};
 
 use crate::model::{idx, QuadParams, State, Thrust};
 
@@ -168,7 +168,9 @@ fn allocate_with(
 /// K_p = `gains.rate` (1/s), K_d = `gains.rate_damping`, and ω̇ = (ω − ω_prev)/substep from
 /// `memory` (0 right after a reset); ω is then stored in `memory`. Moments
 /// M = I α + ω × (I ω) with the nominal inertia I (feedback linearization of Euler's
-/// equation), allocated by [`allocate`].
+/// equation), allocated by [`allocate`]. On its own (no motor lag) the sampled loop
+/// p_{k+1} = p_k + h K_p (c − p_k) − K_d (p_k − p_{k−1}) is unstable for K_d ≥ 1 (the product of
+/// its roots is −K_d): K_d is for lagging motors only.
 pub fn rates_to_thrust(
     fc: &FlightController,
     collective: f64,
@@ -334,34 +336,25 @@ fn plan_to_action_f64(
     let (phi, theta, psi) = (state[idx::PHI], state[idx::THETA], state[idx::PSI]);
     let q = UnitQuaternion::from_euler_angles(phi, theta, psi);
     let g = &fc.gains;
-    let residual = |x: [f64; 2]| {
+    let residual = |x: &Vector2<f64>| {
         let out = attitude_to_rates(g, x[0], x[1], 0.0, &q);
-        [out[0] - cmd[0], out[1] - cmd[1]]
+        Vector2::new(out[0] - cmd[0], out[1] - cmd[1])
     };
-    let mut x = [phi + cmd[0] / g.attitude, theta + cmd[1] / g.attitude];
+    let mut x = Vector2::new(phi + cmd[0] / g.attitude, theta + cmd[1] / g.attitude);
     for _ in 0..20 {
-        let r0 = residual(x);
-        if r0[0].abs().max(r0[1].abs()) < 1e-14 * (1.0 + cmd[0].abs() + cmd[1].abs()) {
+        let r0 = residual(&x);
+        if r0.amax() < 1e-14 * (1.0 + cmd.amax()) {
             break;
         }
-        let h = 1e-7;
-        let rx = residual([x[0] + h, x[1]]);
-        let ry = residual([x[0], x[1] + h]);
-        let (j00, j10) = ((rx[0] - r0[0]) / h, (rx[1] - r0[1]) / h);
-        let (j01, j11) = ((ry[0] - r0[0]) / h, (ry[1] - r0[1]) / h);
-        let det = j00 * j11 - j01 * j10;
-        if !(det.is_finite() && det.abs() > 1e-12) {
-            break;
+        let h = 1e-7; // forward-difference Jacobian
+        let jac = Matrix2::from_columns(&[
+            (residual(&(x + Vector2::new(h, 0.0))) - r0) / h,
+            (residual(&(x + Vector2::new(0.0, h))) - r0) / h,
+        ]);
+        match jac.try_inverse().map(|inv| x - inv * r0) {
+            Some(next) if next.amax() < 1.5 => x = next,
+            _ => break, // singular or leaving the commandable range: keep the last iterate
         }
-        let step = [
-            (j11 * r0[0] - j01 * r0[1]) / det,
-            (j00 * r0[1] - j10 * r0[0]) / det,
-        ];
-        let next = [x[0] - step[0], x[1] - step[1]];
-        if !(next[0].abs() < 1.5 && next[1].abs() < 1.5) {
-            break; // leaving the commandable range: keep the last iterate
-        }
-        x = next;
     }
     Some([
         a0,
@@ -477,139 +470,101 @@ mod tests {
         }
     }
 
-    /// Simulates the rate loop on the analytic model: every `h` seconds the loop is
-    /// evaluated and its thrust held over one RK4 step. Returns p(t_k).
-    fn rate_step(p: &QuadParams, g: &InnerLoopGains, h: f64, cmd: f64, n: usize) -> Vec<f64> {
-        let fc = FlightController::new(p, g, h);
-        let mut x = State::zeros();
-        let mut mem = LoopMemory::default();
-        let command = RotorCommand::Rates {
-            collective: p.mass * p.gravity,
-            rates: Vector3::new(cmd, 0.0, 0.0),
-        };
-        let mut out = vec![0.0];
-        for _ in 0..n {
-            let q = UnitQuaternion::from_euler_angles(x[3], x[4], x[5]);
-            let f = fc.thrust(&command, &q, &crate::model::state::body_rates(&x), &mut mem);
-            x = rk4_step(p, &x, &f, h);
-            out.push(x[idx::P]);
-        }
-        out
+    /// The analytic model from hover under the inner loops run every `h` s, each result held
+    /// over one RK4 step (zero-order hold); the states after each step.
+    fn fly(p: &QuadParams, g: &InnerLoopGains, h: f64, cmd: &RotorCommand, n: usize) -> Vec<State> {
+        let (fc, mut x, mut mem) = (
+            FlightController::new(p, g, h),
+            State::zeros(),
+            LoopMemory::default(),
+        );
+        (0..n)
+            .map(|_| {
+                let q = UnitQuaternion::from_euler_angles(x[3], x[4], x[5]);
+                let w = crate::model::state::body_rates(&x);
+                x = rk4_step(p, &x, &fc.thrust(cmd, &q, &w, &mut mem), h);
+                x
+            })
+            .collect()
     }
 
     #[test]
-    fn rate_step_matches_the_first_order_closed_form() {
+    fn rate_step_matches_the_sampled_and_continuous_first_order_loop() {
         let c = 0.2;
         for (p, g, _) in plants() {
-            let g = InnerLoopGains {
-                rate_damping: [0.0; 3],
-                ..g
-            };
-            let a = airframe(if p.mass > 0.1 { "thesis" } else { "cf2x" }).unwrap();
-            let (h, kp) = (p.dt / a.substeps as f64, g.rate[0]);
-            let resp = rate_step(&p, &g, h, c, 200);
-            let (mut sampled, mut cont) = (0.0f64, 0.0f64);
-            for (k, pk) in resp.iter().enumerate() {
-                // ZOH: p_{k+1} = p_k + h K_p (c − p_k) exactly.
-                sampled = sampled.max((pk - c * (1.0 - (1.0 - h * kp).powi(k as i32))).abs());
-                cont = cont.max((pk - c * (1.0 - (-kp * h * k as f64).exp())).abs());
+            let substep = p.dt / if p.mass > 0.1 { 2.0 } else { 4.0 }; // preset substeps
+            for (kd, h, n) in [
+                (0.0, substep, 200),
+                (0.0, 1e-5, 20_000),
+                (0.5, 1e-4, 10_000),
+            ] {
+                let (g, kp) = (
+                    InnerLoopGains {
+                        rate_damping: [kd; 3],
+                        ..g
+                    },
+                    g.rate[0],
+                );
+                let cmd = RotorCommand::Rates {
+                    collective: p.mass * p.gravity,
+                    rates: Vector3::new(c, 0.0, 0.0),
+                };
+                // Sampled loop: p_{k+1} = p_k + h K_p (c − p_k) − K_d (p_k − p_{k−1}), exact
+                // under ZOH; continuous: (1 + K_d) ṗ = K_p (c − p), τ = (1 + K_d)/K_p.
+                let (tau, mut prev, mut cur) = ((1.0 + kd) / kp, 0.0, 0.0);
+                let (mut sampled, mut cont) = (0.0f64, 0.0f64);
+                for (k, x) in fly(&p, &g, h, &cmd, n).iter().enumerate() {
+                    (prev, cur) = (cur, cur + h * kp * (c - cur) - kd * (cur - prev));
+                    let (pk, t) = (x[idx::P], (k + 1) as f64 * h);
+                    sampled = sampled.max((pk - cur).abs());
+                    cont = cont.max((pk - c * (1.0 - (-t / tau).exp())).abs() / c);
+                    assert!(x[idx::Q].abs() < 1e-12 && x[idx::R].abs() < 1e-12);
+                }
+                // Without damping the ZOH error is max_k |(1 − hK_p)^k − e^{−hK_p k}| ≈ hK_p/(2e).
+                let bound = if kd == 0.0 { 0.25 * h * kp } else { 2e-3 };
+                assert!(
+                    sampled < 1e-12 && cont < bound,
+                    "K_d {kd}, h {h}: {sampled:e} {cont:e}"
+                );
             }
-            assert!(sampled < 1e-12, "sampled error {sampled}");
-            // First-order ZOH error: max_k |(1 − hK_p)^k − e^{−hK_p k}| ≈ hK_p / (2e).
-            assert!(cont < 0.25 * h * kp * c, "continuous error {cont}");
-            eprintln!(
-                "rate step {} h={h}: sampled {sampled:.1e}, continuous {:.2e}",
-                p.layout.as_str(),
-                cont / c
-            );
-            // A fine step converges to the continuous e^{−K_p t}.
-            let resp = rate_step(&p, &g, 1e-5, c, 20_000);
-            let t = |k: usize| k as f64 * 1e-5;
-            let err = (0..resp.len()).map(|k| (resp[k] - c * (1.0 - (-kp * t(k)).exp())).abs());
-            let err = err.fold(0.0, f64::max);
-            assert!(err < 0.25 * 1e-5 * kp * c, "fine-step error {err}");
-            eprintln!(
-                "rate step {}: fine-step error {:.2e}",
-                p.layout.as_str(),
-                err / c
-            );
-        }
-    }
-
-    #[test]
-    fn rate_damping_stretches_the_time_constant_to_one_plus_kd_over_kp() {
-        let (c, kd) = (0.2, 0.5);
-        for (p, g, _) in plants() {
-            let g = InnerLoopGains {
-                rate_damping: [kd; 3],
-                ..g
-            };
-            let (h, kp) = (1e-4, g.rate[0]);
-            let resp = rate_step(&p, &g, h, c, 10_000);
-            // Exact recurrence: p_{k+1} = p_k + h K_p (c − p_k) − K_d (p_k − p_{k−1}).
-            let (mut prev, mut cur, mut worst) = (0.0, 0.0, 0.0f64);
-            let tau = (1.0 + kd) / kp;
-            let mut cont = 0.0f64;
-            for (k, pk) in resp.iter().enumerate() {
-                worst = worst.max((pk - cur).abs());
-                cont = cont.max((pk - c * (1.0 - (-(k as f64) * h / tau).exp())).abs());
-                let next = cur + h * kp * (c - cur) - kd * (cur - prev);
-                (prev, cur) = (cur, next);
-            }
-            assert!(worst < 1e-12, "recurrence error {worst}");
-            assert!(cont < 2e-3 * c, "continuous (1+K_d)/K_p error {cont}");
-            eprintln!(
-                "damped rate step {}: continuous error {:.2e}",
-                p.layout.as_str(),
-                cont / c
-            );
         }
     }
 
     #[test]
     fn attitude_step_matches_the_linear_cascade() {
-        let step = 0.05;
+        let (step, h) = (0.05, 1e-4);
         for (p, g, _) in plants() {
             let g = InnerLoopGains {
                 rate_damping: [0.0; 3],
                 ..g
             };
-            let h = 1e-4;
-            let fc = FlightController::new(&p, &g, h);
-            let (mut x, mut mem) = (State::zeros(), LoopMemory::default());
-            let command = RotorCommand::Attitude {
+            let cmd = RotorCommand::Attitude {
                 collective: p.mass * p.gravity,
                 roll: step,
                 pitch: 0.0,
                 yaw_rate: 0.0,
             };
-            // φ'' + K_p φ' + K_p K_att φ = K_p K_att φ_c, from rest.
+            // φ'' + K_p φ' + K_p K_att φ = K_p K_att φ_c from rest: φ = φ_c (1 − y).
             let (kp, ka) = (g.rate[0], g.attitude);
             let (sigma, disc) = (kp / 2.0, kp * kp / 4.0 - kp * ka);
-            let closed = |t: f64| {
-                let y = if disc < 0.0 {
+            let y = |t: f64| {
+                if disc < 0.0 {
                     let wd = (-disc).sqrt();
                     (-sigma * t).exp() * ((wd * t).cos() + sigma / wd * (wd * t).sin())
                 } else {
                     let (r1, r2) = (-sigma + disc.sqrt(), -sigma - disc.sqrt());
                     (r2 * (r1 * t).exp() - r1 * (r2 * t).exp()) / (r2 - r1)
-                };
-                step * (1.0 - y)
+                }
             };
-            let mut err = 0.0f64;
-            for k in 0..10_000 {
-                let q = UnitQuaternion::from_euler_angles(x[3], x[4], x[5]);
-                let f = fc.thrust(&command, &q, &crate::model::state::body_rates(&x), &mut mem);
-                x = rk4_step(&p, &x, &f, h);
-                err = err.max((x[idx::PHI] - closed((k + 1) as f64 * h)).abs());
-            }
-            assert!(err < 5e-3 * step, "cascade error {err}");
-            assert!(x[idx::THETA].abs() < 1e-12 && x[idx::PSI].abs() < 1e-9);
-            eprintln!(
-                "attitude step {}: error {:.2e} of step",
-                p.layout.as_str(),
-                err / step
-            );
+            let states = fly(&p, &g, h, &cmd, 10_000);
+            let err = states
+                .iter()
+                .enumerate()
+                .map(|(k, x)| (x[idx::PHI] - step * (1.0 - y((k + 1) as f64 * h))).abs() / step);
+            let err = err.fold(0.0, f64::max);
+            assert!(err < 1e-3, "{} cascade error {err:e}", p.layout.as_str());
+            let last = states.last().unwrap();
+            assert!(last[idx::THETA].abs() < 1e-12 && last[idx::PSI].abs() < 1e-12);
         }
     }
 
@@ -684,17 +639,11 @@ mod tests {
                 );
             }
         }
-    }
-
-    #[test]
-    fn motor_actions_map_bit_for_bit() {
-        let p = QuadParams::default();
-        let lim = airframe("thesis").unwrap().limits;
+        // Motor actions map bit for bit as the motor-only environment did.
+        let (p, lim) = (QuadParams::default(), airframe("thesis").unwrap().limits);
         let a = [-1.5f32, -0.3, 0.123_456_7, 2.0];
         let want = Thrust::from_fn(|i, _| (f64::from(a[i].clamp(-1.0, 1.0)) + 1.0) * 0.5 * p.f_max);
-        assert_eq!(
-            action_to_command(ActionMode::Motor, &lim, &a, p.f_max),
-            RotorCommand::Thrust(want)
-        );
+        let got = action_to_command(ActionMode::Motor, &lim, &a, p.f_max);
+        assert_eq!(got, RotorCommand::Thrust(want));
     }
 }
