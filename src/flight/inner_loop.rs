@@ -124,10 +124,11 @@ fn allocate_with(
     if u.iter().any(|ui| *ui <= 0.0) {
         return full.map(|f| f.clamp(0.0, f_max));
     }
-    let a = inv * Vector4::new(0.0, moments[0], moments[1], 0.0); // roll/pitch part
-    let b = inv * Vector4::new(0.0, 0.0, 0.0, moments[2]); // yaw part
-                                                           // Rotor i fits for T in [−λ a_i / u_i, (f_max − λ a_i) / u_i]; all intervals meet iff
-                                                           // λ (a_j/u_j − a_i/u_i) ≤ f_max/u_j for every pair (i, j).
+    // Roll/pitch part a and yaw part b of the rotor thrusts.
+    let a = inv * Vector4::new(0.0, moments[0], moments[1], 0.0);
+    let b = inv * Vector4::new(0.0, 0.0, 0.0, moments[2]);
+    // Rotor i fits for T in [−λ a_i / u_i, (f_max − λ a_i) / u_i]; all intervals meet iff
+    // λ (a_j/u_j − a_i/u_i) ≤ f_max/u_j for every pair (i, j).
     let mut lambda: f64 = 1.0;
     for i in 0..4 {
         for j in 0..4 {
