@@ -2,9 +2,11 @@
 //! rotor forces, the ground and contacts. [`convert`] is the only place where rapier's glam
 //! types meet the crate's nalgebra types.
 
+pub mod aero;
 pub mod convert;
 mod effects;
 pub mod maneuvers;
+pub mod turbulence;
 mod world;
 
 pub use effects::PlantEffects;
