@@ -33,8 +33,7 @@ pub fn ground_effect_factor(height: f64, rotor_radius: f64) -> f64 {
         return 1.0;
     }
     let z_cap = GROUND_EFFECT_MIN_HEIGHT_RATIO * rotor_radius;
-    // `!(height > z_cap)` also catches NaN.
-    if !(height > z_cap) {
+    if height.is_nan() || height <= z_cap {
         return GROUND_EFFECT_MAX_FACTOR;
     }
     let ratio = rotor_radius / (4.0 * height);

@@ -258,18 +258,20 @@ mod tests {
         })
     }
 
-    fn check(errors: [[f64; 5]; 3], components: &[usize]) {
-        for &c in components {
-            let e = errors[c];
+    /// Prints every component's errors; asserts ±5 % variance, ±0.05 ρ for `asserted`.
+    fn check(errors: [[f64; 5]; 3], asserted: &[usize]) {
+        for (c, e) in errors.iter().enumerate() {
             println!(
-                "component {c}: variance {:+.4}, rho errors {:+.4?}",
+                "component {c}: variance {:+.4}, ρ errors {:+.4?}",
                 e[0],
                 &e[1..]
             );
-            assert!(e[0].abs() < 0.05, "component {c} variance error {}", e[0]);
+        }
+        for &c in asserted {
+            let e = errors[c];
             assert!(
-                e[1..].iter().all(|r| r.abs() < 0.05),
-                "component {c}: {e:?}"
+                e[0].abs() < 0.05 && e[1..].iter().all(|r| r.abs() < 0.05),
+                "{c}: {e:?}"
             );
         }
     }
@@ -283,11 +285,7 @@ mod tests {
     fn stationary_statistics_hover_airspeed() {
         // V = 2 m/s: T_w = 1.5 s is well resolved by 10⁴ s; T_u = T_v = 11.5 s is not, so
         // u and v are printed but only w is asserted here.
-        let errors = statistics(2, 2.0, 1.0, 2.0, 0.005, 2_000_000);
-        for c in 0..2 {
-            println!("component {c} (not asserted): {:+.4?}", errors[c]);
-        }
-        check(errors, &[2]);
+        check(statistics(2, 2.0, 1.0, 2.0, 0.005, 2_000_000), &[2]);
     }
 
     #[test]
@@ -360,18 +358,14 @@ mod tests {
                 let m = 20_000;
                 let f = |t: f64| t.powi(n - 1) * (-t).exp();
                 let dt = x / m as f64;
-                let s: f64 = (0..=m)
-                    .map(|i| {
-                        f(i as f64 * dt)
-                            * if i == 0 || i == m {
-                                1.0
-                            } else if i % 2 == 1 {
-                                4.0
-                            } else {
-                                2.0
-                            }
-                    })
-                    .sum();
+                let weight = |i: usize| {
+                    if i == 0 || i == m {
+                        1.0
+                    } else {
+                        [2.0, 4.0][i % 2]
+                    }
+                };
+                let s: f64 = (0..=m).map(|i| weight(i) * f(i as f64 * dt)).sum();
                 let want = s * dt / 3.0;
                 let got = lower_gamma(n as u32, x);
                 assert!(
