@@ -26,6 +26,8 @@
 //! they vary from step to step, as the altitude and airspeed do), and the sampled
 //! autocorrelation equals R(τ) at every multiple of h.
 
+use std::f64::consts::SQRT_2;
+
 use nalgebra::{Matrix3, Vector3};
 use rand::Rng;
 use rand_distr::StandardNormal;
@@ -195,7 +197,7 @@ impl DrydenGust {
 
     /// The current gust (u, v, w), m/s, wind axes, for intensities `scales.sigma`.
     pub fn output(&self, scales: &DrydenScales) -> Vector3<f64> {
-        let shaped = |x: &[f64; 2]| (x[1] + 3f64.sqrt() * (x[0] - x[1])) / std::f64::consts::SQRT_2;
+        let shaped = |x: &[f64; 2]| (x[1] + 3f64.sqrt() * (x[0] - x[1])) / SQRT_2;
         Vector3::new(
             scales.sigma[0] * self.u,
             scales.sigma[1] * shaped(&self.v),
