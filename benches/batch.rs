@@ -1,47 +1,16 @@
 //! The batched environment step (all worlds, all threads) for several batch sizes.
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use rotorgym::env::batch::N_TERMS;
-use rotorgym::env::{BatchEnv, BatchOutput, EnvConfig, Task, OBS_DIM};
+use rotorgym::env::{BatchBuffers, BatchEnv, EnvConfig, Task};
 use rotorgym::scenario::ScenarioName;
-
-struct Buffers {
-    obs: Vec<f32>,
-    f64s: [Vec<f64>; 5],
-    flags: [Vec<bool>; 2],
-    terms: Vec<f64>,
-}
 
 fn batch(c: &mut Criterion) {
     let mut group = c.benchmark_group("batch_step");
     for n in [64usize, 1024, 4096] {
         let config = EnvConfig::new(Task::Track(ScenarioName::Random));
         let mut env = BatchEnv::new(&config, n, 0, 0).unwrap();
-        let mut b = Buffers {
-            obs: vec![0.0; n * OBS_DIM],
-            f64s: [
-                vec![0.0; n],
-                vec![0.0; n * 12],
-                vec![0.0; n],
-                vec![0.0; n * 3],
-                vec![0.0; n * 4],
-            ],
-            flags: [vec![false; n], vec![false; n]],
-            terms: vec![0.0; n * N_TERMS],
-        };
-        let run = |env: &mut BatchEnv, b: &mut Buffers, actions: Option<&[f32]>| {
-            let [reward, state, t, reference, thrust] = &mut b.f64s;
-            let [terminated, truncated] = &mut b.flags;
-            let mut out = BatchOutput {
-                observation: &mut b.obs,
-                reward,
-                terminated,
-                truncated,
-                state,
-                t,
-                reference,
-                thrust,
-                reward_terms: &mut b.terms,
-            };
+        let mut b = BatchBuffers::new(n);
+        let run = |env: &mut BatchEnv, b: &mut BatchBuffers, actions: Option<&[f32]>| {
+            let mut out = b.out();
             match actions {
                 Some(a) => env.step(a, &mut out).unwrap(),
                 None => {

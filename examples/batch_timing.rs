@@ -1,8 +1,7 @@
 //! Times BatchEnv::step for several batch sizes (profiling aid).
 use std::time::Instant;
 
-use rotorgym::env::batch::N_TERMS;
-use rotorgym::env::{BatchEnv, BatchOutput, EnvConfig, Task, OBS_DIM};
+use rotorgym::env::{BatchBuffers, BatchEnv, EnvConfig, Task};
 
 fn main() -> rotorgym::Result<()> {
     let task = std::env::args().nth(1).unwrap_or_else(|| "hover".into());
@@ -14,39 +13,16 @@ fn main() -> rotorgym::Result<()> {
             .unwrap_or(0);
         let chunks = if per == 0 { 0 } else { n.div_ceil(per) };
         let mut env = BatchEnv::new(&config, n, chunks, 0)?;
-        let mut obs = vec![0f32; n * OBS_DIM];
-        let (mut r, mut te, mut tr) = (vec![0.0; n], vec![false; n], vec![false; n]);
-        let (mut s, mut t, mut re, mut th, mut terms) = (
-            vec![0.0; n * 12],
-            vec![0.0; n],
-            vec![0.0; n * 3],
-            vec![0.0; n * 4],
-            vec![0.0; n * N_TERMS],
-        );
-        macro_rules! out {
-            () => {
-                BatchOutput {
-                    observation: &mut obs,
-                    reward: &mut r,
-                    terminated: &mut te,
-                    truncated: &mut tr,
-                    state: &mut s,
-                    t: &mut t,
-                    reference: &mut re,
-                    thrust: &mut th,
-                    reward_terms: &mut terms,
-                }
-            };
-        }
+        let mut buffers = BatchBuffers::new(n);
         let seeds: Vec<Option<u64>> = (0..n).map(|i| Some(i as u64)).collect();
-        env.reset(&seeds, &vec![None; n], &mut out!())?;
+        env.reset(&seeds, &vec![None; n], &mut buffers.out())?;
         let actions: Vec<f32> = (0..n * 4)
             .map(|k| -0.055 + 0.01 * ((k % 7) as f32 - 3.0) / 3.0)
             .collect();
         let steps = (400_000 / n).max(20);
         let start = Instant::now();
         for _ in 0..steps {
-            env.step(&actions, &mut out!())?;
+            env.step(&actions, &mut buffers.out())?;
         }
         let dt = start.elapsed().as_secs_f64();
         println!(

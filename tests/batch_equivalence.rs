@@ -2,50 +2,8 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rotorgym::env::batch::N_TERMS;
-use rotorgym::env::{BatchEnv, BatchOutput, Env, EnvConfig, Task, OBS_DIM};
+use rotorgym::env::{BatchBuffers, BatchEnv, Env, EnvConfig, Task, OBS_DIM};
 use rotorgym::scenario::ScenarioName;
-
-struct Buffers {
-    obs: Vec<f32>,
-    reward: Vec<f64>,
-    term: Vec<bool>,
-    trunc: Vec<bool>,
-    state: Vec<f64>,
-    t: Vec<f64>,
-    reference: Vec<f64>,
-    thrust: Vec<f64>,
-    terms: Vec<f64>,
-}
-
-impl Buffers {
-    fn new(n: usize) -> Self {
-        Self {
-            obs: vec![0.0; n * OBS_DIM],
-            reward: vec![0.0; n],
-            term: vec![false; n],
-            trunc: vec![false; n],
-            state: vec![0.0; n * 12],
-            t: vec![0.0; n],
-            reference: vec![0.0; n * 3],
-            thrust: vec![0.0; n * 4],
-            terms: vec![0.0; n * N_TERMS],
-        }
-    }
-    fn out(&mut self) -> BatchOutput<'_> {
-        BatchOutput {
-            observation: &mut self.obs,
-            reward: &mut self.reward,
-            terminated: &mut self.term,
-            truncated: &mut self.trunc,
-            state: &mut self.state,
-            t: &mut self.t,
-            reference: &mut self.reference,
-            thrust: &mut self.thrust,
-            reward_terms: &mut self.terms,
-        }
-    }
-}
 
 fn check(task: Task, n: usize, chunks: usize, steps: usize) {
     let config = EnvConfig::new(task);
@@ -53,13 +11,13 @@ fn check(task: Task, n: usize, chunks: usize, steps: usize) {
     let mut singles: Vec<Env> = (0..n)
         .map(|_| Env::new(config.clone(), 0).unwrap())
         .collect();
-    let mut buf = Buffers::new(n);
+    let mut buf = BatchBuffers::new(n);
     let seeds: Vec<Option<u64>> = (0..n).map(|i| Some(100 + i as u64)).collect();
     batch.reset(&seeds, &vec![None; n], &mut buf.out()).unwrap();
     for (i, env) in singles.iter_mut().enumerate() {
         let snap = env.reset(seeds[i], None);
         assert_eq!(
-            &buf.obs[i * OBS_DIM..(i + 1) * OBS_DIM],
+            &buf.observation[i * OBS_DIM..(i + 1) * OBS_DIM],
             &snap.observation[..]
         );
     }
@@ -92,12 +50,12 @@ fn check(task: Task, n: usize, chunks: usize, steps: usize) {
                 )
             };
             assert_eq!(
-                &buf.obs[i * OBS_DIM..(i + 1) * OBS_DIM],
+                &buf.observation[i * OBS_DIM..(i + 1) * OBS_DIM],
                 &obs[..],
                 "env {i}"
             );
             assert_eq!(buf.reward[i], reward, "env {i}");
-            assert_eq!((buf.term[i], buf.trunc[i]), (term, trunc), "env {i}");
+            assert_eq!((buf.terminated[i], buf.truncated[i]), (term, trunc), "env {i}");
             done[i] = term || trunc;
             episodes_ended += usize::from(done[i]);
         }
@@ -119,7 +77,7 @@ fn batch_equals_single_envs_bit_for_bit_several_chunks() {
 fn invalid_actions_are_refused_before_anything_moves() {
     let config = EnvConfig::new(Task::Hover);
     let mut batch = BatchEnv::new(&config, 3, 1, 0).unwrap();
-    let mut buf = Buffers::new(3);
+    let mut buf = BatchBuffers::new(3);
     assert!(
         batch.step(&[0.0; 12], &mut buf.out()).is_err(),
         "step before reset"

@@ -64,6 +64,73 @@ pub struct BatchOutput<'a> {
     pub plant: &'a mut [f32],
 }
 
+/// Owned output buffers for [`BatchEnv`] (for Rust callers; Python passes numpy arrays).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BatchBuffers {
+    /// Observations, `num_envs × OBS_DIM`.
+    pub observation: Vec<f32>,
+    /// Rewards.
+    pub reward: Vec<f64>,
+    /// Terminated flags.
+    pub terminated: Vec<bool>,
+    /// Truncated flags.
+    pub truncated: Vec<bool>,
+    /// True states, `num_envs × 12`.
+    pub state: Vec<f64>,
+    /// Simulated times, s.
+    pub t: Vec<f64>,
+    /// Reference positions, NED m, `num_envs × 3`.
+    pub reference: Vec<f64>,
+    /// Applied rotor thrusts, N, `num_envs × 4`.
+    pub thrust: Vec<f64>,
+    /// Reward terms, `num_envs × N_TERMS`.
+    pub reward_terms: Vec<f64>,
+    /// Attitude quaternions `[w, x, y, z]`, `num_envs × 4`.
+    pub quaternion: Vec<f64>,
+    /// Rotor speeds, rad/s, `num_envs × 4`.
+    pub rotor_speed: Vec<f64>,
+    /// Episode plants, `num_envs × N_PLANT`.
+    pub plant: Vec<f32>,
+}
+
+impl BatchBuffers {
+    /// Zeroed buffers for `n` environments.
+    pub fn new(n: usize) -> Self {
+        Self {
+            observation: vec![0.0; n * OBS_DIM],
+            reward: vec![0.0; n],
+            terminated: vec![false; n],
+            truncated: vec![false; n],
+            state: vec![0.0; n * 12],
+            t: vec![0.0; n],
+            reference: vec![0.0; n * 3],
+            thrust: vec![0.0; n * 4],
+            reward_terms: vec![0.0; n * N_TERMS],
+            quaternion: vec![0.0; n * 4],
+            rotor_speed: vec![0.0; n * 4],
+            plant: vec![0.0; n * N_PLANT],
+        }
+    }
+
+    /// The buffers as a [`BatchOutput`].
+    pub fn out(&mut self) -> BatchOutput<'_> {
+        BatchOutput {
+            observation: &mut self.observation,
+            reward: &mut self.reward,
+            terminated: &mut self.terminated,
+            truncated: &mut self.truncated,
+            state: &mut self.state,
+            t: &mut self.t,
+            reference: &mut self.reference,
+            thrust: &mut self.thrust,
+            reward_terms: &mut self.reward_terms,
+            quaternion: &mut self.quaternion,
+            rotor_speed: &mut self.rotor_speed,
+            plant: &mut self.plant,
+        }
+    }
+}
+
 /// The slice of [`BatchOutput`] that belongs to one chunk.
 struct ChunkOutput<'a> {
     observation: &'a mut [f32],

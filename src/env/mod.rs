@@ -13,7 +13,7 @@ pub mod reward;
 mod single;
 pub mod termination;
 
-pub use batch::{BatchEnv, BatchOutput};
+pub use batch::{BatchBuffers, BatchEnv, BatchOutput};
 pub use config::{EnvConfig, SensorNoise, Task};
 pub use episode::{action_to_thrust, thrust_to_action, Episode, Snapshot, StepReport};
 pub use observation::OBS_DIM;

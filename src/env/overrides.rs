@@ -13,7 +13,7 @@ use super::config::EnvConfig;
 use super::randomize::Randomization;
 
 /// Names accepted by [`EnvConfig::apply`], with their meaning and unit.
-pub const OVERRIDES: [(&str, &str); 47] = [
+pub const OVERRIDES: [(&str, &str); 44] = [
     (
         "airframe",
         "airframe preset: \"thesis\" (default) or \"cf2x\"; applied before the other keywords",

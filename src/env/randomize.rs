@@ -120,6 +120,13 @@ impl Randomization {
                         v.len()
                     )))
                 }
+                other => {
+                    return Err(invalid(format!(
+                        "randomize {name} takes a relative half-width (a number) or a range \
+                         [lo, hi], got {}",
+                        other.kind()
+                    )))
+                }
             };
             if out.iter().any(|e| e.1 == name) {
                 return Err(invalid(format!("randomize {name} is given twice")));

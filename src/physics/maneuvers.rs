@@ -23,8 +23,31 @@ fn state(values: [f64; 12]) -> State {
     State::from_column_slice(&values)
 }
 
+/// The rotor thrusts that give airframe `p` the motion the thesis airframe in the plus
+/// layout gets from `thesis_thrust`: the same vertical acceleration (collective scaled by
+/// m g) and the same angular accelerations (moments scaled by the inertias), through `p`'s
+/// own allocation. So every airframe and layout flies the same attitude history, well inside
+/// the range where the Euler-angle RK4 reference is valid. For the thesis plus airframe this
+/// returns `thesis_thrust` up to rounding.
+pub fn matched_thrust(p: &QuadParams, thesis_thrust: &Thrust) -> Thrust {
+    let thesis = QuadParams::default();
+    let w = thesis.allocation() * thesis_thrust;
+    let weight_ratio = (p.mass * p.gravity) / (thesis.mass * thesis.gravity);
+    let wrench = nalgebra::Vector4::new(
+        w[0] * weight_ratio,
+        w[1] * p.inertia[0] / thesis.inertia[0],
+        w[2] * p.inertia[1] / thesis.inertia[1],
+        w[3] * p.inertia[2] / thesis.inertia[2],
+    );
+    p.allocation()
+        .try_inverse()
+        .expect("the allocation of a valid airframe is invertible")
+        * wrench
+}
+
 /// The standard manoeuvres: hover, climb, combined roll/pitch/yaw excitation and yaw spin,
-/// all from non-trivial initial states.
+/// all from non-trivial initial states; the excitations are matched across airframes and
+/// layouts by [`matched_thrust`].
 pub fn standard_maneuvers() -> Vec<Maneuver> {
     vec![
         Maneuver {
@@ -46,13 +69,14 @@ pub fn standard_maneuvers() -> Vec<Maneuver> {
             ]),
             thrust: |p, k| {
                 let t = k as f64 * p.dt;
-                let h = p.hover_thrust();
-                Thrust::new(
+                let h = QuadParams::default().hover_thrust();
+                let thesis = Thrust::new(
                     h * (1.0 + 0.04 * (3.0 * t).sin()),
                     h * (1.0 + 0.04 * (2.0 * t + 1.0).sin()),
                     h * (1.0 - 0.04 * (3.0 * t).sin()),
                     h * (1.0 + 0.04 * (5.0 * t + 2.0).cos()),
-                )
+                );
+                matched_thrust(p, &thesis)
             },
         },
         Maneuver {
@@ -61,8 +85,8 @@ pub fn standard_maneuvers() -> Vec<Maneuver> {
                 0.0, 0.0, -3.0, 0.05, 0.05, 0.0, 0.0, 0.0, 0.0, 0.1, -0.1, 4.0,
             ]),
             thrust: |p, _| {
-                let h = p.hover_thrust();
-                Thrust::new(h * 1.05, h * 0.95, h * 1.05, h * 0.95)
+                let h = QuadParams::default().hover_thrust();
+                matched_thrust(p, &Thrust::new(h * 1.05, h * 0.95, h * 1.05, h * 0.95))
             },
         },
     ]
