@@ -13,8 +13,10 @@ fn text(v: &str) -> ParamValue {
 }
 
 fn config(pairs: &[(&str, ParamValue)]) -> EnvConfig {
-    let overrides: Vec<(String, ParamValue)> =
-        pairs.iter().map(|(k, v)| (k.to_string(), v.clone())).collect();
+    let overrides: Vec<(String, ParamValue)> = pairs
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.clone()))
+        .collect();
     EnvConfig::from_overrides(Task::Track(ScenarioName::Smooth), &overrides).unwrap()
 }
 
@@ -47,7 +49,10 @@ fn every_preset_and_layout_tracks_the_analytic_model_at_its_default_substeps() {
 
 #[test]
 fn the_airframe_keyword_is_applied_before_the_others_in_any_order() {
-    let c = config(&[("mass", ParamValue::Number(0.03)), ("airframe", text("cf2x"))]);
+    let c = config(&[
+        ("mass", ParamValue::Number(0.03)),
+        ("airframe", text("cf2x")),
+    ]);
     assert_eq!(c.airframe, "cf2x");
     assert_eq!(c.params.mass, 0.03);
     assert_eq!(c.params.layout, RotorLayout::X);
@@ -136,15 +141,20 @@ fn a_flip_through_the_euler_singularity_keeps_stepping_continuously() {
         max_theta = max_theta.max(snap.state[idx::THETA].abs());
         last = snap;
     }
-    assert!(max_theta > 1.5, "the flip never neared θ = π/2: {max_theta}");
+    assert!(
+        max_theta > 1.5,
+        "the flip never neared θ = π/2: {max_theta}"
+    );
     let _ = State::zeros();
 }
 
 #[test]
 fn parameters_that_cannot_fly_are_refused_naming_them() {
     let err = |pairs: &[(&str, ParamValue)]| {
-        let overrides: Vec<(String, ParamValue)> =
-            pairs.iter().map(|(k, v)| (k.to_string(), v.clone())).collect();
+        let overrides: Vec<(String, ParamValue)> = pairs
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.clone()))
+            .collect();
         EnvConfig::from_overrides(Task::Track(ScenarioName::Spiral), &overrides)
             .unwrap_err()
             .to_string()

@@ -55,7 +55,11 @@ fn check(task: Task, n: usize, chunks: usize, steps: usize) {
                 "env {i}"
             );
             assert_eq!(buf.reward[i], reward, "env {i}");
-            assert_eq!((buf.terminated[i], buf.truncated[i]), (term, trunc), "env {i}");
+            assert_eq!(
+                (buf.terminated[i], buf.truncated[i]),
+                (term, trunc),
+                "env {i}"
+            );
             done[i] = term || trunc;
             episodes_ended += usize::from(done[i]);
         }

@@ -49,7 +49,10 @@ fn rotor_speed_follows_the_closed_form_first_order_response() {
                 .sum::<f64>()
                 / substeps as f64;
             let got = w.applied_thrust(0)[r];
-            assert!((got - mean).abs() < 1e-12, "k={k} rotor {r}: {got} vs {mean}");
+            assert!(
+                (got - mean).abs() < 1e-12,
+                "k={k} rotor {r}: {got} vs {mean}"
+            );
         }
     }
     // No rotor speed without a thrust coefficient.

@@ -21,8 +21,8 @@ use crate::physics::QuadWorld;
 
 use super::config::{EnvConfig, MAX_NUM_ENVS};
 use super::episode::{check_action, Episode, Snapshot, StepReport};
-use super::plant::PLANT_VECTOR_NAMES;
 use super::observation::OBS_DIM;
+use super::plant::PLANT_VECTOR_NAMES;
 use super::recording::EnvRecording;
 use super::reward::RewardTerms;
 
@@ -148,7 +148,13 @@ struct ChunkOutput<'a> {
 }
 
 impl ChunkOutput<'_> {
-    fn write(&mut self, i: usize, snap: &Snapshot, report: Option<&StepReport>, plant: &[f32; N_PLANT]) {
+    fn write(
+        &mut self,
+        i: usize,
+        snap: &Snapshot,
+        report: Option<&StepReport>,
+        plant: &[f32; N_PLANT],
+    ) {
         self.quaternion[i * 4..(i + 1) * 4].copy_from_slice(&snap.quaternion);
         self.rotor_speed[i * 4..(i + 1) * 4].copy_from_slice(&snap.rotor_speed);
         self.plant[i * N_PLANT..(i + 1) * N_PLANT].copy_from_slice(plant);

@@ -174,8 +174,7 @@ impl EnvConfig {
         if self.action_delay > MAX_ACTION_DELAY {
             return Err(Error::InvalidParameter(format!(
                 "action_delay = {} steps exceeds the cap of {} steps",
-                self.action_delay,
-                MAX_ACTION_DELAY
+                self.action_delay, MAX_ACTION_DELAY
             )));
         }
         self.randomization

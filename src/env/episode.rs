@@ -17,9 +17,9 @@ use crate::physics::BodyReading;
 use crate::scenario::{self, sample_hover, RefPoint, Scenario};
 
 use super::config::{EnvConfig, SensorNoise, Task};
+use super::observation::{write_observation, OBS_DIM};
 use super::plant::Plant;
 use super::randomize::Randomization;
-use super::observation::{write_observation, OBS_DIM};
 use super::reward::{RewardInputs, RewardTerms};
 use super::termination::TerminationCause;
 
@@ -230,7 +230,8 @@ impl Episode {
         self.noise = (plant.sensor_noise > 0.0).then(|| SensorNoise::scaled(plant.sensor_noise));
         self.delayed.clear();
         let hold = hover_action(self.config.action.mode, &plant.params);
-        self.delayed.extend(std::iter::repeat_n(hold, plant.action_delay));
+        self.delayed
+            .extend(std::iter::repeat_n(hold, plant.action_delay));
         self.plant = plant;
         self.reference = reference;
         self.t = 0.0;
@@ -356,7 +357,11 @@ impl Episode {
             measurement,
             t: self.t,
             reference: self.reference_position(),
-            thrust: if after_reset { Thrust::zeros() } else { body.thrust },
+            thrust: if after_reset {
+                Thrust::zeros()
+            } else {
+                body.thrust
+            },
             quaternion: [q.w, q.i, q.j, q.k],
             rotor_speed: body.rotor_speed,
         }

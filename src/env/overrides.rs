@@ -23,18 +23,45 @@ pub const OVERRIDES: [(&str, &str); 44] = [
         "action_mode",
         "\"motor\" (per-rotor thrust), \"ctbr\" (collective thrust and body rates) or \"attitude\"",
     ),
-    ("rate_limits", "ctbr/attitude body-rate command limits [p, q, r], rad/s"),
-    ("max_tilt", "attitude-mode roll and pitch command limit, rad"),
+    (
+        "rate_limits",
+        "ctbr/attitude body-rate command limits [p, q, r], rad/s",
+    ),
+    (
+        "max_tilt",
+        "attitude-mode roll and pitch command limit, rad",
+    ),
     ("rate_gain", "rate-loop proportional gains [p, q, r], 1/s"),
-    ("rate_damping", "rate-loop derivative gains [p, q, r], dimensionless"),
+    (
+        "rate_damping",
+        "rate-loop derivative gains [p, q, r], dimensionless",
+    ),
     ("attitude_gain", "attitude-loop gain, 1/s"),
-    ("action_delay", "transport delay of the action, whole control steps"),
-    ("thrust_coefficient", "k_f of F = k_f ω², N/(rad/s)² (0 = unknown)"),
+    (
+        "action_delay",
+        "transport delay of the action, whole control steps",
+    ),
+    (
+        "thrust_coefficient",
+        "k_f of F = k_f ω², N/(rad/s)² (0 = unknown)",
+    ),
     ("rotor_radius", "propeller radius for the ground effect, m"),
-    ("body_drag", "quadratic body drag coefficient, N·s²/m² (0 = none)"),
-    ("rotor_drag", "rotor (induced) drag coefficient, s/m (0 = none)"),
-    ("ground_effect", "Cheeseman–Bennett ground effect on each rotor (bool)"),
-    ("turbulence", "Dryden turbulence intensity σ_w, m/s (0 = none)"),
+    (
+        "body_drag",
+        "quadratic body drag coefficient, N·s²/m² (0 = none)",
+    ),
+    (
+        "rotor_drag",
+        "rotor (induced) drag coefficient, s/m (0 = none)",
+    ),
+    (
+        "ground_effect",
+        "Cheeseman–Bennett ground effect on each rotor (bool)",
+    ),
+    (
+        "turbulence",
+        "Dryden turbulence intensity σ_w, m/s (0 = none)",
+    ),
     (
         "randomize",
         "domain randomization: {name: relative half-width or [lo, hi]} drawn at each reset",

@@ -143,8 +143,14 @@ mod tests {
         let mut out = Vec::new();
         for name in crate::model::AIRFRAME_NAMES {
             let p = crate::model::airframe(name).unwrap().params;
-            for layout in [crate::model::RotorLayout::Plus, crate::model::RotorLayout::X] {
-                out.push(QuadParams { layout, ..p.clone() });
+            for layout in [
+                crate::model::RotorLayout::Plus,
+                crate::model::RotorLayout::X,
+            ] {
+                out.push(QuadParams {
+                    layout,
+                    ..p.clone()
+                });
             }
         }
         out
@@ -175,7 +181,11 @@ mod tests {
                 let rel = (sdc - exact).norm() / exact.norm().max(1.0);
                 worst = worst.max(rel);
             }
-            assert!(worst < 1e-12, "{:?}: worst relative error {worst}", params.layout);
+            assert!(
+                worst < 1e-12,
+                "{:?}: worst relative error {worst}",
+                params.layout
+            );
         }
     }
 
@@ -190,7 +200,12 @@ mod tests {
                 let m = nalgebra::Vector3::from(*r).cross(&nalgebra::Vector3::new(0.0, 0.0, -1.0));
                 let yaw = QuadParams::YAW_SIGNS[j] * params.yaw_coeff;
                 let expected = [-1.0 / params.mass, m.x / ix, m.y / iy, yaw / iz];
-                let got = [b[(idx::W, j)], b[(idx::P, j)], b[(idx::Q, j)], b[(idx::R, j)]];
+                let got = [
+                    b[(idx::W, j)],
+                    b[(idx::P, j)],
+                    b[(idx::Q, j)],
+                    b[(idx::R, j)],
+                ];
                 for k in 0..4 {
                     assert!((got[k] - expected[k]).abs() < 1e-12 * expected[k].abs().max(1.0));
                 }

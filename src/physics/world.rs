@@ -293,11 +293,18 @@ impl QuadWorld {
     /// mass and inertia of its rigid body, rotor positions, thrust bound, motor lag,
     /// aerodynamics and wind; its turbulence restarts from `gust_seed`, drawn from the
     /// stationary distribution. The collider keeps the nominal frame.
-    pub fn set_plant(&mut self, i: usize, params: &QuadParams, effects: &PlantEffects, gust_seed: u64) {
+    pub fn set_plant(
+        &mut self,
+        i: usize,
+        params: &QuadParams,
+        effects: &PlantEffects,
+        gust_seed: u64,
+    ) {
         let h = self.substep();
         let quad = &mut self.quads[i];
         if quad.plant.params != *params {
-            self.world.bodies[quad.body].set_additional_mass_properties(mass_properties(params), true);
+            self.world.bodies[quad.body]
+                .set_additional_mass_properties(mass_properties(params), true);
         }
         quad.plant = BodyPlant::new(params, effects, self.params.f_max, h);
         quad.gust_rng = ChaCha8Rng::seed_from_u64(gust_seed);
@@ -457,7 +464,9 @@ impl QuadWorld {
             if e.turbulence > 0.0 {
                 let h = self.params.dt / self.substeps as f64;
                 let scales = dryden_scales(-com.z, e.turbulence);
-                let gust = quad.gust.step(&mut quad.gust_rng, h, &scales, plant.gust_airspeed);
+                let gust = quad
+                    .gust
+                    .step(&mut quad.gust_rng, h, &scales, plant.gust_airspeed);
                 air -= plant.gust_axes * gust;
             }
             let mut force = -e.drag * air;

@@ -163,7 +163,9 @@ impl NativeBatchEnv {
         };
         let arrays = Arrays::new(py, n);
         let inner = &mut self.inner;
-        arrays.fill(py, |out| inner.reset_with_plant(&seeds, &starts, &fixed, out))?;
+        arrays.fill(py, |out| {
+            inner.reset_with_plant(&seeds, &starts, &fixed, out)
+        })?;
         arrays.into_tuple(py, false)
     }
 
