@@ -51,6 +51,82 @@ impl RolloutData {
     }
 }
 
+/// An expert acting in an environment: the controller, the mapping of its plan onto the
+/// environment's action mode and, for a privileged expert (`known_plant`), a controller
+/// rebuilt on each episode's true plant instead of the nominal one.
+pub struct ExpertPolicy {
+    name: String,
+    options: ControllerOptions,
+    config: EnvConfig,
+    known_plant: bool,
+    /// The plant the controller was built on.
+    plant: crate::model::QuadParams,
+    controller: Box<dyn Controller>,
+    actions: ExpertActions,
+}
+
+impl ExpertPolicy {
+    /// The expert `name` for environments of `config`; with `known_plant` it plans on each
+    /// episode's true plant (a privileged expert), otherwise on the nominal plant.
+    pub fn new(
+        name: &str,
+        config: &EnvConfig,
+        options: &ControllerOptions,
+        known_plant: bool,
+    ) -> Result<Self> {
+        Ok(Self {
+            name: name.to_string(),
+            options: options.clone(),
+            config: config.clone(),
+            known_plant,
+            plant: config.params.clone(),
+            controller: make_expert(name, config, options)?,
+            actions: ExpertActions::new(config),
+        })
+    }
+
+    /// The (normalized action, planned thrust in N) for the (measured) `state` at `t` (s) in
+    /// `episode`, tracking its reference.
+    pub fn act(
+        &mut self,
+        episode: &crate::env::Episode,
+        state: &State,
+        t: f64,
+    ) -> Result<([f32; 4], Thrust)> {
+        let true_params = &episode.plant().params;
+        if self.known_plant && *true_params != self.plant {
+            let mut config = self.config.clone();
+            config.params = true_params.clone();
+            self.controller = make_expert(&self.name, &config, &self.options)?;
+            self.plant = true_params.clone();
+        }
+        let plan = self.controller.act(state, t, episode.reference());
+        // Commands are fractions of the thrust bound: a plan in the true plant's newtons
+        // maps onto the nominal scale the action modes use.
+        let nominal_plan = if self.plant.f_max != self.config.params.f_max {
+            plan * (self.config.params.f_max / self.plant.f_max)
+        } else {
+            plan
+        };
+        Ok((self.actions.action(&nominal_plan, state), plan))
+    }
+
+    /// Forgets the previous input, the estimate and the diagnostics.
+    pub fn reset(&mut self) {
+        self.controller.reset();
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &dyn Controller {
+        self.controller.as_ref()
+    }
+
+    /// Whether the expert plans on each episode's true plant.
+    pub fn known_plant(&self) -> bool {
+        self.known_plant
+    }
+}
+
 /// Turns an expert's planned rotor thrusts into the action of the environment's action
 /// mode that makes its inner loops reproduce the plan (see [`plan_to_action`]).
 #[derive(Clone, Debug)]

@@ -9,6 +9,11 @@ ch. 5), ``blended`` (alpha NMPC + (1 - alpha) SDRE, ch. 6). Keyword overrides: `
 ``q_diag`` (12), ``r_diag`` (4), ``horizon``, ``control_horizon``, ``alpha``, ``max_iter``,
 ``clarabel_every_step``, ``max_roll``, ``max_pitch``. With sensor noise in the environment
 the expert sees only ``info["measurement"]`` and filters it with a Kalman observer.
+
+Experts act in the environment's action mode: in ``ctbr`` and ``attitude`` they command what
+makes the inner loops reproduce their planned rotor thrusts. Under ``randomize=`` they plan
+on the nominal plant; ``known_plant=True`` makes a privileged expert that plans on each
+episode's true plant (its controller is rebuilt when the plant changes).
 """
 
 from __future__ import annotations
@@ -28,13 +33,14 @@ NAMES: tuple[str, ...] = tuple(_native.CONTROLLERS)
 class Expert:
     """A controller acting on ``(obs, info)``; see :func:`make`."""
 
-    def __init__(self, name: str, env: gym.Env, **overrides: Any) -> None:
+    def __init__(self, name: str, env: gym.Env, known_plant: bool = False, **overrides: Any) -> None:
         base = env.unwrapped
         if not isinstance(base, QuadrotorEnv):
             raise TypeError(f"experts need a rotorgym environment, got {type(base).__name__}")
         self._env = base
-        self._native = _native.NativeExpert(name, base._native, **overrides)
+        self._native = _native.NativeExpert(name, base._native, known_plant, **overrides)
         self.name = name
+        self.known_plant = known_plant
 
     def __call__(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         """The action (float32, in [-1, 1]^4) for the state in ``info`` at ``info["t"]``."""
@@ -69,6 +75,7 @@ class Expert:
         }
 
 
-def make(name: str, env: gym.Env, **overrides: Any) -> Expert:
-    """The expert ``name`` (one of :data:`NAMES`) for ``env`` (a rotorgym env, wrapped or not)."""
-    return Expert(name, env, **overrides)
+def make(name: str, env: gym.Env, known_plant: bool = False, **overrides: Any) -> Expert:
+    """The expert ``name`` (one of :data:`NAMES`) for ``env`` (a rotorgym env, wrapped or not);
+    ``known_plant=True`` plans on each episode's true (randomized) plant."""
+    return Expert(name, env, known_plant=known_plant, **overrides)

@@ -120,9 +120,11 @@ impl EnvConfig {
     /// The configuration of the airframe preset `name` for a task.
     pub fn for_airframe(task: Task, name: &str) -> Result<Self> {
         let a = airframe(name)?;
-        let mut physics = PhysicsConfig::default();
-        physics.substeps = a.substeps;
-        physics.solver_iterations = a.solver_iterations;
+        let mut physics = PhysicsConfig {
+            substeps: a.substeps,
+            solver_iterations: a.solver_iterations,
+            ..Default::default()
+        };
         physics.effects.motor_time_constant = a.motor_time_constant;
         Ok(Self {
             task,
@@ -165,6 +167,17 @@ impl EnvConfig {
         self.volume.validate()?;
         self.action.limits.validate()?;
         self.action.gains.validate()?;
+        let lagless = self.physics.effects.motor_time_constant == 0.0;
+        if self.action.mode != ActionMode::Motor
+            && lagless
+            && self.action.gains.rate_damping.iter().any(|d| *d >= 1.0)
+        {
+            return Err(Error::InvalidParameter(format!(
+                "rate_damping {:?} ≥ 1 destabilizes the sampled rate loop when the motors do not \
+                 lag (motor_time_constant = 0): use rate_damping < 1 or a motor lag",
+                self.action.gains.rate_damping
+            )));
+        }
         if !(self.sensor_noise.is_finite() && self.sensor_noise >= 0.0) {
             return Err(Error::InvalidParameter(format!(
                 "sensor_noise must be a finite scale ≥ 0, got {}",

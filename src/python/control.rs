@@ -7,7 +7,7 @@ use pyo3::types::PyDict;
 
 use super::env::NativeEnv;
 use super::{config_for, overrides_from_dict, to_py_err};
-use crate::control::{Controller, ControllerOptions};
+use crate::control::ControllerOptions;
 use crate::model::state::state_from_slice;
 
 type Matrix<'py> = Bound<'py, PyArray2<f64>>;
@@ -65,32 +65,51 @@ fn options(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<ControllerOptions> {
 #[pyclass(module = "rotorgym._native")]
 pub struct NativeExpert {
     // A Mutex makes the (Send) controller shareable as Python requires; it is never contended.
-    inner: std::sync::Mutex<Box<dyn Controller>>,
-    actions: crate::rollout::ExpertActions,
+    inner: std::sync::Mutex<crate::rollout::ExpertPolicy>,
+}
+
+/// The policy's controller, through the lock.
+struct ControllerGuard<'a>(std::sync::MutexGuard<'a, crate::rollout::ExpertPolicy>);
+
+impl ControllerGuard<'_> {
+    fn diagnostics(&self) -> &crate::control::Diagnostics {
+        self.0.controller().diagnostics()
+    }
+    fn name(&self) -> &'static str {
+        self.0.controller().name()
+    }
+    fn reset(&mut self) {
+        self.0.reset()
+    }
 }
 
 impl NativeExpert {
-    fn controller(&self) -> std::sync::MutexGuard<'_, Box<dyn Controller>> {
+    fn policy(&self) -> std::sync::MutexGuard<'_, crate::rollout::ExpertPolicy> {
         // A panic inside a controller poisons the lock; the controller itself stays usable.
         self.inner.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn controller(&self) -> ControllerGuard<'_> {
+        ControllerGuard(self.policy())
     }
 }
 
 #[pymethods]
 impl NativeExpert {
     #[new]
-    #[pyo3(signature = (name, env, **kwargs))]
+    #[pyo3(signature = (name, env, known_plant=false, **kwargs))]
     fn new(
         name: &str,
         env: PyRef<'_, NativeEnv>,
+        known_plant: bool,
         kwargs: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let config = env.inner.episode().config();
         let inner =
-            crate::rollout::make_expert(name, config, &options(kwargs)?).map_err(to_py_err)?;
+            crate::rollout::ExpertPolicy::new(name, config, &options(kwargs)?, known_plant)
+                .map_err(to_py_err)?;
         Ok(Self {
             inner: std::sync::Mutex::new(inner),
-            actions: crate::rollout::ExpertActions::new(config),
         })
     }
 
@@ -104,10 +123,10 @@ impl NativeExpert {
         t: f64,
     ) -> PyResult<ActionAndThrust<'py>> {
         let state = state_from_slice(&state.as_array().to_vec()).map_err(to_py_err)?;
-        let thrust = self
-            .controller()
-            .act(&state, t, env.inner.episode().reference());
-        let action = self.actions.action(&thrust, &state);
+        let (action, thrust) = self
+            .policy()
+            .act(env.inner.episode(), &state, t)
+            .map_err(to_py_err)?;
         Ok((
             PyArray1::from_slice(py, &action),
             PyArray1::from_slice(py, thrust.as_slice()),

@@ -189,3 +189,46 @@ def test_a_level_hover_command_holds_the_cf2x_in_the_air(mode):
         assert not term
     assert abs(info["state"][2] + 1.5) < 0.05
     assert np.abs(info["state"][9:12]).max() < 1e-3
+
+
+def _fly(env, expert, seed, steps=400):
+    obs, info = env.reset(seed=seed)
+    expert.reset()
+    errors = []
+    for _ in range(steps):
+        obs, _, term, trunc, info = env.step(expert(obs, info))
+        assert not term
+        errors.append(info["state"][:3] - info["reference"])
+    return np.sqrt(np.mean(np.square(errors), axis=0))
+
+
+def test_a_privileged_expert_plans_on_the_episode_plant():
+    # 30 % heavier than nominal in every episode. The linear MPC has no integral action: on
+    # the nominal model it holds the set point with a steady sag (measured 6.4 mm); planning
+    # on the true plant it has none.
+    heavy = 0.482 * 1.3
+    env = gym.make("rotorgym/Hover-v0", randomize={"mass": [heavy, heavy]})
+    sag = {}
+    for known in (False, True):
+        expert = rotorgym.experts.make("mpc", env, known_plant=known)
+        obs, info = env.reset(seed=3)
+        assert info["plant"]["mass"] == pytest.approx(heavy)
+        for _ in range(500):
+            obs, _, term, trunc, info = env.step(expert(obs, info))
+            assert not term
+        sag[known] = info["state"][2] - info["reference"][2]
+    assert sag[False] > 0.004, sag
+    assert abs(sag[True]) < 0.1 * sag[False], sag
+
+
+@pytest.mark.parametrize("mode", ["ctbr", "attitude"])
+def test_experts_fly_in_rate_and_attitude_modes(mode):
+    env = gym.make("rotorgym/Track-v0", scenario="smooth", action_mode=mode)
+    for name in rotorgym.experts.NAMES:
+        rms = _fly(env, rotorgym.experts.make(name, env), seed=0, steps=300)
+        assert rms.mean() < 0.1, (name, rms)
+
+
+def test_rate_damping_without_motor_lag_is_refused():
+    with pytest.raises(ValueError, match="rate_damping"):
+        gym.make("rotorgym/Hover-v0", airframe="cf2x", action_mode="ctbr", motor_time_constant=0.0)
