@@ -1,53 +1,165 @@
-//! Prints the README's substep table: for each physics configuration, the worst error of
-//! rapier against the fine-step RK4 model over the standard manoeuvres after 1.5 s, and the
-//! cost of one control step of a one-body world relative to the default configuration.
+//! Prints the README's substep tables, one per airframe preset: for each rotor layout and
+//! physics configuration, the worst error of rapier against the fine-step RK4 model after
+//! 1.5 s over the open-loop manoeuvres (ideal motors) and over the closed-loop manoeuvres
+//! (the preset's inner-loop gains and motor time constant, inner loops at every substep),
+//! and the cost of one closed-loop control step of a one-body world relative to the thesis
+//! preset at its default configuration.
+//!
+//! `cargo run --release --example substep_accuracy`
 use std::time::Instant;
 
-use rotorgym::model::{state::hover_state, QuadParams, Thrust};
-use rotorgym::physics::maneuvers::{compare, standard_maneuvers};
-use rotorgym::physics::{PhysicsConfig, QuadWorld};
+use nalgebra::Vector3;
+use rotorgym::flight::{FlightController, RotorCommand};
+use rotorgym::model::{
+    airframe, state::hover_state, Airframe, QuadParams, RotorLayout, AIRFRAME_NAMES,
+};
+use rotorgym::physics::maneuvers::{
+    closed_loop_maneuvers, compare, compare_closed_loop, standard_maneuvers,
+};
+use rotorgym::physics::{PhysicsConfig, PlantEffects, QuadWorld};
 
-fn step_cost(params: &QuadParams, config: &PhysicsConfig) -> rotorgym::Result<f64> {
+const DURATION: f64 = 1.5;
+const SUBSTEPS: [usize; 5] = [1, 2, 4, 8, 16];
+const SOLVER_ITERATIONS: [usize; 2] = [1, 2];
+
+fn effects(a: &Airframe) -> PlantEffects {
+    PlantEffects {
+        motor_time_constant: a.motor_time_constant,
+        ..Default::default()
+    }
+}
+
+fn physics(a: &Airframe, substeps: usize, solver_iterations: usize) -> PhysicsConfig {
+    PhysicsConfig {
+        substeps,
+        solver_iterations,
+        effects: effects(a),
+    }
+}
+
+/// RK4 steps per physics substep of the reference: at least 64 per control period.
+fn rk4_per_substep(substeps: usize) -> usize {
+    64usize.div_ceil(substeps).max(4)
+}
+
+/// Mean wall time of one control step of a one-body world flying a rate command through
+/// the inner loops, s.
+fn step_cost(a: &Airframe, config: &PhysicsConfig) -> rotorgym::Result<f64> {
+    let params = &a.params;
     let mut world = QuadWorld::new(params, config, 1)?;
-    world.set_state(0, &hover_state(nalgebra::Vector3::new(0.0, 0.0, -2.0)));
-    let thrust = [Thrust::repeat(params.hover_thrust())];
-    let steps = 20_000;
+    world.set_flight_controller(Some(FlightController::new(
+        params,
+        &a.gains,
+        world.substep(),
+    )));
+    world.set_state(0, &hover_state(Vector3::new(0.0, 0.0, -2.0)));
+    let command = [RotorCommand::Rates {
+        collective: params.mass * params.gravity,
+        rates: Vector3::zeros(),
+    }];
+    for _ in 0..500 {
+        world.step_commands(&command);
+    }
+    let steps = 5_000;
     let start = Instant::now();
     for _ in 0..steps {
-        world.step(&thrust);
+        world.step_commands(&command);
     }
     Ok(start.elapsed().as_secs_f64() / steps as f64)
 }
 
+/// Worst (position m, attitude rad, manoeuvre) of one kind of manoeuvre; a manoeuvre is
+/// worse when its error relative to the bound (1 cm, 0.5°) is larger.
+#[derive(Default)]
+struct Worst {
+    pos: f64,
+    att: f64,
+    score: f64,
+    name: &'static str,
+}
+
+impl Worst {
+    fn add(&mut self, name: &'static str, (pos, att): (f64, f64)) {
+        let pos = if pos.is_finite() { pos } else { f64::INFINITY };
+        let att = if att.is_finite() { att } else { f64::INFINITY };
+        let score = (pos / 0.01).max(att.to_degrees() / 0.5);
+        if score >= self.score {
+            self.score = score;
+            self.name = name;
+        }
+        self.pos = self.pos.max(pos);
+        self.att = self.att.max(att);
+    }
+}
+
 fn main() -> rotorgym::Result<()> {
-    let params = QuadParams::default();
-    let baseline = step_cost(&params, &PhysicsConfig::default())?;
-    println!("| substeps | solver iterations | worst position error (mm) | worst attitude error (deg) | worst manoeuvre | control-step cost (µs) | cost / default |");
-    println!("|---|---|---|---|---|---|---|");
-    for substeps in [1, 2, 4, 8] {
-        for solver_iterations in [1, 2, 4] {
-            let config = PhysicsConfig {
-                substeps,
-                solver_iterations,
-                ..Default::default()
+    let thesis = airframe("thesis")?;
+    let baseline = step_cost(
+        &thesis,
+        &physics(&thesis, thesis.substeps, thesis.solver_iterations),
+    )?;
+    for name in AIRFRAME_NAMES {
+        let a = airframe(name)?;
+        println!(
+            "\n### {name} (τ_m = {} s, rate gains {:?}, rate damping {:?}, attitude gain {}; preset default {} × {})\n",
+            a.motor_time_constant,
+            a.gains.rate,
+            a.gains.rate_damping,
+            a.gains.attitude,
+            a.substeps,
+            a.solver_iterations
+        );
+        println!("| layout | substeps | solver iterations | open-loop pos (mm) | open-loop att (deg) | worst open-loop | closed-loop pos (mm) | closed-loop att (deg) | worst closed-loop | worst / bound | cost / thesis default |");
+        println!("|---|---|---|---|---|---|---|---|---|---|---|");
+        for layout in [RotorLayout::Plus, RotorLayout::X] {
+            let params = QuadParams {
+                layout,
+                ..a.params.clone()
             };
-            let (mut pos, mut att, mut worst) = (0.0f64, 0.0f64, "");
-            for m in standard_maneuvers() {
-                let (p, a) = compare(&params, &m, 1.5, &config, 50)?;
-                if p > pos {
-                    worst = m.name;
+            let a = Airframe {
+                params: params.clone(),
+                ..a.clone()
+            };
+            for substeps in SUBSTEPS {
+                for solver_iterations in SOLVER_ITERATIONS {
+                    let ideal = PhysicsConfig {
+                        substeps,
+                        solver_iterations,
+                        ..Default::default()
+                    };
+                    let mut open = Worst::default();
+                    for m in standard_maneuvers() {
+                        open.add(m.name, compare(&params, &m, DURATION, &ideal, 64)?);
+                    }
+                    let config = physics(&a, substeps, solver_iterations);
+                    let mut closed = Worst::default();
+                    for m in closed_loop_maneuvers() {
+                        let e = compare_closed_loop(
+                            &params,
+                            &effects(&a),
+                            &a.gains,
+                            &m,
+                            DURATION,
+                            &config,
+                            rk4_per_substep(substeps),
+                        )?;
+                        closed.add(m.name, e);
+                    }
+                    let cost = step_cost(&a, &config)?;
+                    println!(
+                        "| {} | {substeps} | {solver_iterations} | {:.2} | {:.3} | {} | {:.2} | {:.3} | {} | {:.0} % | {:.2} |",
+                        layout.as_str(),
+                        open.pos * 1e3,
+                        open.att.to_degrees(),
+                        open.name,
+                        closed.pos * 1e3,
+                        closed.att.to_degrees(),
+                        closed.name,
+                        100.0 * open.score.max(closed.score),
+                        cost / baseline
+                    );
                 }
-                pos = pos.max(p);
-                att = att.max(a);
             }
-            let cost = step_cost(&params, &config)?;
-            println!(
-                "| {substeps} | {solver_iterations} | {:.2} | {:.3} | {worst} | {:.2} | {:.2} |",
-                pos * 1e3,
-                att.to_degrees(),
-                cost * 1e6,
-                cost / baseline
-            );
         }
     }
     Ok(())

@@ -2,7 +2,7 @@
 
 use nalgebra::Vector3;
 use rotorgym::model::state::{hover_state, idx};
-use rotorgym::model::{QuadParams, State, Thrust};
+use rotorgym::model::{airframe, QuadParams, RotorLayout, State, Thrust, AIRFRAME_NAMES};
 use rotorgym::physics::maneuvers::{compare, standard_maneuvers};
 use rotorgym::physics::{PhysicsConfig, QuadWorld};
 
@@ -18,6 +18,37 @@ fn default_substeps_track_the_analytic_model_within_1cm_and_half_a_degree() {
             m.name,
             att.to_degrees()
         );
+    }
+}
+
+#[test]
+fn every_preset_and_layout_tracks_the_model_open_loop_at_its_default_substeps() {
+    // The preset's own (substeps, solver_iterations), so the test follows its defaults.
+    for name in AIRFRAME_NAMES {
+        let a = airframe(name).unwrap();
+        let physics = PhysicsConfig {
+            substeps: a.substeps,
+            solver_iterations: a.solver_iterations,
+            ..Default::default()
+        };
+        for layout in [RotorLayout::Plus, RotorLayout::X] {
+            let params = QuadParams {
+                layout,
+                ..a.params.clone()
+            };
+            for m in standard_maneuvers() {
+                let (pos, att) = compare(&params, &m, 1.5, &physics, 64).unwrap();
+                assert!(
+                    pos < 0.01 && att.to_degrees() < 0.5,
+                    "{name} {layout:?} {} at {} × {}: {:.2} mm, {:.3} deg",
+                    m.name,
+                    a.substeps,
+                    a.solver_iterations,
+                    pos * 1e3,
+                    att.to_degrees()
+                );
+            }
+        }
     }
 }
 
