@@ -11,10 +11,10 @@ use std::time::Instant;
 use nalgebra::Vector3;
 use rotorgym::flight::{FlightController, RotorCommand};
 use rotorgym::model::{
-    airframe, state::hover_state, Airframe, QuadParams, RotorLayout, AIRFRAME_NAMES,
+    airframe, idx, state::hover_state, Airframe, QuadParams, RotorLayout, AIRFRAME_NAMES,
 };
 use rotorgym::physics::maneuvers::{
-    closed_loop_maneuvers, compare, compare_closed_loop, standard_maneuvers,
+    closed_loop_maneuvers, compare, compare_closed_loop, standard_maneuvers, ClosedLoopManeuver,
 };
 use rotorgym::physics::{PhysicsConfig, PlantEffects, QuadWorld};
 
@@ -60,12 +60,44 @@ fn step_cost(a: &Airframe, config: &PhysicsConfig) -> rotorgym::Result<f64> {
     for _ in 0..500 {
         world.step_commands(&command);
     }
-    let steps = 5_000;
-    let start = Instant::now();
-    for _ in 0..steps {
-        world.step_commands(&command);
+    // The fastest of a few runs: the least disturbed by other work on the machine.
+    let steps = 3_000;
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let start = Instant::now();
+        for _ in 0..steps {
+            world.step_commands(&command);
+        }
+        best = best.min(start.elapsed().as_secs_f64() / steps as f64);
     }
-    Ok(start.elapsed().as_secs_f64() / steps as f64)
+    Ok(best)
+}
+
+/// Peak tilt (rad), peak |p|, |q|, |r| (rad/s) and the range of mean rotor thrusts as
+/// fractions of f_max of a closed-loop manoeuvre flown by rapier at 16 × 2.
+fn excursion(a: &Airframe, m: &ClosedLoopManeuver) -> rotorgym::Result<(f64, [f64; 3], f64, f64)> {
+    let params = &a.params;
+    let mut world = QuadWorld::new(params, &physics(a, 16, 2), 1)?;
+    world.set_flight_controller(Some(FlightController::new(
+        params,
+        &a.gains,
+        world.substep(),
+    )));
+    world.set_state(0, &m.initial);
+    let (mut tilt, mut rates, mut lo, mut hi) = (0.0f64, [0.0f64; 3], f64::INFINITY, 0.0f64);
+    for k in 0..(DURATION / params.dt).round() as usize {
+        world.step_commands(&[(m.command)(params, k)]);
+        let s = world.state(0);
+        tilt = tilt.max((s[idx::PHI].cos() * s[idx::THETA].cos()).acos());
+        for (j, r) in rates.iter_mut().enumerate() {
+            *r = r.max(s[idx::P + j].abs());
+        }
+        for f in world.applied_thrust(0).iter() {
+            lo = lo.min(f / params.f_max);
+            hi = hi.max(f / params.f_max);
+        }
+    }
+    Ok((tilt, rates, lo, hi))
 }
 
 /// Worst (position m, attitude rad, manoeuvre) of one kind of manoeuvre; a manoeuvre is
@@ -109,6 +141,14 @@ fn main() -> rotorgym::Result<()> {
             a.substeps,
             a.solver_iterations
         );
+        for m in closed_loop_maneuvers() {
+            let (tilt, rates, lo, hi) = excursion(&a, &m)?;
+            println!(
+                "- {}: peak tilt {:.2} rad, peak |p|, |q|, |r| = {:.2}, {:.2}, {:.2} rad/s, mean rotor thrust {:.0}–{:.0} % of f_max",
+                m.name, tilt, rates[0], rates[1], rates[2], 100.0 * lo, 100.0 * hi
+            );
+        }
+        println!();
         println!("| layout | substeps | solver iterations | open-loop pos (mm) | open-loop att (deg) | worst open-loop | closed-loop pos (mm) | closed-loop att (deg) | worst closed-loop | worst / bound | cost / thesis default |");
         println!("|---|---|---|---|---|---|---|---|---|---|---|");
         for layout in [RotorLayout::Plus, RotorLayout::X] {

@@ -202,7 +202,6 @@ pub fn closed_loop_maneuvers() -> Vec<ClosedLoopManeuver> {
 ///
 /// The reference models the motor lag only: any other effect of `effects` (drag, ground
 /// effect, wind, turbulence) is refused.
-#[allow(clippy::too_many_arguments)]
 pub fn compare_closed_loop(
     params: &QuadParams,
     effects: &PlantEffects,
