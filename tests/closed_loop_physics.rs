@@ -62,17 +62,18 @@ fn closed_loop_error(
 }
 
 #[test]
-fn every_preset_and_layout_tracks_the_model_in_closed_loop_at_its_default_substeps() {
+fn every_preset_and_layout_tracks_the_model_in_closed_loop_at_its_inner_loop_substeps() {
     for name in AIRFRAME_NAMES {
         let a = airframe(name).unwrap();
         for layout in [RotorLayout::Plus, RotorLayout::X] {
             for m in closed_loop_maneuvers() {
-                let (pos, att) = closed_loop_error(&a, layout, &m, a.substeps, a.solver_iterations);
+                let (pos, att) =
+                    closed_loop_error(&a, layout, &m, a.inner_loop_substeps, a.solver_iterations);
                 assert!(
                     pos < POSITION_BOUND && att.to_degrees() < ATTITUDE_BOUND_DEG,
                     "{name} {layout:?} {} at {} × {}: {:.2} mm, {:.3} deg",
                     m.name,
-                    a.substeps,
+                    a.inner_loop_substeps,
                     a.solver_iterations,
                     pos * 1e3,
                     att.to_degrees()

@@ -194,6 +194,13 @@ impl EnvConfig {
         for (key, value) in overrides {
             config.apply(key, value)?;
         }
+        // The inner loops of ctbr and attitude run at the substep rate: unless substeps are
+        // given, those modes take the preset's closed-loop substeps.
+        if config.action.mode != crate::flight::ActionMode::Motor
+            && !overrides.iter().any(|(k, _)| k == "substeps")
+        {
+            config.physics.substeps = crate::model::airframe(airframe)?.inner_loop_substeps;
+        }
         config.validate()?;
         Ok(config)
     }

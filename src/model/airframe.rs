@@ -21,6 +21,9 @@ pub struct Airframe {
     /// rapier steps per control period that keep the physics within 1 cm and 0.5° of the
     /// analytic model over the standard manoeuvres (README substep tables).
     pub substeps: usize,
+    /// rapier steps per control period in the `ctbr` and `attitude` modes, whose inner
+    /// loops run at the substep rate (README substep tables, closed loop).
+    pub inner_loop_substeps: usize,
     /// rapier solver iterations per step.
     pub solver_iterations: usize,
     /// Inner-loop gains of the `ctbr` and `attitude` action modes.
@@ -100,6 +103,7 @@ pub fn airframe(name: &str) -> Result<Airframe> {
             params: QuadParams::default(),
             motor_time_constant: 0.0,
             substeps: 2,
+            inner_loop_substeps: 4,
             solver_iterations: 2,
             gains: InnerLoopGains {
                 rate: [20.0, 20.0, 10.0],
@@ -134,6 +138,7 @@ pub fn airframe(name: &str) -> Result<Airframe> {
                 },
                 motor_time_constant: 0.15,
                 substeps: 4,
+                inner_loop_substeps: 4,
                 solver_iterations: 2,
                 gains: InnerLoopGains {
                     rate: [30.0, 30.0, 15.0],

@@ -105,9 +105,8 @@ impl NativeExpert {
         kwargs: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let config = env.inner.episode().config();
-        let inner =
-            crate::rollout::ExpertPolicy::new(name, config, &options(kwargs)?, known_plant)
-                .map_err(to_py_err)?;
+        let inner = crate::rollout::ExpertPolicy::new(name, config, &options(kwargs)?, known_plant)
+            .map_err(to_py_err)?;
         Ok(Self {
             inner: std::sync::Mutex::new(inner),
         })

@@ -108,6 +108,7 @@ fn airframes(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
         fields.set_item("rotor_radius", p.rotor_radius)?;
         fields.set_item("motor_time_constant", a.motor_time_constant)?;
         fields.set_item("substeps", a.substeps)?;
+        fields.set_item("inner_loop_substeps", a.inner_loop_substeps)?;
         fields.set_item("solver_iterations", a.solver_iterations)?;
         fields.set_item("rate_gain", a.gains.rate.to_vec())?;
         fields.set_item("rate_damping", a.gains.rate_damping.to_vec())?;
