@@ -199,7 +199,10 @@ impl Chunk {
         self.plants[i] = plant.to_vector();
         self.needs_reset[i] = false;
         self.commands[i] = RotorCommand::Thrust(Thrust::zeros());
-        Ok(self.episodes[i].snapshot(&self.world.reading(i), true))
+        // The episode starts exactly at `start` (the rigid body holds it to rounding).
+        let mut reading = self.world.reading(i);
+        reading.state = start;
+        Ok(self.episodes[i].snapshot(&reading, true))
     }
 
     fn step(&mut self, actions: &[f32], out: &mut ChunkOutput) {

@@ -90,8 +90,10 @@ impl Env {
         if let Some(r) = &mut self.recording {
             r.begin(&self.episode, self.seed);
         }
-        let reading = self.world.reading(0);
-        self.state = reading.state;
+        // The episode starts exactly at `start` (the rigid body holds it to rounding).
+        let mut reading = self.world.reading(0);
+        reading.state = start;
+        self.state = start;
         Ok(self.episode.snapshot(&reading, true))
     }
 
