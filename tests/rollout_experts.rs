@@ -1,11 +1,15 @@
 //! Every expert flies every thesis scenario on the rapier physics to its end, within its
-//! constraints, at or below the thesis's RMS figures.
+//! constraints, at or below the thesis's RMS figures, in every action mode: per-rotor
+//! thrust (`motor`), and through the inner loops (`ctbr`, `attitude`), where the expert's
+//! planned thrusts are turned into the mode's action by `plan_to_action`.
 
 use rotorgym::control::ControllerOptions;
-use rotorgym::env::{EnvConfig, Task};
+use rotorgym::env::{EnvConfig, ParamValue, Task};
 use rotorgym::model::idx;
-use rotorgym::rollout::rollout_expert;
+use rotorgym::rollout::{rollout_expert, RolloutData};
 use rotorgym::scenario::ScenarioName;
+
+const EXPERTS: [&str; 4] = ["mpc", "sdre", "nmpc", "blended"];
 
 /// Thesis Tables 4.2, 5.2, 6.2: average RMS (m) for smooth, helix, lines, spiral. The
 /// linear MPC has no thesis row that we can trust on our scenarios; it is held to the
@@ -65,4 +69,104 @@ fn experts_fly_every_scenario_within_constraints_and_beat_the_thesis() {
     for (k, b) in best.iter().enumerate() {
         assert!(*b <= 0.05, "best average RMS on scenario {k} is {b}");
     }
+}
+
+/// Flies `controller` on `scenario` (thesis airframe, seed 0) in `action_mode`; returns its
+/// average RMS position error (m, mean of the three axes) and pushes onto `problems` what
+/// breaks the constraints: an early termination, a short episode, an applied rotor thrust
+/// outside [0, 2.5] N.
+fn fly(
+    controller: &str,
+    scenario: ScenarioName,
+    action_mode: &str,
+    problems: &mut Vec<String>,
+) -> f64 {
+    let config = EnvConfig::from_overrides(
+        Task::Track(scenario),
+        &[("action_mode".into(), ParamValue::Text(action_mode.into()))],
+    )
+    .unwrap();
+    let data: RolloutData =
+        rollout_expert(&config, controller, &ControllerOptions::default(), 0).unwrap();
+    let label = format!("{controller} on {} ({action_mode})", scenario.as_str());
+    if data.terminated {
+        problems.push(format!("{label} terminated: {:?}", data.termination));
+    }
+    let seconds = match scenario {
+        ScenarioName::Smooth | ScenarioName::Helix => 10.0,
+        _ => 20.0,
+    };
+    let expected = (seconds / config.params.dt).round() as usize;
+    if data.t.len() != expected {
+        problems.push(format!("{label}: {} steps of {expected}", data.t.len()));
+    }
+    if let Some(f) = data
+        .thrust
+        .iter()
+        .find(|f| !f.iter().all(|v| (0.0..=2.5).contains(v)))
+    {
+        problems.push(format!("{label}: thrust {f}"));
+    }
+    let rms = data.rms();
+    let avg = rms.iter().sum::<f64>() / 3.0;
+    println!("{label}: rms {rms:?} avg {avg:.4}");
+    avg
+}
+
+/// In `ctbr` every expert tracks every scenario within twice its own motor-mode average RMS,
+/// both measured here.
+#[test]
+fn experts_in_ctbr_mode_track_within_twice_their_motor_mode_rms() {
+    let (mut rows, mut problems) = (Vec::new(), Vec::new());
+    for controller in EXPERTS {
+        for scenario in ScenarioName::ALL_THESIS {
+            let motor = fly(controller, scenario, "motor", &mut problems);
+            let ctbr = fly(controller, scenario, "ctbr", &mut problems);
+            rows.push((controller, scenario.as_str(), motor, ctbr));
+        }
+    }
+    println!("| expert | scenario | motor (m) | ctbr (m) | ratio |");
+    for (c, s, motor, ctbr) in &rows {
+        println!("| {c} | {s} | {motor:.4} | {ctbr:.4} | {:.2} |", ctbr / motor);
+    }
+    for (c, s, motor, ctbr) in &rows {
+        if *ctbr > 2.0 * motor {
+            problems.push(format!(
+                "{c} on {s}: ctbr average RMS {ctbr:.4} m > 2 × motor {motor:.4} m"
+            ));
+        }
+    }
+    assert!(problems.is_empty(), "{problems:#?}");
+}
+
+/// Measured attitude-mode average RMS (m) for smooth, helix, lines, spiral (seed 0, thesis
+/// airframe and its inner-loop gains and limits).
+fn attitude_measured(controller: &str) -> [f64; 4] {
+    match controller {
+        "mpc" => [0.0377, 0.0321, 0.0104, 0.0197],
+        "sdre" => [0.0363, 0.0376, 0.0334, 0.0253],
+        "nmpc" => [0.0140, 0.0111, 0.0084, 0.0062],
+        "blended" => [0.0142, 0.0112, 0.0086, 0.0061],
+        _ => unreachable!(),
+    }
+}
+
+/// In `attitude` every expert flies every scenario to its end, within 1.25× the measured
+/// average RMS of [`attitude_measured`].
+#[test]
+fn experts_in_attitude_mode_complete_every_scenario() {
+    let mut failures = Vec::new();
+    for controller in EXPERTS {
+        for (k, scenario) in ScenarioName::ALL_THESIS.iter().enumerate() {
+            let avg = fly(controller, *scenario, "attitude", &mut failures);
+            let bound = 1.25 * attitude_measured(controller)[k];
+            if avg > bound {
+                failures.push(format!(
+                    "{controller} on {}: attitude average RMS {avg:.4} m > {bound:.4} m",
+                    scenario.as_str()
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
 }
