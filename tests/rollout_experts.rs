@@ -127,7 +127,10 @@ fn experts_in_ctbr_mode_track_within_twice_their_motor_mode_rms() {
     }
     println!("| expert | scenario | motor (m) | ctbr (m) | ratio |");
     for (c, s, motor, ctbr) in &rows {
-        println!("| {c} | {s} | {motor:.4} | {ctbr:.4} | {:.2} |", ctbr / motor);
+        println!(
+            "| {c} | {s} | {motor:.4} | {ctbr:.4} | {:.2} |",
+            ctbr / motor
+        );
     }
     for (c, s, motor, ctbr) in &rows {
         if *ctbr > 2.0 * motor {
@@ -143,9 +146,9 @@ fn experts_in_ctbr_mode_track_within_twice_their_motor_mode_rms() {
 /// airframe and its inner-loop gains and limits).
 fn attitude_measured(controller: &str) -> [f64; 4] {
     match controller {
-        "mpc" => [0.0377, 0.0321, 0.0104, 0.0197],
+        "mpc" => [0.0376, 0.0321, 0.0105, 0.0197],
         "sdre" => [0.0363, 0.0376, 0.0334, 0.0253],
-        "nmpc" => [0.0140, 0.0111, 0.0084, 0.0062],
+        "nmpc" => [0.0140, 0.0112, 0.0084, 0.0062],
         "blended" => [0.0142, 0.0112, 0.0086, 0.0061],
         _ => unreachable!(),
     }

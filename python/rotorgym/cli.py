@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
+from typing import Any
 
 import numpy as np
 
@@ -13,6 +15,7 @@ from .rollouts import rollout
 
 SCENARIOS = ("smooth", "helix", "lines", "spiral")
 CONTROLLERS = tuple(_native.CONTROLLERS)
+ACTION_MODES = ("motor", "ctbr", "attitude")
 
 #: Per-axis and average RMS position errors (m) reported in the thesis: Table 4.2 (SDRE),
 #: Table 5.2 (NMPC) and Table 6.2 (blend). The linear MPC has no such table.
@@ -38,13 +41,34 @@ THESIS_RMS: dict[str, dict[str, tuple[float, float, float, float]]] = {
 }
 
 
-def table(controllers=CONTROLLERS, scenarios=SCENARIOS, seed: int = 0, markdown: bool = False) -> list[dict]:
-    """Run every controller on every scenario; print and return the rows."""
+def env_keyword(text: str) -> tuple[str, Any]:
+    """``KEY=VALUE`` → ``(KEY, value)``; the value is read as JSON (numbers, booleans,
+    lists, dicts) and kept as a string when it is not JSON (``airframe=cf2x``)."""
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
+    try:
+        return key, json.loads(value)
+    except json.JSONDecodeError:
+        return key, value
+
+
+def table(
+    controllers=CONTROLLERS,
+    scenarios=SCENARIOS,
+    seed: int = 0,
+    markdown: bool = False,
+    **env_kwargs: Any,
+) -> list[dict]:
+    """Run every controller on every scenario; print and return the rows.
+
+    ``env_kwargs`` (e.g. ``action_mode="ctbr"``) override environment parameters of every
+    rollout, as in :func:`rotorgym.rollout`."""
     rows = []
     start = time.perf_counter()
     for c in controllers:
         for s in scenarios:
-            r = rollout(s, c, seed=seed)
+            r = rollout(s, c, seed=seed, **env_kwargs)
             times = r.solve_time * 1e3
             thesis = THESIS_RMS.get(c, {}).get(s)
             rows.append(
@@ -79,13 +103,14 @@ def table(controllers=CONTROLLERS, scenarios=SCENARIOS, seed: int = 0, markdown:
         else:
             print(f"{row['controller']:<9} {row['scenario']:<7} {x:8.4f} {y:8.4f} {z:8.4f} {row['average']:8.4f} "
                   f"{th:>8} {row['median_ms']:7.3f} {row['p99_ms']:7.2f} {'yes' if row['completed'] else 'NO'}")
-    print(f"wall time for {len(rows)} rollouts: {wall:.1f} s (control period Ts = 10 ms)")
+    settings = ", ".join(f"{k}={v}" for k, v in env_kwargs.items()) or "defaults"
+    print(f"wall time for {len(rows)} rollouts: {wall:.1f} s (control period Ts = 10 ms; environment: {settings})")
     return rows
 
 
-def fly(controller: str, scenario: str, seed: int, rrd: str | None) -> None:
+def fly(controller: str, scenario: str, seed: int, rrd: str | None, **env_kwargs: Any) -> None:
     start = time.perf_counter()
-    r = rollout(scenario, controller, seed=seed, rrd=rrd)
+    r = rollout(scenario, controller, seed=seed, rrd=rrd, **env_kwargs)
     wall = time.perf_counter() - start
     x, y, z = r.rms
     print(f"{controller} on {scenario}: {len(r.t)} steps, RMS x {x:.4f} y {y:.4f} z {z:.4f} m, average {r.average_rms:.4f} m")
@@ -108,12 +133,21 @@ def main(argv: list[str] | None = None) -> int:
     f.add_argument("--scenario", default="helix", choices=SCENARIOS + ("random", "hover"))
     f.add_argument("--seed", type=int, default=0)
     f.add_argument("--rrd", default=None, help="write a rerun recording here")
+    for p in (t, f):
+        p.add_argument("--action-mode", choices=ACTION_MODES, default=None,
+                       help="action mode of the environment (default motor); the experts' planned thrusts "
+                            "are turned into the mode's action")
+        p.add_argument("--env", nargs="+", type=env_keyword, default=[], metavar="KEY=VALUE",
+                       help="environment keywords, values as JSON or plain strings (e.g. airframe=cf2x drag=0.1)")
     args = parser.parse_args(argv)
+    env_kwargs = dict(args.env)
+    if args.action_mode is not None:
+        env_kwargs["action_mode"] = args.action_mode
     try:
         if args.command == "table":
-            table(args.controllers, args.scenarios, args.seed, args.markdown)
+            table(args.controllers, args.scenarios, args.seed, args.markdown, **env_kwargs)
         else:
-            fly(args.controller, args.scenario, args.seed, args.rrd)
+            fly(args.controller, args.scenario, args.seed, args.rrd, **env_kwargs)
     except (ValueError, RuntimeError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

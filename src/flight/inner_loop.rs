@@ -282,14 +282,38 @@ pub fn hover_action(mode: ActionMode, params: &QuadParams) -> [f32; 4] {
 /// The normalized action in `mode` that makes the inner loop reproduce the planned rotor
 /// thrusts `plan` (N) from `state` (public 12-vector) on the nominal plant of `fc`.
 ///
-/// Motor: a_i = 2 F_i / f_max − 1. Ctbr: a_0 = ΣF / (2 f_max) − 1; the rate loop is
-/// inverted at the current rates with fresh memory (no damping term): the planned moments
-/// M = (L, M, N rows of A) · plan give α = I⁻¹ (M − ω × I ω), ω_cmd = ω + α / K_p,
-/// a_{1..3} = ω_cmd / limits.rates. Attitude: (p_c, q_c) as for ctbr; the attitude loop is
-/// inverted starting from the small-angle guess (φ_c, θ_c) = (φ, θ) + (p_c, q_c) / K_att and
-/// refined by Newton steps on [`attitude_to_rates`] (exact where it converges);
-/// a_{1,2} = (φ_c, θ_c) / tilt, a_3 = r_c / rates[2]. Every component is clipped to
-/// [−1, 1]; non-finite inputs give [`hover_action`].
+/// Motor: a_i = 2 F_i / f_max − 1. Ctbr and attitude: a_0 = ΣF / (2 f_max) − 1, and the
+/// planned moments M = (L, M, N rows of A) · plan ask for the angular acceleration
+/// α = I⁻¹ (M − ω × I ω) at the current rates ω.
+///
+/// The command is held for the whole control period while the rate loop runs at each of
+/// its n = dt / substep substeps and the body's rates move, so the moment the loop asks for
+/// shrinks through the period (by (1 − h K_p) per substep in ctbr; faster in attitude mode,
+/// where the attitude error closes as well). A command that gives the plan's α only at the
+/// first substep (ω_cmd = ω + α / K_p) therefore under-delivers the plan by about h K_p / 2
+/// (5 % on the thesis airframe). Instead the command is chosen so that the *period-average*
+/// angular acceleration equals the plan's α — which, with the motor mode's held moment,
+/// also makes the rates at the end of the period equal the plan's. The prediction is the
+/// per-axis linear model of the loops over the n substeps, with symplectic-Euler rotation
+/// (as the physics integrates): α_k = K_p (c_k − ω_k), ω_{k+1} = ω_k + h α_k,
+/// d_{k+1} = d_k + h ω_{k+1}, with c_k = c_0 in ctbr and, for roll and pitch in attitude
+/// mode, c_k = c_0 − K_att d_k (the attitude error closes by the rotation d_k since the
+/// period's start). It is affine in the first rate command c_0, which is solved for
+/// exactly. The model leaves out the rate loop's damping term K_d (0 on the thesis, which
+/// has no motor lag), motor lag and the change of ω × I ω within the period; when its slope
+/// is not positive (h K_p ≥ 1) the first-substep inverse ω + α / K_p is used. The step
+/// from the first-substep inverse to the period-average command raises the first substep's
+/// moments; only the largest share λ ∈ [0, 1] of it that keeps that substep's rotor thrusts
+/// (plan + the extra moments through A⁻¹) in [0, f_max] is taken, so a plan with a rotor at
+/// a bound (the experts saturate on sharp manoeuvres) keeps its collective instead of
+/// meeting the allocation's saturation priority.
+///
+/// Ctbr: a_{1..3} = c_0 / limits.rates. Attitude: the attitude loop is inverted for the
+/// roll/pitch rate command c_0 starting from the small-angle guess
+/// (φ_c, θ_c) = (φ, θ) + (c_0p, c_0q) / K_att and refined by Newton steps on
+/// [`attitude_to_rates`] (exact where it converges); a_{1,2} = (φ_c, θ_c) / tilt,
+/// a_3 = c_0r / rates[2] (yaw rate as in ctbr). Every component is clipped to [−1, 1];
+/// non-finite inputs give [`hover_action`].
 pub fn plan_to_action(
     mode: ActionMode,
     limits: &CommandLimits,
@@ -324,7 +348,35 @@ fn plan_to_action_f64(
     let inertia = Vector3::from(p.inertia);
     let moments = Vector3::new(wrench[1], wrench[2], wrench[3]);
     let alpha = (moments - w.cross(&inertia.component_mul(&w))).component_div(&inertia);
-    let cmd = w + alpha.component_div(&Vector3::from(fc.gains.rate));
+    let substeps = (p.dt / fc.substep).round().max(1.0) as usize;
+    let cascade = mode == ActionMode::Attitude;
+    let k_rate = Vector3::from(fc.gains.rate);
+    let first = w + alpha.component_div(&k_rate);
+    let period = Vector3::from_fn(|i, _| {
+        let k_att = if cascade && i < 2 {
+            fc.gains.attitude
+        } else {
+            0.0
+        };
+        period_rate_command(alpha[i], w[i], k_rate[i], k_att, fc.substep, substeps)
+    });
+    // The boost over the first-substep inverse raises the first substep's rotor thrusts by
+    // δ = A⁻¹ [0, I K_p (period − first)]; keep only the share λ that leaves them in
+    // [0, f_max], so that a plan at a rotor bound is not pushed into the allocation's
+    // saturation (which would give up collective for roll/pitch).
+    let boost_moments = inertia.component_mul(&k_rate.component_mul(&(period - first)));
+    let delta = fc.allocation_inverse
+        * Vector4::new(0.0, boost_moments[0], boost_moments[1], boost_moments[2]);
+    let lambda = (0..4).fold(1.0f64, |l, i| {
+        if delta[i] > 0.0 {
+            l.min((p.f_max - plan[i]) / delta[i])
+        } else if delta[i] < 0.0 {
+            l.min(-plan[i] / delta[i])
+        } else {
+            l
+        }
+    });
+    let cmd = first + (period - first) * lambda.clamp(0.0, 1.0);
     if mode == ActionMode::Ctbr {
         let r = &limits.rates;
         return Some([
@@ -363,6 +415,31 @@ fn plan_to_action_f64(
         clip(x[1] / limits.tilt),
         clip(cmd[2] / limits.rates[2]),
     ])
+}
+
+/// The first rate command c_0 (rad/s) of one body axis whose period-average angular
+/// acceleration is `alpha` (rad/s²) from rate `w0` (rad/s), under the linear model of
+/// [`plan_to_action`]: rate gain `k_rate` (1/s), attitude gain `k_att` (1/s; 0 in ctbr and
+/// for yaw), `n` substeps of `h` s.
+fn period_rate_command(alpha: f64, w0: f64, k_rate: f64, k_att: f64, h: f64, n: usize) -> f64 {
+    let mean_accel = |c0: f64| {
+        let (mut w, mut d, mut sum) = (w0, 0.0, 0.0);
+        for _ in 0..n {
+            let a = k_rate * (c0 - k_att * d - w);
+            sum += a;
+            w += h * a;
+            d += h * w;
+        }
+        sum / n as f64
+    };
+    let (at0, at1) = (mean_accel(0.0), mean_accel(1.0));
+    let slope = at1 - at0;
+    let c0 = (alpha - at0) / slope;
+    if slope > 0.0 && c0.is_finite() {
+        c0
+    } else {
+        w0 + alpha / k_rate
+    }
 }
 
 #[cfg(test)]
@@ -595,33 +672,87 @@ mod tests {
         assert!(attitude_to_rates(&g, 0.3, -0.4, 0.0, &q).norm() < 1e-14);
     }
 
+    /// The analytic model flown from `x` for `n` substeps of `h` s, each substep's thrust
+    /// held over one RK4 step: under the inner loops from fresh memory for `cmd`, or the
+    /// planned thrust held (`None`, the motor mode). Returns the period-average wrench
+    /// (T, L, M, N) and the rates at the end of the period.
+    fn period(
+        p: &QuadParams,
+        fc: &FlightController,
+        cmd: Option<&RotorCommand>,
+        plan: &Thrust,
+        x: &State,
+        (n, h): (usize, f64),
+    ) -> (Vector4<f64>, Vector3<f64>) {
+        let (mut x, mut mem, mut sum) = (*x, LoopMemory::default(), Vector4::zeros());
+        for _ in 0..n {
+            let q = UnitQuaternion::from_euler_angles(x[3], x[4], x[5]);
+            let w = crate::model::state::body_rates(&x);
+            let f = cmd.map_or(*plan, |c| fc.thrust(c, &q, &w, &mut mem));
+            sum += p.allocation() * f / n as f64;
+            x = rk4_step(p, &x, &f, h);
+        }
+        (sum, crate::model::state::body_rates(&x))
+    }
+
     #[test]
     fn plan_to_action_reproduces_the_plan_through_the_inner_loops() {
         for (p, g, limits) in plants() {
-            let fc = FlightController::new(&p, &g, 0.005);
+            // The plan-to-action model leaves out K_d (no motor lag here).
+            let g = InnerLoopGains {
+                rate_damping: [0.0; 3],
+                ..g
+            };
+            let h = 0.005;
+            let fc = FlightController::new(&p, &g, h);
+            let n = (p.dt / h).round() as usize;
             let mut x = State::zeros();
             x.fixed_rows_mut::<6>(3)
                 .copy_from_slice(&[0.15, -0.1, 0.7, 0.4, -0.2, 0.3]);
             x.fixed_rows_mut::<3>(idx::P)
                 .copy_from_slice(&[0.3, -0.2, 0.1]);
-            let h = p.hover_thrust();
-            let plan = Thrust::new(1.02 * h, 0.97 * h, 1.01 * h, 0.995 * h);
+            let hover = p.hover_thrust();
+            let plan = Thrust::new(1.02 * hover, 0.97 * hover, 1.01 * hover, 0.995 * hover);
             let want = p.allocation() * plan;
-            let q = UnitQuaternion::from_euler_angles(x[3], x[4], x[5]);
-            let w = crate::model::state::body_rates(&x);
-            for mode in [ActionMode::Motor, ActionMode::Ctbr, ActionMode::Attitude] {
+            let (_, w_motor) = period(&p, &fc, None, &plan, &x, (n, h));
+            let w0 = crate::model::state::body_rates(&x);
+            // Period-average wrench within 0.3 % (ctbr) and 2 % (attitude) of the plan's, and
+            // the rates at the period's end within 0.1 % and 1 % of their change under the
+            // held plan (measured 0.17 % / 0.9 % and 0.05 % / 0.5 %); through the f32 action
+            // the same.
+            for (mode, wrench_tol, rate_tol) in [
+                (ActionMode::Ctbr, 3e-3, 1e-3),
+                (ActionMode::Attitude, 2e-2, 1e-2),
+            ] {
                 let a = plan_to_action_f64(mode, &limits, &fc, &plan, &x).unwrap();
                 assert!(a.iter().all(|v| v.abs() < 0.999), "{mode:?} clips: {a:?}");
-                let cmd = command_of(mode, &limits, &a, p.f_max);
-                let got = p.allocation() * fc.thrust(&cmd, &q, &w, &mut LoopMemory::default());
-                let rel = (got - want).component_div(&want).abs().max();
-                assert!(rel < 1e-9, "{mode:?} {}: rel {rel:e}", p.layout.as_str());
-                // Through the f32 action the same up to f32 rounding.
                 let a32 = plan_to_action(mode, &limits, &fc, &plan, &x);
-                let cmd = action_to_command(mode, &limits, &a32, p.f_max);
-                let got = p.allocation() * fc.thrust(&cmd, &q, &w, &mut LoopMemory::default());
-                assert!(((got - want).component_div(&want)).abs().max() < 1e-4);
+                for cmd in [
+                    command_of(mode, &limits, &a, p.f_max),
+                    action_to_command(mode, &limits, &a32, p.f_max),
+                ] {
+                    let (mean, w_end) = period(&p, &fc, Some(&cmd), &plan, &x, (n, h));
+                    let rel = (mean - want).component_div(&want).abs().max();
+                    let rate_err = (w_end - w_motor).norm() / (w_motor - w0).norm();
+                    let label = format!("{mode:?} {}", p.layout.as_str());
+                    assert!((mean[0] - want[0]).abs() < 1e-6 * want[0], "{label}: T");
+                    assert!(rel < wrench_tol, "{label}: wrench rel {rel:e}");
+                    assert!(rate_err < rate_tol, "{label}: end rates {rate_err:e}");
+                }
             }
+            // The first-substep inverse ω + α / K_p, for comparison, under-delivers the
+            // moments by about h K_p / 2 (measured 2.5–7.6 %).
+            let inertia = Vector3::from(p.inertia);
+            let moments = Vector3::new(want[1], want[2], want[3]);
+            let alpha = (moments - w0.cross(&inertia.component_mul(&w0))).component_div(&inertia);
+            let naive = RotorCommand::Rates {
+                collective: want[0],
+                rates: w0 + alpha.component_div(&Vector3::from(g.rate)),
+            };
+            let (mean, w_end) = period(&p, &fc, Some(&naive), &plan, &x, (n, h));
+            let rel = (mean - want).component_div(&want).abs().max();
+            let rate_err = (w_end - w_motor).norm() / (w_motor - w0).norm();
+            assert!(rel > 0.02 && rate_err > 0.04, "{rel:e} {rate_err:e}");
             let mut bad = x;
             bad[idx::Q] = f64::NAN;
             for mode in [ActionMode::Motor, ActionMode::Ctbr, ActionMode::Attitude] {
@@ -635,7 +766,7 @@ mod tests {
                     &mut LoopMemory::default(),
                 );
                 assert!(
-                    (f - Thrust::repeat(h)).abs().max() < 1e-6 * h,
+                    (f - Thrust::repeat(hover)).abs().max() < 1e-6 * hover,
                     "{mode:?} hover {f}"
                 );
             }

@@ -106,8 +106,10 @@ pub fn airframe(name: &str) -> Result<Airframe> {
                 rate_damping: [0.0; 3],
                 attitude: 6.0,
             },
+            // Roll/pitch rate limits wide enough not to clip the experts: SDRE on `lines`
+            // reaches |p|, |q| ≈ 8.5 rad/s (8 rad/s clipped it); yaw stays below 0.4 rad/s.
             limits: CommandLimits {
-                rates: [8.0, 8.0, 3.0],
+                rates: [12.0, 12.0, 3.0],
                 tilt: 0.8,
             },
             sources: THESIS_SOURCES,
