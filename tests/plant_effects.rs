@@ -155,3 +155,110 @@ fn bad_effects_are_refused() {
         assert!(QuadWorld::new(&params, &config, 1).is_err());
     }
 }
+
+#[test]
+fn quadratic_body_drag_follows_its_closed_form() {
+    // u̇ = −(c/m) |u| u ⇒ u(t) = u₀ / (1 + c u₀ t / m), level at hover thrust.
+    let c = 0.05;
+    let (params, mut w) = world(PlantEffects {
+        body_drag: c,
+        ..Default::default()
+    });
+    let mut s = hover_state(Vector3::new(0.0, 0.0, -3.0));
+    s[idx::U] = 3.0;
+    w.set_state(0, &s);
+    for _ in 0..100 {
+        w.step(&[Thrust::repeat(params.hover_thrust())]);
+    }
+    let expected = 3.0 / (1.0 + c * 3.0 * 1.0 / params.mass);
+    let v = w.state(0)[idx::U];
+    assert!((v - expected).abs() < 0.005 * expected, "{v} vs {expected}");
+}
+
+#[test]
+fn rotor_drag_decays_horizontal_speed_at_rate_c_g_in_hover() {
+    // −c T v_xy with T = m g in hover: u(t) = u₀ e^(−c g t); vertical speed untouched.
+    let c = 0.02;
+    let (params, mut w) = world(PlantEffects {
+        rotor_drag: c,
+        ..Default::default()
+    });
+    let mut s = hover_state(Vector3::new(0.0, 0.0, -3.0));
+    s[idx::U] = 2.0;
+    s[idx::W] = -0.5;
+    w.set_state(0, &s);
+    for _ in 0..100 {
+        w.step(&[Thrust::repeat(params.hover_thrust())]);
+    }
+    let st = w.state(0);
+    let expected = 2.0 * (-c * params.gravity * 1.0).exp();
+    assert!(
+        (st[idx::U] - expected).abs() < 0.005 * expected,
+        "{} vs {expected}",
+        st[idx::U]
+    );
+    assert!((st[idx::W] + 0.5).abs() < 1e-6, "w = {}", st[idx::W]);
+}
+
+#[test]
+fn ground_effect_lifts_a_hovering_body_by_the_cheeseman_bennett_factor() {
+    let (params, mut w) = world(PlantEffects {
+        ground_effect: true,
+        ..Default::default()
+    });
+    let height = 0.2;
+    w.set_state(0, &hover_state(Vector3::new(0.0, 0.0, -height)));
+    for _ in 0..10 {
+        w.step(&[Thrust::repeat(params.hover_thrust())]);
+    }
+    // Rotors in the plane of the centre of gravity: each lifts k = 1 / (1 − (R / 4z)²)
+    // times its thrust, so the body accelerates upward at (k − 1) g.
+    let ratio = params.rotor_radius / (4.0 * height);
+    let k = 1.0 / (1.0 - ratio * ratio);
+    let expected = -(k - 1.0) * params.gravity * 0.1;
+    let w_now = w.state(0)[idx::W];
+    assert!(
+        (w_now - expected).abs() < 0.03 * expected.abs(),
+        "{w_now} vs {expected}"
+    );
+    let mean = w.applied_thrust(0)[0];
+    assert!(
+        (mean / params.hover_thrust() - k).abs() < 1e-3,
+        "reported thrust {mean}"
+    );
+}
+
+#[test]
+fn turbulence_is_seeded_and_acts_through_drag() {
+    let fly = |seed: u64, turbulence: f64| {
+        let (params, mut w) = world(PlantEffects {
+            drag: 0.3,
+            turbulence,
+            ..Default::default()
+        });
+        w.set_plant(
+            0,
+            &params,
+            &PlantEffects {
+                drag: 0.3,
+                turbulence,
+                ..Default::default()
+            },
+            seed,
+        );
+        w.set_state(0, &hover_state(Vector3::new(0.0, 0.0, -3.0)));
+        for _ in 0..200 {
+            w.step(&[Thrust::repeat(params.hover_thrust())]);
+        }
+        w.state(0)
+    };
+    let a = fly(1, 1.0);
+    assert_eq!(a, fly(1, 1.0));
+    assert_ne!(a, fly(2, 1.0));
+    let calm = fly(1, 0.0);
+    assert!(
+        (a - calm).fixed_rows::<3>(0).norm() > 0.01,
+        "the gusts moved the body"
+    );
+    assert!(calm.fixed_rows::<3>(0).norm() - 3.0 < 1e-9);
+}

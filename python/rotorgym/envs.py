@@ -179,15 +179,15 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
             if seed < 0:
                 raise ValueError(f"seed must be a non-negative integer, got {seed}")
             self._seeded = True
-        (obs, state, measurement, t, reference, thrust, quaternion, rotor_speed, plant_vector) = self._native.reset(
+        (obs, state, measurement, t, reference, thrust, quaternion, rotor_speed, plant_values) = self._native.reset(
             seed, initial_state, plant
         )
         if self._renderer is not None:
             self._renderer.begin(self._native, state)
         info = self._info(state, measurement, t, reference, thrust, quaternion, rotor_speed)
         info["reward_terms"] = dict.fromkeys(_TERMS, 0.0)
-        info["plant"] = plant_dict(plant_vector)
-        info["plant_vector"] = plant_vector
+        info["plant"] = plant_dict(plant_values)
+        info["plant_vector"] = plant_values.astype(np.float32)
         return obs, info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:

@@ -26,7 +26,8 @@ impl NativeEnv {
     }
 
     /// Starts an episode; returns (obs, state, measurement, t, reference, thrust,
-    /// quaternion, rotor_speed, plant_vector). `plant` fixes plant values for the episode.
+    /// quaternion, rotor_speed, plant values (float64, in the order of PLANT_PARAMETERS)).
+    /// `plant` fixes plant values for the episode.
     #[pyo3(signature = (seed=None, initial_state=None, plant=None))]
     fn reset<'py>(
         &mut self,
@@ -42,7 +43,7 @@ impl NativeEnv {
             .reset_with_plant(seed, initial, &fixed)
             .map_err(to_py_err)?;
         let mut items = snapshot_items(py, &snap)?;
-        items.push(PyArray1::from_slice(py, &self.inner.episode().plant().to_vector()).into_any());
+        items.push(PyArray1::from_slice(py, &self.inner.episode().plant().values()).into_any());
         PyTuple::new(py, items)
     }
 
