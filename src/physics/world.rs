@@ -20,7 +20,7 @@ use super::convert::{
     from_rapier_rotation, from_rapier_vector, to_rapier_rotation, to_rapier_vector,
 };
 use super::effects::PlantEffects;
-use super::turbulence::{dryden_scales, turbulence_airspeed, wind_axes, DrydenGust};
+use super::turbulence::{dryden_scales, turbulence_airspeed, wind_axes, DrydenGust, DrydenScales};
 use crate::error::{Error, Result};
 use crate::flight::{FlightController, LoopMemory, RotorCommand};
 use crate::model::state::{body_to_world, euler_from_matrix, idx};
@@ -160,6 +160,8 @@ struct QuadBody {
     memory: LoopMemory,
     gust: DrydenGust,
     gust_rng: ChaCha8Rng,
+    /// Dryden scales at the body's altitude, refreshed once per control period.
+    gust_scales: DrydenScales,
 }
 
 /// A rapier world with `n` quadrotors and the ground.
@@ -244,6 +246,7 @@ impl QuadWorld {
                 memory: LoopMemory::default(),
                 gust: DrydenGust::new(),
                 gust_rng: ChaCha8Rng::seed_from_u64(0),
+                gust_scales: dryden_scales(0.0, 0.0),
             });
         }
         let bounding_radius = 0.5 * (lx * lx + ly * ly + lz * lz).sqrt();
@@ -500,6 +503,13 @@ impl QuadWorld {
         self.update_collision_shells();
         for quad in &mut self.quads {
             quad.mean_thrust = Thrust::zeros();
+            let turbulence = quad.plant.effects.turbulence;
+            if turbulence > 0.0 {
+                // The scale lengths follow the altitude; over one control period it hardly
+                // changes, so they are evaluated once per period.
+                let altitude = -self.world.bodies[quad.body].translation().z;
+                quad.gust_scales = dryden_scales(altitude, turbulence);
+            }
         }
         for _ in 0..self.substeps {
             for i in 0..self.quads.len() {
