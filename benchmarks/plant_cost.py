@@ -17,14 +17,15 @@ import json
 import os
 import subprocess
 import sys
-import time
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 
 import rotorgym  # noqa: E402, F401
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from throughput import single_env, vector_env  # noqa: E402
 
 EVERYTHING = {
     "airframe": "cf2x",
@@ -38,36 +39,11 @@ EVERYTHING = {
 }
 
 
-def _actions(rng, shape, hover):
-    return (hover + 0.05 * rng.standard_normal(shape)).astype(np.float32)
-
-
 def measure(kind: str, kwargs: dict, seconds: float, hover: float) -> float:
     """Env steps per second of Hover-v0: ``single`` through gym.make or ``vector_<N>``."""
-    rng = np.random.default_rng(0)
     if kind == "single":
-        env = gym.make("rotorgym/Hover-v0", **kwargs)
-        actions = _actions(rng, (4096, 4), hover)
-        env.reset(seed=0)
-        n, k, start = 0, 0, time.perf_counter()
-        while time.perf_counter() - start < seconds:
-            for _ in range(1000):
-                _, _, term, trunc, _ = env.step(actions[k & 4095])
-                k += 1
-                if term or trunc:
-                    env.reset()
-            n += 1000
-        return n / (time.perf_counter() - start)
-    num_envs = int(kind.split("_")[1])
-    env = gym.make_vec("rotorgym/Hover-v0", num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs)
-    batches = [_actions(rng, (num_envs, 4), hover) for _ in range(8)]
-    env.reset(seed=0)
-    steps, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
-        for a in batches:
-            env.step(a)
-        steps += 8
-    return steps * num_envs / (time.perf_counter() - start)
+        return single_env("rotorgym/Hover-v0", seconds, hover=hover, **kwargs)
+    return vector_env("rotorgym/Hover-v0", int(kind.split("_")[1]), seconds, hover=hover, **kwargs)
 
 
 def hover_action(kwargs: dict) -> float:

@@ -32,15 +32,19 @@ import rotorgym  # noqa: E402, F401
 HERE = Path(__file__).parent
 
 
-def _actions(rng, shape):
+#: The thesis plant's hover action (m g / 4 of f_max, normalized).
+THESIS_HOVER = 2 * 0.482 * 9.81 / 4 / 2.5 - 1
+
+
+def _actions(rng, shape, hover):
     # Near-hover thrust with noise, like an exploring policy; crashes autoreset.
-    return (-0.054 + 0.05 * rng.standard_normal(shape)).astype(np.float32)
+    return (hover + 0.05 * rng.standard_normal(shape)).astype(np.float32)
 
 
-def single_env(env_id: str, seconds: float, **kwargs) -> float:
+def single_env(env_id: str, seconds: float, hover: float = THESIS_HOVER, **kwargs) -> float:
     env = gym.make(env_id, **kwargs)
     rng = np.random.default_rng(0)
-    actions = _actions(rng, (4096, 4))
+    actions = _actions(rng, (4096, 4), hover)
     env.reset(seed=0)
     n, k = 0, 0
     start = time.perf_counter()
@@ -54,10 +58,10 @@ def single_env(env_id: str, seconds: float, **kwargs) -> float:
     return n / (time.perf_counter() - start)
 
 
-def vector_env(env_id: str, num_envs: int, seconds: float, **kwargs) -> float:
+def vector_env(env_id: str, num_envs: int, seconds: float, hover: float = THESIS_HOVER, **kwargs) -> float:
     env = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs)
     rng = np.random.default_rng(0)
-    actions = [_actions(rng, (num_envs, 4)) for _ in range(8)]
+    actions = [_actions(rng, (num_envs, 4), hover) for _ in range(8)]
     env.reset(seed=0)
     steps = 0
     start = time.perf_counter()

@@ -71,6 +71,18 @@ pub struct Plant {
     pub action_delay: usize,
 }
 
+/// The thesis plant with every effect off (the default of every environment).
+impl Default for Plant {
+    fn default() -> Self {
+        Self {
+            params: QuadParams::default(),
+            effects: PlantEffects::default(),
+            sensor_noise: 0.0,
+            action_delay: 0,
+        }
+    }
+}
+
 impl Plant {
     /// The plant's values in the order of [`PLANT_VECTOR_NAMES`] (units there).
     pub fn values(&self) -> [f64; 17] {
@@ -210,12 +222,7 @@ mod tests {
     use super::*;
 
     fn nominal() -> Plant {
-        Plant {
-            params: QuadParams::default(),
-            effects: PlantEffects::default(),
-            sensor_noise: 0.0,
-            action_delay: 0,
-        }
+        Plant::default()
     }
 
     fn invalid(result: Result<Plant>) -> String {

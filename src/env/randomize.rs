@@ -316,18 +316,11 @@ impl Randomization {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::QuadParams;
-    use crate::physics::PlantEffects;
     use rand::{RngCore, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
     fn nominal() -> Plant {
-        Plant {
-            params: QuadParams::default(),
-            effects: PlantEffects::default(),
-            sensor_noise: 0.0,
-            action_delay: 0,
-        }
+        Plant::default()
     }
 
     fn dict(entries: &[(&str, ParamValue)]) -> Vec<(String, ParamValue)> {

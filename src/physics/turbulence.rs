@@ -135,6 +135,36 @@ fn cascade_noise(k: f64) -> (f64, f64, f64) {
     (l11, l21, (q22 - l21 * l21).max(0.0).sqrt())
 }
 
+/// The coefficients of one filter step (see the module documentation for the exact
+/// discretization).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DrydenStep {
+    u_decay: f64,
+    u_noise: f64,
+    /// Per cascade (v, w): k = V h / L, a = e^(−k), and the noise factor (l11, l21, l22).
+    cascade: [[f64; 5]; 2],
+}
+
+impl DrydenStep {
+    /// Coefficients of one step of `h` seconds at `scales` and `airspeed` (m/s, raised to
+    /// [`MIN_AIRSPEED`]); h ≤ 0 or NaN leaves the state unchanged but for no noise.
+    pub fn new(h: f64, scales: &DrydenScales, airspeed: f64) -> Self {
+        let h = if h.is_nan() { 0.0 } else { h.max(0.0) };
+        let v_air = airspeed.max(MIN_AIRSPEED);
+        let k = h * v_air / scales.length[0];
+        let cascade = std::array::from_fn(|i| {
+            let k = h * v_air / scales.length[i + 1];
+            let (l11, l21, l22) = cascade_noise(k);
+            [k, (-k).exp(), l11, l21, l22]
+        });
+        Self {
+            u_decay: (-k).exp(),
+            u_noise: (-(-2.0 * k).exp_m1()).sqrt(),
+            cascade,
+        }
+    }
+}
+
 /// State of the three Dryden shaping filters (unit variance; see the module documentation).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct DrydenGust {
@@ -173,20 +203,24 @@ impl DrydenGust {
         scales: &DrydenScales,
         airspeed: f64,
     ) -> Vector3<f64> {
-        let h = h.max(0.0);
-        let v_air = airspeed.max(MIN_AIRSPEED);
+        self.step_with(rng, &DrydenStep::new(h, scales, airspeed), scales)
+    }
+
+    /// [`DrydenGust::step`] with the step's coefficients computed beforehand (they depend
+    /// only on h, the scale lengths and the airspeed, so a caller may reuse them).
+    pub fn step_with<R: Rng + ?Sized>(
+        &mut self,
+        rng: &mut R,
+        c: &DrydenStep,
+        scales: &DrydenScales,
+    ) -> Vector3<f64> {
         let n: [f64; 5] = std::array::from_fn(|_| rng.sample(StandardNormal));
-
-        let k = h * v_air / scales.length[0];
-        self.u = (-k).exp() * self.u + (-(-2.0 * k).exp_m1()).sqrt() * n[0];
-
-        for (x, l, n1, n2) in [
-            (&mut self.v, scales.length[1], n[1], n[2]),
-            (&mut self.w, scales.length[2], n[3], n[4]),
+        self.u = c.u_decay * self.u + c.u_noise * n[0];
+        for (x, stage, n1, n2) in [
+            (&mut self.v, &c.cascade[0], n[1], n[2]),
+            (&mut self.w, &c.cascade[1], n[3], n[4]),
         ] {
-            let k = h * v_air / l;
-            let a = (-k).exp();
-            let (l11, l21, l22) = cascade_noise(k);
+            let [k, a, l11, l21, l22] = *stage;
             *x = [
                 a * x[0] + l11 * n1,
                 a * (k * x[0] + x[1]) + l21 * n1 + l22 * n2,

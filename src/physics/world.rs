@@ -20,7 +20,9 @@ use super::convert::{
     from_rapier_rotation, from_rapier_vector, to_rapier_rotation, to_rapier_vector,
 };
 use super::effects::PlantEffects;
-use super::turbulence::{dryden_scales, turbulence_airspeed, wind_axes, DrydenGust, DrydenScales};
+use super::turbulence::{
+    dryden_scales, turbulence_airspeed, wind_axes, DrydenGust, DrydenScales, DrydenStep,
+};
 use crate::error::{Error, Result};
 use crate::flight::{FlightController, LoopMemory, RotorCommand};
 use crate::model::state::{body_to_world, euler_from_matrix, idx};
@@ -160,8 +162,10 @@ struct QuadBody {
     memory: LoopMemory,
     gust: DrydenGust,
     gust_rng: ChaCha8Rng,
-    /// Dryden scales at the body's altitude, refreshed once per control period.
+    /// Dryden scales at the body's altitude and the filter step they give, refreshed once
+    /// per control period.
     gust_scales: DrydenScales,
+    gust_step: DrydenStep,
 }
 
 /// A rapier world with `n` quadrotors and the ground.
@@ -247,6 +251,7 @@ impl QuadWorld {
                 gust: DrydenGust::new(),
                 gust_rng: ChaCha8Rng::seed_from_u64(0),
                 gust_scales: dryden_scales(0.0, 0.0),
+                gust_step: DrydenStep::default(),
             });
         }
         let bounding_radius = 0.5 * (lx * lx + ly * ly + lz * lz).sqrt();
@@ -440,10 +445,10 @@ impl QuadWorld {
         let body = &mut self.world.bodies[quad.body];
         let rotation = *body.rotation();
         let com = body.translation();
+        let points = plant.arms.map(|arm| com + rotation * arm);
         if plant.effects.ground_effect {
-            for (k, arm) in plant.arms.iter().enumerate() {
-                let height = -(com + rotation * *arm).z;
-                thrust[k] *= ground_effect_factor(height, plant.params.rotor_radius);
+            for (k, point) in points.iter().enumerate() {
+                thrust[k] *= ground_effect_factor(-point.z, plant.params.rotor_radius);
             }
         }
         if held && plant.lag == 1.0 && !plant.effects.ground_effect {
@@ -455,9 +460,8 @@ impl QuadWorld {
         body.reset_torques(false);
         let down = rotation * Vector::Z;
         let mut yaw = 0.0;
-        for (k, arm) in plant.arms.iter().enumerate() {
-            let point = com + rotation * *arm;
-            body.add_force_at_point(down * -thrust[k], point, false);
+        for (k, point) in points.iter().enumerate() {
+            body.add_force_at_point(down * -thrust[k], *point, false);
             yaw += QuadParams::YAW_SIGNS[k] * plant.params.yaw_coeff * thrust[k];
         }
         body.add_torque(down * yaw, false);
@@ -501,6 +505,7 @@ impl QuadWorld {
 
     fn step_with(&mut self, command: impl Fn(usize) -> RotorCommand) {
         self.update_collision_shells();
+        let h = self.substep();
         for quad in &mut self.quads {
             quad.mean_thrust = Thrust::zeros();
             let turbulence = quad.plant.effects.turbulence;
@@ -509,6 +514,7 @@ impl QuadWorld {
                 // changes, so they are evaluated once per period.
                 let altitude = -self.world.bodies[quad.body].translation().z;
                 quad.gust_scales = dryden_scales(altitude, turbulence);
+                quad.gust_step = DrydenStep::new(h, &quad.gust_scales, quad.plant.gust_airspeed);
             }
         }
         for _ in 0..self.substeps {
