@@ -1,0 +1,381 @@
+"""Stable-Baselines3 ``VecEnv`` over rotorgym's native batch.
+
+``rotorgym.sb3.VecEnv("rotorgym/Hover-v0", num_envs=8, seed=0, **env_kwargs)`` is a
+:class:`stable_baselines3.common.vec_env.VecEnv` that steps the quadrotors in Rust, to use
+in place of ``make_vec_env("rotorgym/Hover-v0", n_envs=8)``::
+
+    from stable_baselines3 import PPO
+    from rotorgym.sb3 import VecEnv
+
+    env = VecEnv("rotorgym/Hover-v0", num_envs=8, seed=0)
+    PPO("MlpPolicy", env).learn(100_000)
+
+It follows SB3's contract, not Gymnasium's:
+
+* ``reset()`` returns the observations only; it takes the seeds set by ``seed()`` (env i gets
+  ``seed + i``, as :func:`~stable_baselines3.common.env_util.make_vec_env` does; the
+  constructor's ``seed=`` calls ``seed()`` the way ``make_vec_env`` does, so ``seed=None``
+  draws a random one) and the options set by ``set_options()``, then clears both.
+* **Immediate autoreset**: when env i ends (terminated or truncated), the step returns its
+  *reset* observation in ``obs[i]``, ``done[i] = True``, and ``infos[i]`` holds the ended
+  episode's last observation in ``"terminal_observation"`` and
+  ``"TimeLimit.truncated" = truncated and not terminated`` (set on every info, as
+  ``DummyVecEnv`` does). ``reset_infos[i]`` is the info of that reset.
+* ``infos`` is a list of per-env dicts: ``state``, ``reference``, ``thrust``,
+  ``quaternion`` (and ``rotor_speed`` where the airframe knows its thrust coefficient) are
+  views into the batch's arrays (rows, no copies), ``t`` is a float and ``reward_terms`` a
+  dict of floats; reset infos also hold ``plant_vector``.
+* Rewards are float32, as ``DummyVecEnv`` stores them.
+
+Same seeds and actions give the same observations, rewards, dones and infos as
+``DummyVecEnv(make_vec_env(env_id, n_envs, seed=seed, env_kwargs=env_kwargs))``.
+
+**Autoreset translation.** The native batch autoresets in Gymnasium's next-step mode: an
+ended env waits for the next step, which ignores its action and returns its reset
+observation. That cannot be turned into SB3's immediate mode with the batch alone: the
+reset observation only exists after another batch step, and that step would move every
+other env with an action nobody chose; resetting the batch resets every env's episode
+(time, step count, plant, random streams). So ``VecEnv`` needs a per-env reset,
+``native.reset_envs(indices)``, called right after a step for the envs that ended (their
+reset continues their random streams, as an autoreset does). Until ``NativeBatchEnv``
+provides it, ``VecEnv`` runs on :class:`PerEnvNative`: ``num_envs`` native batches of one
+env each, which reset one env at a time but step one after another from Python (one
+native call per env per step, no parallelism across envs) — the same cost class as
+``DummyVecEnv``. ``VecEnv.native_batched`` says which one is in use.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv as _SB3VecEnv
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvObs, VecEnvStepReturn
+
+from . import _native
+from .envs import _OPTION_KEYS, _TERMS, _has_rotor_speed, _plant_option
+from .vector import QuadrotorVectorEnv
+
+__all__ = ["VecEnv", "PerEnvNative"]
+
+# make_vec keywords that are not environment parameters.
+_NOT_PARAMS = frozenset(
+    {
+        "num_envs",
+        "vectorization_mode",
+        "vector_kwargs",
+        "wrappers",
+        "num_chunks",
+        "render_mode",
+        "record_envs",
+        "rrd_path",
+        "rerun_address",
+        "max_episode_steps",
+        "scenario",
+    }
+)
+_RECORDING = ("render_mode", "record_envs", "rrd_path", "rerun_address")
+# Attributes get_attr reads from the environment's configuration (a probe NativeEnv).
+_PROBED = ("dt", "f_max", "max_steps", "action_mode", "has_rotor_speed")
+
+
+def _has_reset_envs(native: Any) -> bool:
+    return callable(getattr(native, "reset_envs", None))
+
+
+class PerEnvNative:
+    """The ``NativeBatchEnv`` interface plus ``reset_envs`` over ``num_envs`` one-env batches.
+
+    The stand-in for ``NativeBatchEnv.reset_envs`` until the Rust batch has it: each env is
+    its own native batch (its own rapier world), so one env can be reset alone. ``step``
+    calls them one after another (``num_envs`` native calls, serial) and stacks the
+    results, so it runs at about ``DummyVecEnv``'s speed, not the batch's.
+    """
+
+    def __init__(self, task: str, num_envs: int, params: dict[str, Any] | None = None, seed: int = 0) -> None:
+        if num_envs < 1:
+            raise ValueError(f"num_envs must be at least 1, got {num_envs}")
+        params = dict(params or {})
+        self._envs = [_native.NativeBatchEnv(task, 1, seed + i, 1, **params) for i in range(num_envs)]
+        self.num_envs = num_envs
+        self.num_chunks = num_envs
+
+    @staticmethod
+    def _stack(parts: list[tuple]) -> tuple:
+        return tuple(np.concatenate(column) for column in zip(*parts))
+
+    def reset(self, seeds: list[int | None], initial_states: np.ndarray | None = None, plant=None) -> tuple:
+        if len(seeds) != self.num_envs:
+            raise ValueError(f"reset needs one seed (or None) per environment: {self.num_envs}, got {len(seeds)}")
+        if initial_states is not None and np.shape(initial_states) != (self.num_envs, 12):
+            raise ValueError(
+                f"initial_state must have shape ({self.num_envs}, 12), got {np.shape(initial_states)}"
+            )
+        parts = []
+        for i, env in enumerate(self._envs):
+            start = None if initial_states is None else np.ascontiguousarray(initial_states[i : i + 1])
+            parts.append(env.reset([seeds[i]], start, plant))
+        return self._stack(parts)
+
+    def reset_envs(self, indices: Sequence[int], seeds: Sequence[int | None] | None = None) -> tuple:
+        """Resets only the envs ``indices`` (seeding env ``indices[k]`` with ``seeds[k]`` if
+        given, else continuing its random streams); returns the reset rows, in that order."""
+        if seeds is None:
+            seeds = [None] * len(indices)
+        return self._stack([self._envs[i].reset([s]) for i, s in zip(indices, seeds)])
+
+    def step(self, actions: np.ndarray) -> tuple:
+        a = np.asarray(actions, dtype=np.float32)
+        if a.shape != (self.num_envs, 4):
+            raise ValueError(f"actions must have shape ({self.num_envs}, 4), got {a.shape}")
+        return self._stack([env.step(a[i : i + 1]) for i, env in enumerate(self._envs)])
+
+    def close(self) -> None:
+        for env in self._envs:
+            env.close()
+
+
+class VecEnv(_SB3VecEnv):
+    """SB3 ``VecEnv`` of ``num_envs`` rotorgym environments ``env_id`` (see the module docs).
+
+    ``env_kwargs`` are the environment's keyword arguments (``scenario=``, ``airframe=``,
+    ``randomize=``, ...); ``num_chunks`` is the batch's number of rapier worlds (0: one per
+    core). ``seed`` is passed to :meth:`seed` as ``make_vec_env`` does.
+    """
+
+    def __init__(
+        self,
+        env_id: str = "rotorgym/Hover-v0",
+        num_envs: int = 1,
+        *,
+        seed: int | None = None,
+        num_chunks: int = 0,
+        **env_kwargs: Any,
+    ) -> None:
+        venv = gym.make_vec(
+            env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", num_chunks=num_chunks, **env_kwargs
+        )
+        venv = venv.unwrapped
+        if not isinstance(venv, QuadrotorVectorEnv):
+            raise ValueError(f"{env_id} is not a rotorgym environment (its vector env is {type(venv).__name__})")
+        params = {k: v for k, v in env_kwargs.items() if k not in _NOT_PARAMS}
+        if _has_reset_envs(venv._native):
+            native = venv._native
+        else:
+            if any(env_kwargs.get(k) is not None for k in _RECORDING):
+                venv.close()
+                raise NotImplementedError(
+                    "recording (render_mode='rerun') needs NativeBatchEnv.reset_envs, which this build lacks"
+                )
+            venv.close()
+            native = PerEnvNative(venv.task, num_envs, params)
+        self._setup(venv, native, params)
+        self.seed(seed)
+
+    @classmethod
+    def from_vector_env(cls, venv: QuadrotorVectorEnv, seed: int | None = None) -> VecEnv:
+        """Wraps an existing native vector env (its batch, its seeds so far). Needs
+        ``reset_envs`` on its native batch; the wrapper takes over its stepping and
+        closing (do not step ``venv`` itself any more)."""
+        venv = venv.unwrapped
+        if not isinstance(venv, QuadrotorVectorEnv):
+            raise TypeError(f"expected a rotorgym QuadrotorVectorEnv, got {type(venv).__name__}")
+        if not _has_reset_envs(venv._native):
+            raise NotImplementedError(
+                "wrapping an existing QuadrotorVectorEnv needs NativeBatchEnv.reset_envs(indices, seeds) for SB3's "
+                "immediate autoreset, which this build lacks; use rotorgym.sb3.VecEnv(env_id, num_envs, **env_kwargs)"
+            )
+        spec_kwargs = venv.spec.kwargs if getattr(venv, "spec", None) is not None else None
+        params = None if spec_kwargs is None else {k: v for k, v in spec_kwargs.items() if k not in _NOT_PARAMS}
+        self = cls.__new__(cls)
+        self._setup(venv, venv._native, params)
+        self.seed(seed)
+        return self
+
+    def _setup(self, venv: QuadrotorVectorEnv, native: Any, params: dict[str, Any] | None) -> None:
+        self._venv = venv
+        self._native = native
+        self._params = params
+        self._task = venv.task
+        self._render_mode = venv.render_mode
+        self._probe: Any = None
+        self._rotor_speed = _has_rotor_speed(params) if params is not None else venv._rotor_speed
+        self.native_batched = native is venv._native
+        self._actions: np.ndarray | None = None
+        self._closed = False
+        super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
+
+    # -- reset and step ------------------------------------------------------------------
+
+    def reset(self) -> VecEnvObs:
+        seeds = [None if s is None else int(s) for s in self._seeds]
+        if any(s is not None and s < 0 for s in seeds):
+            raise ValueError(f"seeds must be non-negative integers, got {seeds}")
+        initial, plant = self._reset_options_for_native()
+        obs, state, t, reference, thrust, quaternion, rotor_speed, plant_vector = self._native.reset(
+            seeds, initial, plant
+        )
+        for i in range(self.num_envs):
+            self.reset_infos[i] = self._reset_info(i, state, t, reference, thrust, quaternion, rotor_speed, plant_vector)
+        self._reset_seeds()
+        self._reset_options()
+        self._actions = None
+        return obs
+
+    def _reset_options_for_native(self) -> tuple[np.ndarray | None, dict[str, Any] | None]:
+        """SB3 keeps options per env; the native reset takes initial states for all envs or
+        none, and one plant dict for all."""
+        options = [o or {} for o in self._options]
+        for o in options:
+            unknown = set(o) - _OPTION_KEYS
+            if unknown:
+                raise ValueError(f"unknown reset options {sorted(unknown)}; valid: {sorted(_OPTION_KEYS)}")
+        starts = [o.get("initial_state") for o in options]
+        initial = None
+        if any(s is not None for s in starts):
+            if any(s is None for s in starts):
+                raise ValueError("options['initial_state'] must be given for every env or for none")
+            initial = np.ascontiguousarray(np.stack([np.asarray(s, dtype=np.float64) for s in starts]))
+            if initial.shape != (self.num_envs, 12):
+                raise ValueError(f"each initial_state must have shape (12,), got {initial.shape[1:]}")
+        plants = [_plant_option(o) for o in options]
+        if any(p != plants[0] for p in plants):
+            raise ValueError("options['plant'] must be the same for every env (the native reset takes one)")
+        return initial, plants[0]
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.ascontiguousarray(actions, dtype=np.float32).reshape(self.num_envs, 4)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        if self._actions is None:
+            raise RuntimeError("step_wait() without step_async()")
+        actions, self._actions = self._actions, None
+        (obs, reward, terminated, truncated, state, t, reference, thrust, terms, quaternion, rotor_speed, _plant) = (
+            self._native.step(actions)
+        )
+        dones = terminated | truncated
+        time_limit = truncated & ~terminated
+        terms_list = terms.tolist()
+        t_list = t.tolist()
+        infos: list[dict[str, Any]] = []
+        for i in range(self.num_envs):
+            info = {
+                "state": state[i],
+                "t": t_list[i],
+                "reference": reference[i],
+                "thrust": thrust[i],
+                "quaternion": quaternion[i],
+                "reward_terms": dict(zip(_TERMS, terms_list[i])),
+                "TimeLimit.truncated": bool(time_limit[i]),
+            }
+            if self._rotor_speed:
+                info["rotor_speed"] = rotor_speed[i]
+            infos.append(info)
+        if dones.any():
+            ended = np.flatnonzero(dones)
+            terminal = obs[ended].copy()
+            r_obs, r_state, r_t, r_ref, r_thrust, r_quat, r_rs, r_plant = self._native.reset_envs(ended.tolist())
+            obs[ended] = r_obs
+            for k, i in enumerate(ended.tolist()):
+                infos[i]["terminal_observation"] = terminal[k]
+                self.reset_infos[i] = self._reset_info(k, r_state, r_t, r_ref, r_thrust, r_quat, r_rs, r_plant)
+        return obs, reward.astype(np.float32), dones, infos
+
+    def _reset_info(self, k, state, t, reference, thrust, quaternion, rotor_speed, plant_vector) -> dict[str, Any]:
+        info = {
+            "state": state[k],
+            "t": float(t[k]),
+            "reference": reference[k],
+            "thrust": thrust[k],
+            "quaternion": quaternion[k],
+            "reward_terms": dict.fromkeys(_TERMS, 0.0),
+            "plant_vector": plant_vector[k],
+        }
+        if self._rotor_speed:
+            info["rotor_speed"] = rotor_speed[k]
+        return info
+
+    def close(self) -> None:
+        """Completes any recording (``OSError`` if it failed); idempotent."""
+        if self._closed:
+            return
+        self._closed = True
+        if self.native_batched:
+            self._venv.close()
+        else:
+            self._native.close()
+
+    # -- attributes and methods ----------------------------------------------------------
+
+    def _attr(self, name: str) -> Any:
+        if name == "render_mode":
+            return self._render_mode
+        if name in ("task", "scenario"):
+            if name == "scenario" and self._task == "hover":
+                raise AttributeError("rotorgym/Hover-v0 has no scenario")
+            return self._task
+        if name == "observation_space":
+            return self.observation_space
+        if name == "action_space":
+            return self.action_space
+        if name == "params":
+            if self._params is None:
+                raise AttributeError("the wrapped vector env's parameters are unknown (it was not made by make_vec)")
+            return dict(self._params)
+        if name == "num_chunks":
+            return self._native.num_chunks
+        if name in _PROBED:
+            if self._probe is None:
+                if self._params is None:
+                    raise AttributeError(
+                        f"{name!r} is unknown: the wrapped vector env's parameters are unknown (not made by make_vec)"
+                    )
+                self._probe = _native.NativeEnv(self._task, 0, **self._params)
+                self._probe.reset(0)  # max_steps is set by a reset
+            return getattr(self._probe, name)
+        raise AttributeError(
+            f"rotorgym.sb3.VecEnv has no per-env attribute {name!r}; available: render_mode, task, scenario, "
+            f"observation_space, action_space, params, num_chunks, {', '.join(_PROBED)}"
+        )
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        """Per-env attributes; every env of the batch shares one configuration, so each
+        entry is the same value (``dt``, ``f_max``, ``max_steps``, ``action_mode``, ...)."""
+        value = self._attr(attr_name)
+        return [value for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        raise NotImplementedError(
+            f"cannot set {attr_name!r}: the environments' parameters live in the native batch; pass them to "
+            "rotorgym.sb3.VecEnv(env_id, num_envs, **env_kwargs) instead"
+        )
+
+    def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs) -> list[Any]:
+        """Only ``get_wrapper_attr(name)`` (= ``get_attr``) and ``render()`` (None): the
+        environments are rows of one native batch, not Python objects with methods."""
+        if method_name == "get_wrapper_attr":
+            return self.get_attr(*method_args, indices=indices, **method_kwargs)
+        if method_name == "render":
+            return [None for _ in self._get_indices(indices)]
+        raise NotImplementedError(
+            f"env_method({method_name!r}) is not supported by rotorgym.sb3.VecEnv: its environments are rows of "
+            "one native batch; use reset()/step() or get_attr()"
+        )
+
+    def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
+        """Always False: there are no per-env Gymnasium wrappers (use VecMonitor, not Monitor)."""
+        return [False for _ in self._get_indices(indices)]
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        warnings.warn("rotorgym.sb3.VecEnv has no rgb_array rendering; get_images() returns None per env")
+        return [None for _ in range(self.num_envs)]
+
+    def render(self, mode: str | None = None) -> np.ndarray | None:
+        """None: no image rendering (with ``render_mode="rerun"`` every step is logged as it
+        is taken)."""
+        if self._render_mode == "rerun" and mode in (None, "rerun"):
+            return None
+        return super().render(mode=mode)
