@@ -1,0 +1,231 @@
+"""rotorgym.sb3.VecEnv against SB3's own DummyVecEnv(make_vec_env(...)), and SB3 on top of it."""
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+sb3 = pytest.importorskip("stable_baselines3")
+
+from stable_baselines3.common.env_util import make_vec_env  # noqa: E402
+from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize  # noqa: E402
+
+import rotorgym  # noqa: E402
+from rotorgym.sb3 import PerEnvNative, VecEnv  # noqa: E402
+
+HOVER = -0.054  # about m g / 4 per rotor, normalized (see conftest.hover_action)
+
+
+def _actions(rng, n, mode):
+    if mode == "attitude":
+        # Level attitude at about hover thrust: most envs fly the full 500 steps (truncation).
+        a = np.zeros((n, 4), np.float32)
+        a[:, 0] = HOVER
+        a += rng.normal(0.0, 0.01, (n, 4)).astype(np.float32)
+    else:
+        a = rng.uniform(-0.15, 0.05, size=(n, 4)).astype(np.float32)
+    a[0] = -0.7  # low thrust: env 0 crashes again and again (terminations)
+    return a
+
+
+def _assert_same_step(ours, ref, n, where):
+    obs, rew, done, infos = ours
+    r_obs, r_rew, r_done, r_infos = ref
+    assert np.array_equal(obs, r_obs), where
+    assert obs.dtype == r_obs.dtype and rew.dtype == r_rew.dtype, where
+    assert np.array_equal(rew, r_rew), where
+    assert np.array_equal(done, r_done), where
+    for i in range(n):
+        assert infos[i]["TimeLimit.truncated"] == r_infos[i]["TimeLimit.truncated"], (where, i)
+        assert ("terminal_observation" in infos[i]) == ("terminal_observation" in r_infos[i]), (where, i)
+        if done[i]:
+            assert np.array_equal(infos[i]["terminal_observation"], r_infos[i]["terminal_observation"]), (where, i)
+        for key in ("state", "reference", "thrust", "quaternion"):
+            assert np.array_equal(infos[i][key], r_infos[i][key]), (where, i, key)
+        assert infos[i]["t"] == r_infos[i]["t"], (where, i)
+        assert infos[i]["reward_terms"] == r_infos[i]["reward_terms"], (where, i)
+
+
+def _run_against_dummy(ours, n, mode, env_kwargs, steps, seed):
+    ref = make_vec_env("rotorgym/Hover-v0", n_envs=n, seed=seed, env_kwargs=env_kwargs)
+    assert isinstance(ref, DummyVecEnv)
+    assert np.array_equal(ours.reset(), ref.reset())
+    for i in range(n):
+        assert np.array_equal(ours.reset_infos[i]["state"], ref.reset_infos[i]["state"])
+    rng = np.random.default_rng(1)
+    terminations = truncations = 0
+    for k in range(steps):
+        a = _actions(rng, n, mode)
+        out = ours.step(a)
+        _assert_same_step(out, ref.step(a), n, k)
+        for i in np.flatnonzero(out[2]):
+            assert np.array_equal(ours.reset_infos[i]["state"], ref.reset_infos[i]["state"]), (k, i)
+            assert np.array_equal(ours.reset_infos[i]["plant_vector"], ref.reset_infos[i]["plant_vector"])
+            if out[3][i]["TimeLimit.truncated"]:
+                truncations += 1
+            else:
+                terminations += 1
+    ours.close()
+    ref.close()
+    return terminations, truncations
+
+
+@pytest.mark.parametrize("mode", ["motor", "attitude"])
+def test_sb3_vec_env_equals_dummy_vec_env_step_for_step(mode):
+    n = 5
+    env_kwargs = {} if mode == "motor" else {"action_mode": "attitude"}
+    ours = VecEnv("rotorgym/Hover-v0", num_envs=n, seed=7, **env_kwargs)
+    terminations, truncations = _run_against_dummy(ours, n, mode, env_kwargs, 1100, seed=7)
+    assert terminations >= 3
+    if mode == "attitude":
+        assert truncations >= 2  # Hover-v0 truncates at 500 steps
+
+
+def test_batched_path_with_reset_envs_equals_dummy_vec_env():
+    """The path the Rust batch takes once NativeBatchEnv has reset_envs (until then a
+    stand-in with that method is put in place of the vector env's native batch)."""
+    n = 4
+    venv = gym.make_vec("rotorgym/Hover-v0", num_envs=n, vectorization_mode="vector_entry_point")
+    if not callable(getattr(venv._native, "reset_envs", None)):
+        venv._native = PerEnvNative("hover", n)
+    ours = VecEnv.from_vector_env(venv, seed=3)
+    assert ours.native_batched
+    assert ours.get_attr("dt") == [0.01] * n
+    terminations, _ = _run_against_dummy(ours, n, "motor", {}, 600, seed=3)
+    assert terminations >= 3
+
+
+def test_from_vector_env_needs_reset_envs():
+    venv = gym.make_vec("rotorgym/Hover-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    if callable(getattr(venv._native, "reset_envs", None)):
+        pytest.skip("this build's NativeBatchEnv has reset_envs")
+    with pytest.raises(NotImplementedError, match="reset_envs"):
+        VecEnv.from_vector_env(venv)
+    with pytest.raises(TypeError):
+        VecEnv.from_vector_env(gym.make("rotorgym/Hover-v0"))
+
+
+def test_seed_and_options_follow_the_sb3_contract():
+    env = VecEnv("rotorgym/Hover-v0", num_envs=3)
+    assert env.seed(11) == [11, 12, 13]
+    first = env.reset()
+    assert env._seeds == [None] * 3 and env._options == [{}] * 3  # used once, then cleared
+    second = env.reset()  # unseeded: each env continues its own random stream
+    assert not np.array_equal(first, second)
+    env.seed(11)
+    assert np.array_equal(env.reset(), first)
+    assert env.observation_space.shape == (34,) and env.action_space.shape == (4,)
+    assert env.observation_space.contains(first[0])
+
+    start = np.array([0.5, -0.5, -1.5, 0, 0, 0, 0, 0, 0, 0, 0, 0], dtype=np.float64)
+    env.set_options({"initial_state": start, "plant": {"mass": 0.6}})
+    env.reset()
+    for i in range(3):
+        assert np.allclose(env.reset_infos[i]["state"], start)
+    mass = list(rotorgym.PLANT_PARAMETERS).index("mass")
+    assert env.reset_infos[0]["plant_vector"][mass] == pytest.approx(0.6)
+    assert env._options == [{}] * 3
+    env.set_options({"initial_stat": start})
+    with pytest.raises(ValueError, match="unknown reset options"):
+        env.reset()
+    env.set_options([{"initial_state": start}, {}, {}])
+    with pytest.raises(ValueError, match="every env or for none"):
+        env.reset()
+    env.set_options([{"plant": {"mass": 0.6}}, {}, {}])
+    with pytest.raises(ValueError, match="same for every env"):
+        env.reset()
+    env.seed(-1)
+    with pytest.raises(ValueError, match="non-negative"):
+        env.reset()
+    env.close()
+    env.close()  # idempotent
+
+
+def test_seed_none_is_random_like_make_vec_env():
+    a = VecEnv("rotorgym/Hover-v0", num_envs=2).reset()
+    b = VecEnv("rotorgym/Hover-v0", num_envs=2).reset()
+    assert not np.array_equal(a, b)
+
+
+def test_attributes_methods_render_and_infos():
+    n = 3
+    env = VecEnv("rotorgym/Hover-v0", num_envs=n, seed=0)
+    assert env.get_attr("dt") == [0.01] * n
+    assert env.get_attr("max_steps", indices=[0, 2]) == [500, 500]
+    assert env.get_attr("render_mode") == [None] * n and env.render_mode is None
+    assert env.get_attr("task") == ["hover"] * n
+    assert env.env_method("get_wrapper_attr", "f_max", indices=1) == env.get_attr("f_max", indices=1)
+    assert env.has_attr("dt") and not env.has_attr("no_such_attribute")
+    with pytest.raises(AttributeError, match="no per-env attribute"):
+        env.get_attr("no_such_attribute")
+    with pytest.raises(NotImplementedError, match="native batch"):
+        env.set_attr("mass", 1.0)
+    with pytest.raises(NotImplementedError, match="not supported"):
+        env.env_method("reset")
+    assert env.env_is_wrapped(gym.Wrapper) == [False] * n
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert env.render() is None
+        assert env.get_images() == [None] * n
+    env.reset()
+    _, _, _, infos = env.step(np.zeros((n, 4), np.float32))
+    assert len(infos) == n
+    for key in ("state", "t", "reference", "thrust", "quaternion", "reward_terms", "TimeLimit.truncated"):
+        assert all(key in info for info in infos), key
+    assert infos[0]["state"].shape == (12,) and infos[0]["quaternion"].shape == (4,)
+    # Rows of the batch's arrays, not copies.
+    assert infos[0]["state"].base is not None and infos[0]["state"].base is infos[1]["state"].base
+    env.close()
+
+    cf = VecEnv("rotorgym/Hover-v0", num_envs=2, seed=0, airframe="cf2x")
+    cf.reset()
+    _, _, _, infos = cf.step(np.zeros((2, 4), np.float32))
+    assert infos[0]["rotor_speed"].shape == (4,)
+    cf.close()
+
+
+def test_vec_normalize_and_vec_monitor_match_dummy_vec_env():
+    n = 4
+    ours = VecMonitor(VecNormalize(VecEnv("rotorgym/Hover-v0", num_envs=n, seed=5)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # VecMonitor over Monitor-wrapped envs warns
+        ref = VecMonitor(VecNormalize(make_vec_env("rotorgym/Hover-v0", n_envs=n, seed=5)))
+    assert np.array_equal(ours.reset(), ref.reset())
+    rng = np.random.default_rng(2)
+    episodes = 0
+    for k in range(400):
+        a = _actions(rng, n, "motor")
+        obs, rew, done, infos = ours.step(a)
+        r_obs, r_rew, r_done, r_infos = ref.step(a)
+        assert np.allclose(obs, r_obs) and np.allclose(rew, r_rew) and np.array_equal(done, r_done), k
+        for i in np.flatnonzero(done):
+            episodes += 1
+            assert np.allclose(infos[i]["terminal_observation"], r_infos[i]["terminal_observation"])
+            assert infos[i]["episode"]["l"] == r_infos[i]["episode"]["l"]
+            assert infos[i]["episode"]["r"] == pytest.approx(r_infos[i]["episode"]["r"], rel=1e-5)
+    assert episodes >= 3
+    ours.close()
+    ref.close()
+
+
+def test_ppo_learns_with_eval_callback(tmp_path):
+    torch = pytest.importorskip("torch")
+    torch.set_num_threads(1)
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import EvalCallback
+
+    env = VecMonitor(VecEnv("rotorgym/Hover-v0", num_envs=4, seed=0))
+    eval_env = VecMonitor(VecEnv("rotorgym/Hover-v0", num_envs=1, seed=100))
+    callback = EvalCallback(
+        eval_env, n_eval_episodes=2, eval_freq=256, deterministic=True, log_path=str(tmp_path), verbose=0
+    )
+    model = PPO("MlpPolicy", env, n_steps=256, batch_size=256, n_epochs=2, seed=0, device="cpu", verbose=0)
+    model.learn(total_timesteps=3072, callback=callback)
+    assert model.num_timesteps >= 3072
+    assert len(callback.evaluations_timesteps) >= 2  # every 256 calls of 4 envs
+    assert np.isfinite(callback.last_mean_reward)
+    assert all(len(lengths) == 2 for lengths in callback.evaluations_length)
+    assert len(model.ep_info_buffer) > 0  # VecMonitor's episode infos reached PPO
+    env.close()
+    eval_env.close()
