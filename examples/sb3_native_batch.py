@@ -68,6 +68,7 @@ class Criterion(BaseCallback):
         self.label = label
         self.train_time = 0.0
         self.learned_at: int | None = None
+        self.learned_time: float | None = None
         self.last: tuple[float, float, float] | None = None
         self._t0 = 0.0
 
@@ -88,6 +89,7 @@ class Criterion(BaseCallback):
         )
         if crash == 0.0 and err <= MAX_ERROR_M:
             self.learned_at = self.num_timesteps
+            self.learned_time = self.train_time
         self._t0 = time.perf_counter()
 
     def _on_training_end(self) -> None:
@@ -108,7 +110,8 @@ def run(label: str, env, seed: int, max_steps: int) -> dict:
         "seed": seed,
         "learned": crit.learned_at is not None,
         "steps": crit.learned_at if crit.learned_at is not None else model.num_timesteps,
-        "train_wall_s": round(crit.train_time, 1),
+        # Up to the rollout that met the criterion (not the update PPO runs after it).
+        "train_wall_s": round(crit.learned_time if crit.learned_time is not None else crit.train_time, 1),
         "total_wall_s": round(wall, 1),
         "crash_rate": crash,
         "median_final_error_m": round(err, 4),
