@@ -101,3 +101,51 @@ fn invalid_actions_are_refused_before_anything_moves() {
     assert!(batch.step(&[0.0; 8], &mut buf.out()).is_err());
     assert_eq!(buf.state, before);
 }
+
+#[test]
+fn resetting_some_envs_equals_resetting_those_single_envs() {
+    let config = EnvConfig::new(Task::Track(ScenarioName::Random));
+    let n = 5;
+    let mut batch = BatchEnv::new(&config, n, 2, 0).unwrap();
+    let mut singles: Vec<Env> = (0..n)
+        .map(|_| Env::new(config.clone(), 0).unwrap())
+        .collect();
+    let mut buf = BatchBuffers::new(n);
+    let seeds: Vec<Option<u64>> = (0..n).map(|i| Some(7 + i as u64)).collect();
+    batch.reset(&seeds, &vec![None; n], &mut buf.out()).unwrap();
+    for (i, env) in singles.iter_mut().enumerate() {
+        env.reset(seeds[i], None);
+    }
+    let actions = vec![-0.05f32; n * 4];
+    for _ in 0..30 {
+        batch.step(&actions, &mut buf.out()).unwrap();
+        for env in singles.iter_mut() {
+            env.step(&[-0.05; 4]).unwrap();
+        }
+    }
+    // Env 3 reseeded, env 1 continuing its stream; the others keep flying.
+    let mut rows = BatchBuffers::new(2);
+    batch
+        .reset_envs(&[3, 1], &[Some(42), None], &mut rows.out())
+        .unwrap();
+    let s3 = singles[3].reset(Some(42), None);
+    let s1 = singles[1].reset(None, None);
+    assert_eq!(&rows.observation[..OBS_DIM], &s3.observation[..]);
+    assert_eq!(&rows.observation[OBS_DIM..], &s1.observation[..]);
+    assert_eq!(&rows.state[12..], s1.state.as_slice());
+    batch.step(&actions, &mut buf.out()).unwrap();
+    for (i, env) in singles.iter_mut().enumerate() {
+        let (snap, _) = env.step(&[-0.05; 4]).unwrap();
+        assert_eq!(
+            &buf.observation[i * OBS_DIM..(i + 1) * OBS_DIM],
+            &snap.observation[..],
+            "env {i}"
+        );
+    }
+    let mut one = BatchBuffers::new(1);
+    assert!(batch.reset_envs(&[9], &[None], &mut one.out()).is_err());
+    let mut two = BatchBuffers::new(2);
+    assert!(batch
+        .reset_envs(&[1, 1], &[None, None], &mut two.out())
+        .is_err());
+}

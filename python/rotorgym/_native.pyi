@@ -50,6 +50,9 @@ class NativeBatchEnv:
     def reset(
         self, seeds: list[int | None], initial_states: _F64 | None = None, plant: dict[str, Any] | None = None
     ) -> tuple[_F32, _F64, _F64, _F64, _F64, _F64, _F64, _F32]: ...
+    def reset_envs(
+        self, envs: list[int], seeds: list[int | None] | None = None
+    ) -> tuple[_F32, _F64, _F64, _F64, _F64, _F64, _F64, _F32]: ...
     def step(
         self, actions: _F32
     ) -> tuple[

@@ -329,15 +329,10 @@ impl BatchEnv {
         recorders: Vec<(usize, Box<dyn Recorder + Send + Sync>)>,
     ) -> Result<()> {
         let envs: Vec<usize> = recorders.iter().map(|(env, _)| *env).collect();
-        self.check_recorded(&envs)?;
+        self.check_envs(&envs, "record")?;
         let closed = self.close_recording();
-        let sizes = self.chunk_sizes();
         for (env, recorder) in recorders {
-            let (mut chunk, mut local) = (0, env);
-            while local >= sizes[chunk] {
-                local -= sizes[chunk];
-                chunk += 1;
-            }
+            let (chunk, local) = self.locate(env);
             self.recorded.push(RecordedEnv {
                 env,
                 chunk,
@@ -349,18 +344,19 @@ impl BatchEnv {
         closed
     }
 
-    fn check_recorded(&self, envs: &[usize]) -> Result<()> {
+    /// Refuses indices beyond the batch and repeated ones; `what` names the operation.
+    fn check_envs(&self, envs: &[usize], what: &str) -> Result<()> {
         let mut seen = vec![false; self.num_envs];
         for &env in envs {
             if env >= self.num_envs {
                 return Err(Error::InvalidParameter(format!(
-                    "cannot record environment {env}: the batch has {} environments",
+                    "cannot {what} environment {env}: the batch has {} environments",
                     self.num_envs
                 )));
             }
             if std::mem::replace(&mut seen[env], true) {
                 return Err(Error::InvalidParameter(format!(
-                    "environment {env} is listed twice for recording"
+                    "environment {env} is listed twice to {what}"
                 )));
             }
         }
@@ -376,7 +372,7 @@ impl BatchEnv {
         path: Option<&std::path::Path>,
         address: Option<&str>,
     ) -> Result<()> {
-        self.check_recorded(envs)?;
+        self.check_envs(envs, "record")?;
         let labels: Vec<String> = envs.iter().map(|i| format!("env {i}")).collect();
         let recorders = crate::log::recorders(path, address, &labels)?;
         self.set_recorders(envs.iter().copied().zip(recorders).collect())
@@ -408,6 +404,72 @@ impl BatchEnv {
     /// Number of worlds (parallel chunks).
     pub fn num_chunks(&self) -> usize {
         self.chunks.len()
+    }
+
+    /// (chunk, index in the chunk) of batch environment `env`.
+    fn locate(&self, env: usize) -> (usize, usize) {
+        let (mut chunk, mut local) = (0, env);
+        while local >= self.chunks[chunk].episodes.len() {
+            local -= self.chunks[chunk].episodes.len();
+            chunk += 1;
+        }
+        (chunk, local)
+    }
+
+    /// Resets only the environments `envs` (batch indices, each at most once), env
+    /// `envs[k]` reseeded with `seeds[k]` when given, else continuing its random streams as
+    /// an autoreset does; the others are untouched. Row k of `out` (sized for `envs.len()`
+    /// environments) receives env `envs[k]`'s reset. This is what an immediate-autoreset
+    /// wrapper (Stable-Baselines3) calls for the environments that just ended.
+    pub fn reset_envs(
+        &mut self,
+        envs: &[usize],
+        seeds: &[Option<u64>],
+        out: &mut BatchOutput,
+    ) -> Result<()> {
+        if seeds.len() != envs.len() {
+            return Err(Error::InvalidParameter(format!(
+                "reset_envs needs one seed (or None) per environment: {}, got {}",
+                envs.len(),
+                seeds.len()
+            )));
+        }
+        self.check_envs(envs, "reset")?;
+        let k = envs.len();
+        let sized = out.observation.len() == k * OBS_DIM
+            && out.state.len() == k * 12
+            && out.plant.len() == k * N_PLANT;
+        if !sized {
+            return Err(Error::InvalidParameter(format!(
+                "reset_envs output buffers must hold {k} environments"
+            )));
+        }
+        let mut rows = ChunkOutput {
+            observation: out.observation,
+            reward: out.reward,
+            terminated: out.terminated,
+            truncated: out.truncated,
+            state: out.state,
+            t: out.t,
+            reference: out.reference,
+            thrust: out.thrust,
+            reward_terms: out.reward_terms,
+            quaternion: out.quaternion,
+            rotor_speed: out.rotor_speed,
+            plant: out.plant,
+        };
+        for (row, (&env, &seed)) in envs.iter().zip(seeds).enumerate() {
+            let (c, local) = self.locate(env);
+            let chunk = &mut self.chunks[c];
+            let snap = chunk.reset_one(local, seed, None, &[])?;
+            rows.write(row, &snap, None, &chunk.plants[local]);
+            if let Some(r) = self.recorded.iter_mut().find(|r| r.env == env) {
+                r.seed = seed.unwrap_or(r.seed);
+                r.recording.begin(&chunk.episodes[local], r.seed);
+            }
+        }
+        self.started = true;
+        Ok(())
     }
 
     fn chunk_sizes(&self) -> Vec<usize> {

@@ -169,6 +169,23 @@ impl NativeBatchEnv {
         arrays.into_tuple(py, false)
     }
 
+    /// Resets only the environments `envs` (each at most once; `seeds[k]` reseeds
+    /// `envs[k]`, None continues its streams); returns their rows, in that order, laid out
+    /// as `reset` returns all of them.
+    #[pyo3(signature = (envs, seeds=None))]
+    fn reset_envs<'py>(
+        &mut self,
+        py: Python<'py>,
+        envs: Vec<usize>,
+        seeds: Option<Vec<Option<u64>>>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let seeds = seeds.unwrap_or_else(|| vec![None; envs.len()]);
+        let arrays = Arrays::new(py, envs.len());
+        let inner = &mut self.inner;
+        arrays.fill(py, |out| inner.reset_envs(&envs, &seeds, out))?;
+        arrays.into_tuple(py, false)
+    }
+
     /// Steps every environment; returns (obs, reward, terminated, truncated, state, t,
     /// reference, thrust, reward_terms, quaternion, rotor_speed, plant).
     fn step<'py>(
