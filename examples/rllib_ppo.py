@@ -99,7 +99,7 @@ def build_config(
     runners: int = 2,
     envs: int = 64,
     train_batch: int = 8192,
-    minibatch: int = 512,
+    minibatch: int = 1024,
     epochs: int = 10,
     lr: float = 3e-4,
     seed: int | None = 0,
@@ -278,7 +278,7 @@ def main(argv=None) -> None:
     p.add_argument("--envs", type=int, default=64, help="native envs per runner")
     p.add_argument("--iters", type=int, default=40, help="training iterations (per runner count when sweeping)")
     p.add_argument("--train-batch", type=int, default=8192)
-    p.add_argument("--minibatch", type=int, default=512)
+    p.add_argument("--minibatch", type=int, default=1024)
     p.add_argument("--epochs", type=int, default=10)
     p.add_argument("--lr", type=float, default=3e-4)
     p.add_argument("--seed", type=int, default=0)
