@@ -99,9 +99,9 @@ def build_config(
     runners: int = 2,
     envs: int = 64,
     train_batch: int = 8192,
-    minibatch: int = 1024,
+    minibatch: int = 256,
     epochs: int = 10,
-    lr: float = 3e-4,
+    lr: float = 5e-4,
     seed: int | None = 0,
     env_config: dict | None = None,
 ):
@@ -133,6 +133,7 @@ def build_config(
             use_kl_loss=False,
             vf_clip_param=1e4,
             entropy_coeff=0.0,
+            grad_clip=0.5,
         )
         .rl_module(
             model_config=DefaultModelConfig(fcnet_hiddens=[64, 64], fcnet_activation="tanh", vf_share_layers=False)
@@ -278,9 +279,9 @@ def main(argv=None) -> None:
     p.add_argument("--envs", type=int, default=64, help="native envs per runner")
     p.add_argument("--iters", type=int, default=40, help="training iterations (per runner count when sweeping)")
     p.add_argument("--train-batch", type=int, default=8192)
-    p.add_argument("--minibatch", type=int, default=1024)
+    p.add_argument("--minibatch", type=int, default=256)
     p.add_argument("--epochs", type=int, default=10)
-    p.add_argument("--lr", type=float, default=3e-4)
+    p.add_argument("--lr", type=float, default=5e-4)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--sample-steps", type=int, default=4096, help="steps per runner per timed sample() (sweep)")
     p.add_argument("--env-config", type=json.loads, default={}, help="JSON keywords for the environment")
