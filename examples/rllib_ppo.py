@@ -45,7 +45,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import math
 import os
 import sys
 import time
@@ -243,7 +242,7 @@ def throughput(args) -> None:
                 it_steps, it_seconds = it_steps + r["env_steps"], it_seconds + r["seconds"]
             # After the iterations: these samples would otherwise count in the next result.
             steps = seconds = 0.0
-            for _ in range(args.iters):
+            for _ in range(args.sample_repeats):
                 n, dt = time_sample(algo, args.sample_steps)
                 steps, seconds = steps + n, seconds + dt
             sample_rate = steps / seconds
@@ -252,6 +251,8 @@ def throughput(args) -> None:
                 "envs_per_runner": args.envs,
                 "sample_env_steps_per_s": sample_rate,
                 "ppo_iter_env_steps_per_s": it_steps / it_seconds,
+                "ppo_iterations": args.iters,
+                "sample_calls": args.sample_repeats,
                 "load_1min": os.getloadavg()[0],
             }
         finally:
@@ -284,6 +285,7 @@ def main(argv=None) -> None:
     p.add_argument("--lr", type=float, default=5e-4)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--sample-steps", type=int, default=4096, help="steps per runner per timed sample() (sweep)")
+    p.add_argument("--sample-repeats", type=int, default=10, help="timed sample() calls per runner count (sweep)")
     p.add_argument("--env-config", type=json.loads, default={}, help="JSON keywords for the environment")
     p.add_argument("--address", default=None, help="join this Ray cluster (HEAD:6379 or auto)")
     p.add_argument("--num-cpus", type=int, default=2, help="CPUs of the local cluster (without --address)")
