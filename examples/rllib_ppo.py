@@ -78,6 +78,14 @@ def count_runner_steps(*, env_runner, metrics_logger, samples, **kwargs):
     metrics_logger.log_value((BY_RUNNER, str(env_runner.worker_index)), steps, reduce="lifetime_sum")
 
 
+def _where(runner):
+    import socket
+
+    import ray
+
+    return runner.worker_index, ray.get_runtime_context().get_node_id(), socket.gethostname(), runner.num_envs
+
+
 def init_ray(address: str | None = None, num_cpus: int = 2) -> None:
     """Join the cluster at ``address`` (or ``"auto"``), else start a local one of ``num_cpus``."""
     import ray
@@ -88,6 +96,7 @@ def init_ray(address: str | None = None, num_cpus: int = 2) -> None:
         ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
     if ray.is_initialized():
         return
+    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # no usage report from this example
     if address:
         ray.init(address=address)
     else:
@@ -176,6 +185,8 @@ def train(args) -> None:
         args.runners[0], args.envs, args.train_batch, args.minibatch, args.epochs, args.lr, args.seed, args.env_config
     )
     algo = config.build_algo()
+    for index, node, host, num_envs in sorted(algo.env_runner_group.foreach_env_runner(_where, local_env_runner=False)):
+        print(f"env runner {index}: {num_envs} native envs on node {node[:12]} ({host})", flush=True)
     rows = []
     start = time.time()
     try:
