@@ -298,8 +298,8 @@ impl BatchEnv {
             let n = base + usize::from(c < extra);
             let world = super::config::build_world(config, n)?;
             let episodes = (0..n)
-                .map(|k| Episode::new(config.clone(), seed.wrapping_add(next + k as u64)))
-                .collect::<Result<Vec<_>>>()?;
+                .map(|k| Episode::validated(config.clone(), seed.wrapping_add(next + k as u64)))
+                .collect::<Vec<_>>();
             next += n as u64;
             chunks.push(Chunk {
                 world,

@@ -163,11 +163,17 @@ impl Episode {
     /// The configuration's randomization draws each episode's plant around its nominal one.
     pub fn new(config: EnvConfig, seed: u64) -> Result<Self> {
         config.validate()?;
+        Ok(Self::validated(config, seed))
+    }
+
+    /// [`Episode::new`] for a configuration already validated (the batch validates once
+    /// for all of its environments).
+    pub(crate) fn validated(config: EnvConfig, seed: u64) -> Self {
         let plant = config.nominal_plant();
         let randomization = config.randomization.clone();
         let (mut rng, noise_rng) = seeded(seed);
         let reference = draw_reference(&config.task, &mut rng).0;
-        Ok(Self {
+        Self {
             noise: config.noise(),
             config,
             rng,
@@ -184,7 +190,7 @@ impl Episode {
             status: Status::NotReset,
             now: RefPoint::at_rest(Vector3::zeros()),
             rotation: None,
-        })
+        }
     }
 
     /// Starts a new episode and returns its initial state.
