@@ -6,7 +6,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 export CARGO_TARGET_DIR ?= $(CURDIR)/target
 
-.PHONY: demo test develop cargo-test cargo-test-rerun pytest lint bench clean
+.PHONY: demo test develop cargo-test cargo-test-rerun pytest lint bench clean rllib-test
 
 $(VENV)/.installed: requirements-dev.txt
 	python3 -m venv $(VENV)
@@ -52,6 +52,22 @@ bench: develop
 	cargo bench
 	$(PY) benchmarks/throughput.py
 	$(PY) benchmarks/rerun_cost.py
+
+# RLlib (Ray 2.61 pins gymnasium 1.2.2) in its own venv, outside the clone; a one-time
+# download of about 3.2 GB (PyTorch's CUDA wheels are the only Linux build on PyPI).
+RLLIB_VENV ?= /var/tmp/rotorgym-rllib-venv
+RLLIB_WHEELS := $(CARGO_TARGET_DIR)/wheels-rllib
+
+$(RLLIB_VENV)/.installed: requirements-rllib.txt
+	python3 -m venv $(RLLIB_VENV)
+	$(RLLIB_VENV)/bin/pip install -q -r requirements-rllib.txt
+	touch $@
+
+rllib-test: $(VENV)/.installed $(RLLIB_VENV)/.installed
+	rm -rf $(RLLIB_WHEELS)
+	$(VENV)/bin/maturin build --release -q -o $(RLLIB_WHEELS)
+	$(RLLIB_VENV)/bin/pip install -q --no-deps --force-reinstall $(RLLIB_WHEELS)/rotorgym-*.whl
+	CI=1 RAY_USAGE_STATS_ENABLED=0 $(RLLIB_VENV)/bin/python -m pytest -q tests/rllib
 
 clean:
 	rm -rf $(VENV)

@@ -115,7 +115,7 @@ def main() -> None:
     args = parser.parse_args()
     global ENV_KWARGS, NAME
     ENV_KWARGS, NAME = args.env_kwargs, args.name
-    title = "rotorgym/Hover-v0" + (f" {json.dumps(ENV_KWARGS)}" if ENV_KWARGS else "")
+    title = "rotorgym/Hover-v0" + (f"\n{json.dumps(ENV_KWARGS)}" if ENV_KWARGS else "")
     if args.plot:
         plot(args.plot, args.out, title)
         return
