@@ -10,6 +10,8 @@
 //! torque. The thrusts are held over a control period (zero-order hold) while the body-frame
 //! directions are re-evaluated at every physics substep.
 
+use std::sync::Arc;
+
 use ::nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -153,19 +155,38 @@ struct QuadBody {
     collider: ColliderHandle,
     /// Whether the collider is enabled (see `update_collision_shells`).
     collider_enabled: bool,
-    plant: BodyPlant,
+    /// Shared by every body that flies the same plant (the nominal one unless randomized),
+    /// so the hot data of a batch stays small.
+    plant: Arc<BodyPlant>,
     /// Thrust each rotor produces now (follows the command through the motor lag), N.
     rotor_thrust: Thrust,
     /// Mean rotor thrust over the last control period (ground effect included), N.
     mean_thrust: Thrust,
     /// Rate-loop memory of the inner loops.
     memory: LoopMemory,
-    gust: DrydenGust,
-    gust_rng: ChaCha8Rng,
-    /// Dryden scales at the body's altitude and the filter step they give, refreshed once
-    /// per control period.
-    gust_scales: DrydenScales,
-    gust_step: DrydenStep,
+    /// Turbulence state, only where turbulence is on (kept out of the hot data otherwise).
+    gust: Option<Box<GustState>>,
+}
+
+/// The Dryden turbulence of one body: filter state, its random stream, and the scales and
+/// filter coefficients at its altitude (refreshed once per control period).
+#[derive(Clone, Debug)]
+struct GustState {
+    filter: DrydenGust,
+    rng: ChaCha8Rng,
+    scales: DrydenScales,
+    step: DrydenStep,
+}
+
+impl GustState {
+    fn new(seed: u64) -> Box<Self> {
+        Box::new(Self {
+            filter: DrydenGust::new(),
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            scales: dryden_scales(0.0, 0.0),
+            step: DrydenStep::default(),
+        })
+    }
 }
 
 /// A rapier world with `n` quadrotors and the ground.
@@ -222,7 +243,7 @@ impl QuadWorld {
             Some(ground_body),
         );
         let [lx, ly, lz] = params.frame;
-        let plant = BodyPlant::new(params, &config.effects, params.f_max, h);
+        let plant = Arc::new(BodyPlant::new(params, &config.effects, params.f_max, h));
         let mut quads = Vec::with_capacity(count);
         for _ in 0..count {
             let body = world.insert_body(
@@ -248,10 +269,7 @@ impl QuadWorld {
                 rotor_thrust: Thrust::repeat(params.hover_thrust()),
                 mean_thrust: Thrust::zeros(),
                 memory: LoopMemory::default(),
-                gust: DrydenGust::new(),
-                gust_rng: ChaCha8Rng::seed_from_u64(0),
-                gust_scales: dryden_scales(0.0, 0.0),
-                gust_step: DrydenStep::default(),
+                gust: (config.effects.turbulence > 0.0).then(|| GustState::new(0)),
             });
         }
         let bounding_radius = 0.5 * (lx * lx + ly * ly + lz * lz).sqrt();
@@ -310,12 +328,15 @@ impl QuadWorld {
     ) {
         let h = self.substep();
         let quad = &mut self.quads[i];
+        quad.gust = (effects.turbulence > 0.0).then(|| GustState::new(gust_seed));
+        if quad.plant.params == *params && quad.plant.effects == *effects {
+            return;
+        }
         if quad.plant.params != *params {
             self.world.bodies[quad.body]
                 .set_additional_mass_properties(mass_properties(params), true);
         }
-        quad.plant = BodyPlant::new(params, effects, self.params.f_max, h);
-        quad.gust_rng = ChaCha8Rng::seed_from_u64(gust_seed);
+        quad.plant = Arc::new(BodyPlant::new(params, effects, self.params.f_max, h));
     }
 
     /// Mean thrust of each rotor of quadrotor `i` over the last control period, N (ground
@@ -356,12 +377,12 @@ impl QuadWorld {
         body.reset_torques(true);
         quad.rotor_thrust = Thrust::repeat(quad.plant.params.hover_thrust());
         quad.memory = LoopMemory::default();
-        quad.gust = DrydenGust::new();
         let turbulence = quad.plant.effects.turbulence;
-        if turbulence > 0.0 {
+        if let Some(g) = &mut quad.gust {
+            g.filter = DrydenGust::new();
             let scales = dryden_scales(-s[idx::Z], turbulence);
-            quad.gust
-                .reset(&mut quad.gust_rng, &scales, quad.plant.gust_airspeed);
+            g.filter
+                .reset(&mut g.rng, &scales, quad.plant.gust_airspeed);
         }
     }
 
@@ -445,7 +466,13 @@ impl QuadWorld {
         let body = &mut self.world.bodies[quad.body];
         let rotation = *body.rotation();
         let com = body.translation();
-        let points = plant.arms.map(|arm| com + rotation * arm);
+        let a = &plant.arms;
+        let points = [
+            com + rotation * a[0],
+            com + rotation * a[1],
+            com + rotation * a[2],
+            com + rotation * a[3],
+        ];
         if plant.effects.ground_effect {
             for (k, point) in points.iter().enumerate() {
                 thrust[k] *= ground_effect_factor(-point.z, plant.params.rotor_radius);
@@ -468,12 +495,8 @@ impl QuadWorld {
         if plant.aero {
             let e = &plant.effects;
             let mut air = from_rapier_vector(body.linvel()) - Vector3::from(e.wind);
-            if e.turbulence > 0.0 {
-                let h = self.params.dt / self.substeps as f64;
-                let scales = dryden_scales(-com.z, e.turbulence);
-                let gust = quad
-                    .gust
-                    .step(&mut quad.gust_rng, h, &scales, plant.gust_airspeed);
+            if let Some(g) = &mut quad.gust {
+                let gust = g.filter.step_with(&mut g.rng, &g.step, &g.scales);
                 air -= plant.gust_axes * gust;
             }
             let mut force = -e.drag * air;
@@ -508,13 +531,12 @@ impl QuadWorld {
         let h = self.substep();
         for quad in &mut self.quads {
             quad.mean_thrust = Thrust::zeros();
-            let turbulence = quad.plant.effects.turbulence;
-            if turbulence > 0.0 {
+            if let Some(g) = &mut quad.gust {
                 // The scale lengths follow the altitude; over one control period it hardly
                 // changes, so they are evaluated once per period.
                 let altitude = -self.world.bodies[quad.body].translation().z;
-                quad.gust_scales = dryden_scales(altitude, turbulence);
-                quad.gust_step = DrydenStep::new(h, &quad.gust_scales, quad.plant.gust_airspeed);
+                g.scales = dryden_scales(altitude, quad.plant.effects.turbulence);
+                g.step = DrydenStep::new(h, &g.scales, quad.plant.gust_airspeed);
             }
         }
         for _ in 0..self.substeps {
