@@ -131,9 +131,7 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
         if recording:
             self._native.record(None if rrd_path is None else os.fspath(rrd_path), rerun_address)
         self._seeded = False
-        self._noisy = float(params.get("sensor_noise", 0.0)) > 0.0 or "sensor_noise" in params.get(
-            "randomize", {}
-        )
+        self._noisy = self._native.has_measurement
         self._rotor_speed = self._native.has_rotor_speed
         self.action_mode = self._native.action_mode
         self.action_space = spaces.Box(-1.0, 1.0, (4,), np.float32)
@@ -149,9 +147,9 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _info(self, state, measurement, t, reference, thrust, quaternion, rotor_speed) -> dict[str, Any]:
         info = {"state": state, "t": t, "reference": reference, "thrust": thrust, "quaternion": quaternion}
-        if self._rotor_speed:
+        if rotor_speed is not None:
             info["rotor_speed"] = rotor_speed
-        if self._noisy:
+        if measurement is not None:
             info["measurement"] = measurement
         return info
 

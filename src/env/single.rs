@@ -139,6 +139,17 @@ impl Env {
         (self.episode.snapshot(&reading, false), report)
     }
 
+    /// Whether rotor speeds are known (the thrust coefficient is set).
+    pub fn has_rotor_speed(&self) -> bool {
+        self.episode.config().params.thrust_coefficient > 0.0
+    }
+
+    /// Whether an episode can have a noisy measurement (sensor noise on or randomized).
+    pub fn has_measurement(&self) -> bool {
+        let c = self.episode.config();
+        c.sensor_noise > 0.0 || c.randomization.names().contains(&"sensor_noise")
+    }
+
     /// The episode driver (reference, time, configuration).
     pub fn episode(&self) -> &Episode {
         &self.episode

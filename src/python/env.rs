@@ -42,7 +42,7 @@ impl NativeEnv {
             .inner
             .reset_with_plant(seed, initial, &fixed)
             .map_err(to_py_err)?;
-        let mut items = snapshot_items(py, &snap)?;
+        let mut items = snapshot_items(py, &snap, &self.inner)?;
         items.push(PyArray1::from_slice(py, &self.inner.episode().plant().values()).into_any());
         PyTuple::new(py, items)
     }
@@ -56,7 +56,7 @@ impl NativeEnv {
     ) -> PyResult<Bound<'py, PyTuple>> {
         let action: Vec<f32> = action.as_array().iter().copied().collect();
         let (snap, report) = self.inner.step(&action).map_err(to_py_err)?;
-        let mut items = snapshot_items(py, &snap)?;
+        let mut items = snapshot_items(py, &snap, &self.inner)?;
         items.extend([
             report.reward.into_pyobject(py)?.into_any(),
             PyBool::new(py, report.terminated).to_owned().into_any(),
@@ -136,6 +136,12 @@ impl NativeEnv {
     /// Whether rotor speeds are known (the thrust coefficient is set).
     #[getter]
     fn has_rotor_speed(&self) -> bool {
-        self.inner.episode().config().params.thrust_coefficient > 0.0
+        self.inner.has_rotor_speed()
+    }
+
+    /// Whether observations come from a noisy measurement (sensor noise on or randomized).
+    #[getter]
+    fn has_measurement(&self) -> bool {
+        self.inner.has_measurement()
     }
 }

@@ -73,20 +73,29 @@ pub(crate) fn config_for(task: &str, kwargs: Option<&Bound<'_, PyDict>>) -> PyRe
 }
 
 /// (observation, state, measurement, t, reference, thrust, quaternion, rotor_speed) as
-/// Python objects.
+/// Python objects; the measurement is None where `env` has no sensor noise and the rotor
+/// speed None where its thrust coefficient is unknown (arrays are the cost of a step).
 pub(crate) fn snapshot_items<'py>(
     py: Python<'py>,
     s: &Snapshot,
+    env: &crate::env::Env,
 ) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    let optional = |present: bool, values: &[f64]| -> PyResult<Bound<'py, PyAny>> {
+        Ok(if present {
+            PyArray1::from_slice(py, values).into_any()
+        } else {
+            py.None().into_bound(py)
+        })
+    };
     Ok(vec![
         PyArray1::from_slice(py, &s.observation).into_any(),
         PyArray1::from_slice(py, s.state.as_slice()).into_any(),
-        PyArray1::from_slice(py, s.measurement.as_slice()).into_any(),
+        optional(env.has_measurement(), s.measurement.as_slice())?,
         s.t.into_pyobject(py)?.into_any(),
         PyArray1::from_slice(py, s.reference.as_slice()).into_any(),
         PyArray1::from_slice(py, s.thrust.as_slice()).into_any(),
         PyArray1::from_slice(py, &s.quaternion).into_any(),
-        PyArray1::from_slice(py, &s.rotor_speed).into_any(),
+        optional(env.has_rotor_speed(), &s.rotor_speed)?,
     ])
 }
 
