@@ -6,11 +6,17 @@
 //! Frames and units: body rates (p, q, r) in rad/s about the FRD body axes; attitude as the
 //! body FRD → world NED rotation; collective thrust in N (along −z_body); rotor thrusts in N.
 
+mod allocation;
 mod command;
 mod inner_loop;
+mod inverse;
+#[cfg(test)]
+mod tests;
 
+pub use allocation::allocate;
 pub use command::{ActionMode, CommandLimits, InnerLoopGains, RotorCommand};
 pub use inner_loop::{
-    action_to_command, allocate, attitude_to_rates, hover_action, plan_to_action, rates_to_thrust,
-    FlightController, LoopMemory,
+    action_to_command, attitude_to_rates, hover_action, rates_to_thrust, FlightController,
+    LoopMemory,
 };
+pub use inverse::plan_to_action;
