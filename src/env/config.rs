@@ -9,7 +9,7 @@ use crate::model::{airframe, QuadParams};
 use crate::physics::PhysicsConfig;
 use crate::scenario::ScenarioName;
 
-use super::plant::{Plant, MAX_ACTION_DELAY};
+use super::plant::Plant;
 use super::randomize::Randomization;
 
 use super::reward::RewardWeights;
@@ -161,7 +161,9 @@ impl EnvConfig {
 
     /// Validates every part and the checks across parameters.
     pub fn validate(&self) -> Result<()> {
-        self.params.validate()?;
+        // The nominal plant: parameters, effects, sensor noise and action delay.
+        let nominal = self.nominal_plant();
+        nominal.validate()?;
         self.physics.validate()?;
         self.reward.validate()?;
         self.volume.validate()?;
@@ -178,20 +180,7 @@ impl EnvConfig {
                 self.action.gains.rate_damping
             )));
         }
-        if !(self.sensor_noise.is_finite() && self.sensor_noise >= 0.0) {
-            return Err(Error::InvalidParameter(format!(
-                "sensor_noise must be a finite scale ≥ 0, got {}",
-                self.sensor_noise
-            )));
-        }
-        if self.action_delay > MAX_ACTION_DELAY {
-            return Err(Error::InvalidParameter(format!(
-                "action_delay = {} steps exceeds the cap of {} steps",
-                self.action_delay, MAX_ACTION_DELAY
-            )));
-        }
-        self.randomization
-            .validate(&self.nominal_plant(), HOVER_MARGIN)?;
+        self.randomization.validate(&nominal, HOVER_MARGIN)?;
         self.check_volume_holds_the_task()
     }
 
