@@ -188,6 +188,64 @@ pub fn reference_state(params: &QuadParams, reference: &dyn Scenario, t: f64) ->
     x
 }
 
+/// The Euler-angle components of the state: φ, θ, ψ.
+const EULER: [usize; 3] = [idx::PHI, idx::THETA, idx::PSI];
+
+/// `a` wrapped to (−π, π] rad; an angle already in (−π, π] (or a non-finite one) is
+/// returned unchanged, bit for bit.
+pub fn wrap_angle(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    if !a.is_finite() || (a > -PI && a <= PI) {
+        return a;
+    }
+    let w = (a + PI).rem_euclid(TAU) - PI;
+    if w <= -PI {
+        w + TAU
+    } else {
+        w
+    }
+}
+
+/// The angle error `a − b` (rad) wrapped to (−π, π]: the shortest rotation from `b` to `a`.
+pub fn angle_error(a: f64, b: f64) -> f64 {
+    wrap_angle(a - b)
+}
+
+/// `x − x_ref` with the Euler-angle errors (φ, θ, ψ) wrapped by [`angle_error`], so that
+/// no controller sees a 2π jump when an angle crosses ±π. Equal to `x − x_ref` whenever
+/// every angle error is already in (−π, π].
+pub fn state_error(x: &State, x_ref: &State) -> State {
+    let mut e = x - x_ref;
+    for i in EULER {
+        e[i] = angle_error(x[i], x_ref[i]);
+    }
+    e
+}
+
+/// `x` with each Euler angle moved by whole turns to within π of the same angle of
+/// `x_ref`, so that `x' − x_ref` = [`state_error`]`(x, x_ref)`; for the controllers that
+/// take the absolute state (the MPC QPs). `x` itself whenever no angle error wraps.
+pub fn unwrap_angles(x: &State, x_ref: &State) -> State {
+    let mut out = *x;
+    for i in EULER {
+        let raw = x[i] - x_ref[i];
+        let turns = raw - angle_error(x[i], x_ref[i]);
+        if turns != 0.0 {
+            out[i] = x[i] - turns;
+        }
+    }
+    out
+}
+
+/// `x` with its Euler angles wrapped to (−π, π] (the observer's estimate).
+pub fn wrap_angles(x: &State) -> State {
+    let mut out = *x;
+    for i in EULER {
+        out[i] = wrap_angle(x[i]);
+    }
+    out
+}
+
 /// Clamps thrusts into [0, f_max]; a non-finite entry becomes the hover thrust.
 pub fn saturate(f: &Thrust, params: &QuadParams) -> Thrust {
     f.map(|v| {
@@ -228,7 +286,7 @@ impl LqrFallback {
 
     /// Thrusts (N) for `x` tracking `x_ref`; the hover thrust if `x` is not finite.
     pub fn act(&self, x: &State, x_ref: &State) -> Thrust {
-        let e = x - x_ref;
+        let e = state_error(x, x_ref);
         if e.iter().any(|v| !v.is_finite()) {
             return saturate(&Thrust::repeat(self.params.hover_thrust()), &self.params);
         }
@@ -341,6 +399,35 @@ mod tests {
             period: 5.0,
             duration: 3.0,
         }
+    }
+
+    #[test]
+    fn angle_errors_wrap_to_half_open_interval() {
+        use std::f64::consts::{PI, TAU};
+        for a in [0.0, 0.3, -0.3, 3.0, -3.0, PI, -PI + 1e-9] {
+            assert_eq!(wrap_angle(a).to_bits(), a.to_bits(), "{a}");
+        }
+        assert_eq!(wrap_angle(-PI), PI);
+        assert!((wrap_angle(PI + 0.1) - (-PI + 0.1)).abs() < 1e-12);
+        assert!((wrap_angle(-PI - 0.1) - (PI - 0.1)).abs() < 1e-12);
+        assert!((wrap_angle(5.0 * TAU + 0.2) - 0.2).abs() < 1e-9);
+        assert!((angle_error(3.1, -3.1) - (6.2 - TAU)).abs() < 1e-12);
+        assert!((angle_error(-3.1, 3.1) - (TAU - 6.2)).abs() < 1e-12);
+        assert!(wrap_angle(f64::NAN).is_nan());
+
+        let mut x = State::from_fn(|i, _| 0.1 * i as f64);
+        let mut r = State::from_fn(|i, _| -0.05 * i as f64);
+        assert_eq!(state_error(&x, &r), x - r);
+        assert_eq!(unwrap_angles(&x, &r), x);
+        x[idx::PSI] = 3.1;
+        r[idx::PSI] = -3.1;
+        let e = state_error(&x, &r);
+        assert!((e[idx::PSI] - (6.2 - TAU)).abs() < 1e-12);
+        let xu = unwrap_angles(&x, &r);
+        assert!((xu[idx::PSI] - (3.1 - TAU)).abs() < 1e-12);
+        assert!(((xu - r)[idx::PSI] - e[idx::PSI]).abs() < 1e-12);
+        assert_eq!(xu[idx::X], x[idx::X]);
+        assert!((wrap_angles(&xu)[idx::PSI] - 3.1).abs() < 1e-12);
     }
 
     #[test]

@@ -13,7 +13,8 @@ use nalgebra::Vector4;
 use super::defaults::ControllerConfig;
 use super::qp::{CondensedMpcQp, MpcQpSpec};
 use super::{
-    reference_state, saturate, to_dmatrix, Controller, Diagnostics, LqrFallback, SolveStatus,
+    reference_state, saturate, to_dmatrix, unwrap_angles, Controller, Diagnostics, LqrFallback,
+    SolveStatus,
 };
 use crate::error::Result;
 use crate::model::sdc::{hover_linearization, Mat12, Mat12x4};
@@ -80,7 +81,11 @@ pub(crate) fn mpc_step(
     let mut iterations = 0;
     let mut thrust = None;
     if state.iter().all(|v| v.is_finite()) {
-        match qp.solve(state, u_prev, refs) {
+        // The QP works on the absolute state; moving its angles by whole turns to within π
+        // of the reference makes every predicted error the wrapped one (the hover and SDC
+        // models do not depend on the angles' whole turns).
+        let x0 = unwrap_angles(state, x_ref_now);
+        match qp.solve(&x0, u_prev, refs) {
             Ok(sol) => {
                 status = SolveStatus::from_clarabel(sol.status);
                 iterations = sol.iterations;

@@ -11,7 +11,7 @@ use nalgebra::{DMatrix, DVector, SMatrix};
 
 use super::discretize::zoh;
 use super::kalman::KalmanFilter;
-use super::{to_dmatrix, Controller, Diagnostics};
+use super::{state_error, to_dmatrix, wrap_angles, Controller, Diagnostics};
 use crate::env::SensorNoise;
 use crate::error::Result;
 use crate::model::sdc::hover_linearization;
@@ -91,7 +91,10 @@ impl Controller for Observed {
             Some(previous) => {
                 let predicted =
                     rk4_step(&self.params, &previous, &self.last_thrust, self.params.dt);
-                let corrected = predicted + self.gain * (measured - predicted);
+                // The innovation's angle errors are wrapped: a measured angle crossing ±π
+                // is not a 2π jump; the estimate's angles are kept in (−π, π].
+                let corrected =
+                    wrap_angles(&(predicted + self.gain * state_error(measured, &predicted)));
                 if corrected.iter().all(|v| v.is_finite()) {
                     corrected
                 } else {

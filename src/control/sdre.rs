@@ -8,8 +8,8 @@ use std::time::Instant;
 
 use super::defaults::ControllerConfig;
 use super::{
-    diag, reference_state, riccati, saturate, to_dmatrix, Controller, Diagnostics, LqrFallback,
-    SolveStatus,
+    diag, reference_state, riccati, saturate, state_error, to_dmatrix, Controller, Diagnostics,
+    LqrFallback, SolveStatus,
 };
 use crate::error::Result;
 use crate::model::sdc::sdc_matrices;
@@ -75,7 +75,7 @@ impl Controller for Sdre {
         let fh = Thrust::repeat(self.params.hover_thrust());
         let (f, status) = match self.gain(state) {
             Ok(k) => {
-                let f = fh - k * (state - x_ref);
+                let f = fh - k * state_error(state, &x_ref);
                 if f.iter().all(|v| v.is_finite()) {
                     (Some(saturate(&f, &self.params)), SolveStatus::Solved)
                 } else {
