@@ -108,10 +108,13 @@ fn nmpc_and_blend_fly_the_helix_from_yaw_near_pi() {
 }
 
 /// Open: with the wrapped errors the linear MPC and SDRE still hit the ground (MPC at
-/// 0.72–0.75 s, SDRE at 1.23–1.34 s), so the 2π jump is not what brings them down. A
-/// likely cause (not verified): the reference of `reference_state` and the linear MPC's
-/// hover model are written for ψ ≈ 0 (world velocity used as body velocity, tilt
-/// reference from the unrotated acceleration), which is wrong by a sign near ψ = π.
+/// 0.72–0.75 s, SDRE at 1.23–1.34 s), so the 2π jump is not what brings them down. A probe
+/// on SDRE (not committed) flew all four cases at 0.020–0.027 m average RMS only when both
+/// (a) its velocity, tilt and rate references were rotated by the state's ψ (the reference
+/// of `reference_state` is written for ψ ≈ 0) and (b) the yaw error was limited (to 0.3
+/// or 1 rad); either alone still crashed. Both change behaviour away from ψ = 0 and are
+/// left to a decision; the linear MPC's hover model would also need its position rows in
+/// the heading frame.
 #[test]
 #[ignore = "open: linear MPC and SDRE crash from yaw near pi even with wrapped errors"]
 fn mpc_and_sdre_fly_the_helix_from_yaw_near_pi() {
