@@ -120,11 +120,6 @@ impl ExpertPolicy {
     pub fn controller(&self) -> &dyn Controller {
         self.controller.as_ref()
     }
-
-    /// Whether the expert plans on each episode's true plant.
-    pub fn known_plant(&self) -> bool {
-        self.known_plant
-    }
 }
 
 /// Turns an expert's planned rotor thrusts into the action of the environment's action

@@ -116,7 +116,7 @@ fn fly(
 /// In `ctbr` every expert tracks every scenario within twice its own motor-mode average RMS,
 /// both measured here.
 #[test]
-fn experts_in_ctbr_mode_track_within_twice_their_motor_mode_rms() {
+fn experts_in_ctbr_mode_track_within_1_25x_their_motor_mode_rms() {
     let (mut rows, mut problems) = (Vec::new(), Vec::new());
     for controller in EXPERTS {
         for scenario in ScenarioName::ALL_THESIS {
@@ -133,9 +133,11 @@ fn experts_in_ctbr_mode_track_within_twice_their_motor_mode_rms() {
         );
     }
     for (c, s, motor, ctbr) in &rows {
-        if *ctbr > 2.0 * motor {
+        // The goal is 2× the motor-mode figure; measured, the worst is 1.18× (SDRE on
+        // lines) and the rest within 1.04×, so 1.25× catches a regression of the inversion.
+        if *ctbr > 1.25 * motor {
             problems.push(format!(
-                "{c} on {s}: ctbr average RMS {ctbr:.4} m > 2 × motor {motor:.4} m"
+                "{c} on {s}: ctbr average RMS {ctbr:.4} m > 1.25 × motor {motor:.4} m"
             ));
         }
     }

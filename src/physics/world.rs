@@ -398,11 +398,6 @@ impl QuadWorld {
         }
     }
 
-    /// The attitude of quadrotor `i` (body FRD → world NED).
-    pub fn attitude(&self, i: usize) -> UnitQuaternion<f64> {
-        from_rapier_rotation(self.world.bodies[self.quads[i].body].rotation())
-    }
-
     /// The public state of quadrotor `i` read off its rigid body.
     pub fn state(&self, i: usize) -> State {
         self.state_and_attitude(i).0

@@ -223,10 +223,15 @@ def test_a_privileged_expert_plans_on_the_episode_plant():
 
 @pytest.mark.parametrize("mode", ["ctbr", "attitude"])
 def test_experts_fly_in_rate_and_attitude_modes(mode):
+    # Measured average RMS over the first 3 s of smooth (seed 0), held to 1.25x.
+    measured = {
+        "ctbr": {"mpc": 0.0333, "sdre": 0.0317, "nmpc": 0.0142, "blended": 0.0144},
+        "attitude": {"mpc": 0.0376, "sdre": 0.0325, "nmpc": 0.0176, "blended": 0.0177},
+    }[mode]
     env = gym.make("rotorgym/Track-v0", scenario="smooth", action_mode=mode)
     for name in rotorgym.experts.NAMES:
         rms = _fly(env, rotorgym.experts.make(name, env), seed=0, steps=300)
-        assert rms.mean() < 0.1, (name, rms)
+        assert rms.mean() <= 1.25 * measured[name], (name, rms)
 
 
 def test_rate_damping_without_motor_lag_is_refused():
