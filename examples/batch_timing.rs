@@ -5,7 +5,19 @@ use rotorgym::env::{BatchBuffers, BatchEnv, EnvConfig, Task};
 
 fn main() -> rotorgym::Result<()> {
     let task = std::env::args().nth(1).unwrap_or_else(|| "hover".into());
-    for n in [64usize, 1024, 4096] {
+    // SIZES="64 1024" and TOTAL_STEPS=… narrow a run (e.g. under callgrind).
+    let sizes: Vec<usize> = std::env::var("SIZES")
+        .map(|v| {
+            v.split_whitespace()
+                .filter_map(|s| s.parse().ok())
+                .collect()
+        })
+        .unwrap_or_else(|_| vec![64, 1024, 4096]);
+    let total: usize = std::env::var("TOTAL_STEPS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(400_000);
+    for n in sizes {
         let config = EnvConfig::new(Task::parse(&task)?);
         let per: usize = std::env::var("PER_WORLD")
             .ok()
@@ -19,7 +31,7 @@ fn main() -> rotorgym::Result<()> {
         let actions: Vec<f32> = (0..n * 4)
             .map(|k| -0.055 + 0.01 * ((k % 7) as f32 - 3.0) / 3.0)
             .collect();
-        let steps = (400_000 / n).max(20);
+        let steps = (total / n).max(20);
         let start = Instant::now();
         for _ in 0..steps {
             env.step(&actions, &mut buffers.out())?;

@@ -93,7 +93,7 @@ pub fn write_observation(
     put(out, slot::RATES, &body_rates(state), RATE_SCALE);
     out[slot::LAST_ACTION..slot::LAST_ACTION + 4].copy_from_slice(last_action);
     for (j, tau) in PREVIEW_TIMES.iter().enumerate() {
-        let ahead = reference.reference(t + tau).position;
+        let ahead = reference.position(t + tau);
         put(out, slot::PREVIEW + 3 * j, &(ahead - p), 1.0);
     }
     for (value, high) in out.iter_mut().zip(OBS_HIGH) {

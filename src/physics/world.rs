@@ -460,17 +460,12 @@ impl QuadWorld {
         // Hot path: stay in rapier's own vector types (no conversion per rotor).
         let body = &mut self.world.bodies[quad.body];
         let rotation = *body.rotation();
-        let com = body.translation();
         let a = &plant.arms;
-        let points = [
-            com + rotation * a[0],
-            com + rotation * a[1],
-            com + rotation * a[2],
-            com + rotation * a[3],
-        ];
         if plant.effects.ground_effect {
-            for (k, point) in points.iter().enumerate() {
-                thrust[k] *= ground_effect_factor(-point.z, plant.params.rotor_radius);
+            let com = body.translation();
+            for k in 0..4 {
+                let rotor_z = com.z + (rotation * a[k]).z;
+                thrust[k] *= ground_effect_factor(-rotor_z, plant.params.rotor_radius);
             }
         }
         if held && plant.lag == 1.0 && !plant.effects.ground_effect {
@@ -480,13 +475,18 @@ impl QuadWorld {
         }
         body.reset_forces(false);
         body.reset_torques(false);
-        let down = rotation * Vector::Z;
-        let mut yaw = 0.0;
-        for (k, point) in points.iter().enumerate() {
-            body.add_force_at_point(down * -thrust[k], *point, false);
-            yaw += QuadParams::YAW_SIGNS[k] * plant.params.yaw_coeff * thrust[k];
+        // Summed in the body frame, then rotated once: rotor k at arm a_k (body FRD, from
+        // the centre of mass) pushes −F_k along body z, so it adds a_k × (0, 0, −F_k) =
+        // (−a_y F_k, a_x F_k, 0) to the moment, and its drag torque adds to the yaw moment.
+        let mut moment = Vector::ZERO;
+        for k in 0..4 {
+            moment.x -= a[k].y * thrust[k];
+            moment.y += a[k].x * thrust[k];
+            moment.z += QuadParams::YAW_SIGNS[k] * plant.params.yaw_coeff * thrust[k];
         }
-        body.add_torque(down * yaw, false);
+        let collective = thrust.sum();
+        body.add_force(rotation * Vector::new(0.0, 0.0, -collective), false);
+        body.add_torque(rotation * moment, false);
         if plant.aero {
             let e = &plant.effects;
             let mut air = from_rapier_vector(body.linvel()) - Vector3::from(e.wind);

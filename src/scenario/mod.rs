@@ -17,6 +17,7 @@ mod smooth;
 mod spiral;
 #[cfg(test)]
 mod testutil;
+mod trig;
 mod warp;
 
 pub use helix::Helix;
@@ -99,6 +100,11 @@ pub trait Scenario: Send + Sync {
     fn duration(&self) -> f64;
     /// Reference position, velocity and acceleration at time `t` (s, from the episode start).
     fn reference(&self, t: f64) -> RefPoint;
+    /// Reference position at time `t` (s), NED m: `reference(t).position`, which a
+    /// scenario may compute more cheaply (the observation's preview needs only this).
+    fn position(&self, t: f64) -> Vector3<f64> {
+        self.reference(t).position
+    }
 }
 
 /// The tracking scenarios by name: the four thesis scenarios of DESIGN §3 and `random`.

@@ -1,5 +1,6 @@
 //! The `random` scenario: a seeded, smooth, feasible random reference.
 
+use super::trig;
 use super::warp::{lift, time_warp};
 use super::{held_after, start_position, RefPoint, Scenario};
 use nalgebra::Vector3;
@@ -24,9 +25,14 @@ struct Term {
 impl Term {
     /// Value and first two derivatives with respect to s.
     fn eval(&self, s: f64) -> [f64; 3] {
-        let (sn, cs) = (self.omega * s + self.phase).sin_cos();
+        let (sn, cs) = trig::sin_cos(self.omega * s + self.phase);
         let aw = self.amp * self.omega;
         [self.amp * sn - self.offset, aw * cs, -aw * self.omega * sn]
+    }
+
+    /// Value only.
+    fn value(&self, s: f64) -> f64 {
+        self.amp * trig::sin_cos(self.omega * s + self.phase).0 - self.offset
     }
 }
 
@@ -124,6 +130,24 @@ impl RandomSmooth {
         }
         lift(q, dq, ddq, w)
     }
+
+    fn position_at(&self, t: f64) -> Vector3<f64> {
+        let s = time_warp(t)[0];
+        // All nine sines first, in one loop that vectorizes, then summed per axis in the
+        // order `at` uses, so the result is its position bit for bit.
+        let terms = self.axes.as_flattened();
+        let mut values = [0.0; 3 * TERMS];
+        for (value, term) in values.iter_mut().zip(terms) {
+            *value = term.value(s);
+        }
+        let mut q = start_position();
+        for (i, axis) in values.chunks_exact(TERMS).enumerate() {
+            for v in axis {
+                q[i] += v;
+            }
+        }
+        q
+    }
 }
 
 impl Scenario for RandomSmooth {
@@ -135,6 +159,9 @@ impl Scenario for RandomSmooth {
     }
     fn reference(&self, t: f64) -> RefPoint {
         held_after(Self::DURATION, t, |t| self.at(t))
+    }
+    fn position(&self, t: f64) -> Vector3<f64> {
+        self.position_at(t.min(Self::DURATION))
     }
 }
 
@@ -148,6 +175,21 @@ mod tests {
         for seed in 0..20 {
             let sc = RandomSmooth::from_seed(seed);
             check_derivatives(&sc, sample_times(RandomSmooth::DURATION));
+        }
+    }
+
+    #[test]
+    fn position_is_the_reference_position_bit_for_bit() {
+        for seed in 0..20 {
+            let sc = RandomSmooth::from_seed(seed);
+            for i in 0..=1200 {
+                let t = i as f64 * 0.01 + 0.003;
+                assert_eq!(
+                    sc.position(t),
+                    sc.reference(t).position,
+                    "seed {seed} t={t}"
+                );
+            }
         }
     }
 
