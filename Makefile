@@ -1,12 +1,12 @@
 # Two commands do everything on a fresh machine:
 #   make demo   builds the package into .venv and runs the demo
-#   make test   builds and runs every test (cargo and pytest)
+#   make test   builds and runs every test (cargo, pytest, and the trainers' tests)
 
 VENV ?= .venv
 PY := $(VENV)/bin/python
 export CARGO_TARGET_DIR ?= $(CURDIR)/target
 
-.PHONY: demo test develop cargo-test cargo-test-rerun pytest lint bench clean rllib-test
+.PHONY: demo test develop cargo-test pytest train-test lint bench clean
 
 $(VENV)/.installed: requirements-dev.txt
 	python3 -m venv $(VENV)
@@ -30,17 +30,37 @@ demo: develop
 	@echo "  pip install rerun-sdk==0.36.3 && rerun demo/helix.rrd"
 	@echo "(or, with this repository's venv: $(VENV)/bin/rerun demo/helix.rrd)"
 
+# One cargo build for every Rust test, with the package's `rerun` feature: its dependency
+# tree is the one `develop` compiled (Cargo.toml pins the shared crates' features), so after
+# `make demo` only rotorgym itself and the dev-dependencies are compiled again.
 cargo-test:
-	cargo test --release
-
-# The rerun recorder's own tests (after `develop`, which has built the rerun crate).
-cargo-test-rerun: develop
-	cargo test --release --features rerun --lib log::
+	cargo test --release --features rerun
 
 pytest: develop
 	CI=1 RERUN_ANALYTICS=false $(PY) -m pytest -q
 
-test: cargo-test cargo-test-rerun pytest
+# The trainers (RLlib, Stable-Baselines3, PyTorch) in their own venv, outside the clone
+# (RLlib pins gymnasium 1.2.2). Its stamp is named after the requirements' hash, so a clean
+# clone reuses an existing venv and a changed requirements file builds a new one. The first
+# build downloads about 3.2 GB, almost all of it PyTorch's CUDA wheels.
+TRAIN_VENV ?= /var/tmp/rotorgym-train-venv
+TRAIN_STAMP := $(TRAIN_VENV)/.installed-$(shell sha256sum requirements-train.txt | cut -c1-16)
+TRAIN_WHEELS := $(CARGO_TARGET_DIR)/wheels-train
+
+$(TRAIN_STAMP):
+	rm -rf $(TRAIN_VENV)
+	python3 -m venv $(TRAIN_VENV)
+	$(TRAIN_VENV)/bin/pip install -q -r requirements-train.txt
+	touch $@
+
+train-test: develop $(TRAIN_STAMP)
+	rm -rf $(TRAIN_WHEELS)
+	$(VENV)/bin/maturin build --release -q -o $(TRAIN_WHEELS)
+	$(TRAIN_VENV)/bin/pip install -q --no-deps --force-reinstall $(TRAIN_WHEELS)/rotorgym-*.whl
+	CI=1 RAY_USAGE_STATS_ENABLED=0 RERUN_ANALYTICS=false $(TRAIN_VENV)/bin/python -m pytest -q \
+		tests/rllib tests/python/test_sb3.py
+
+test: cargo-test pytest train-test
 
 lint:
 	cargo fmt --all -- --check
@@ -52,22 +72,6 @@ bench: develop
 	cargo bench
 	$(PY) benchmarks/throughput.py
 	$(PY) benchmarks/rerun_cost.py
-
-# RLlib (Ray 2.61 pins gymnasium 1.2.2) in its own venv, outside the clone; a one-time
-# download of about 3.2 GB (PyTorch's CUDA wheels are the only Linux build on PyPI).
-RLLIB_VENV ?= /var/tmp/rotorgym-rllib-venv
-RLLIB_WHEELS := $(CARGO_TARGET_DIR)/wheels-rllib
-
-$(RLLIB_VENV)/.installed: requirements-rllib.txt
-	python3 -m venv $(RLLIB_VENV)
-	$(RLLIB_VENV)/bin/pip install -q -r requirements-rllib.txt
-	touch $@
-
-rllib-test: $(VENV)/.installed $(RLLIB_VENV)/.installed
-	rm -rf $(RLLIB_WHEELS)
-	$(VENV)/bin/maturin build --release -q -o $(RLLIB_WHEELS)
-	$(RLLIB_VENV)/bin/pip install -q --no-deps --force-reinstall $(RLLIB_WHEELS)/rotorgym-*.whl
-	CI=1 RAY_USAGE_STATS_ENABLED=0 $(RLLIB_VENV)/bin/python -m pytest -q tests/rllib
 
 clean:
 	rm -rf $(VENV)

@@ -88,37 +88,41 @@ def peers(python: str, sizes: list[int], seconds: float) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+#: Figure name prefix per task: Hover-v0 against crazyflow's DroneReachPos-v0, Track-v0
+#: `random` against its DroneFigureEightTrajectory-v0 (see peer_envs.py).
+TASKS = {"vector_": ("rotorgym/Hover-v0", {}), "track_": ("rotorgym/Track-v0", {"scenario": "random"})}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seconds", type=float, default=3.0, help="wall time per measurement")
-    parser.add_argument("--sizes", type=int, nargs="+", default=[1, 64, 1024, 4096])
+    parser.add_argument("--sizes", type=int, nargs="+", default=[1, 64, 1024, 4096, 16384])
     parser.add_argument("--peer-python", default=sys.executable)
     parser.add_argument("--json", type=Path, default=None, help="also write the results here")
     args = parser.parse_args()
 
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
-    results: dict = {"rotorgym": {}}
-    sps = single_env("rotorgym/Hover-v0", args.seconds)
-    results["rotorgym"]["single"] = sps
-    print(f"rotorgym Hover-v0 single env (gym.make): {sps:12,.0f} steps/s  ({sps * 0.01:9,.0f} sim s/s)")
-    sps = single_env("rotorgym/Track-v0", args.seconds, scenario="random")
-    results["rotorgym"]["single_track"] = sps
-    print(f"rotorgym Track-v0 random single env    : {sps:12,.0f} steps/s")
-    for n in args.sizes:
-        sps = vector_env("rotorgym/Hover-v0", n, args.seconds)
-        results["rotorgym"][f"vector_{n}"] = sps
-        print(f"rotorgym Hover-v0 vector env N={n:<5}  : {sps:12,.0f} steps/s  ({sps * 0.01:9,.0f} sim s/s)")
-    sps = vector_env("rotorgym/Track-v0", 1024, args.seconds, scenario="random")
-    results["rotorgym"]["vector_track_1024"] = sps
-    print(f"rotorgym Track-v0 random vector N=1024 : {sps:12,.0f} steps/s")
-
+    ours: dict = {}
+    # Peers first, in their own process: nothing of ours is loaded or running meanwhile.
     peer = peers(args.peer_python, args.sizes, args.seconds)
-    results["peers"] = peer
-    for name, figures in peer.items():
-        for key, value in figures.items():
-            ours = results["rotorgym"].get(key)
-            ratio = f"  rotorgym / {name} = {ours / value:8.1f}x" if ours else ""
-            print(f"{name:<10} {key:<12}: {value:12,.0f} steps/s{ratio}")
+    ours["single"] = single_env("rotorgym/Hover-v0", args.seconds)
+    ours["track_single"] = single_env("rotorgym/Track-v0", args.seconds, scenario="random")
+    for prefix, (env_id, kwargs) in TASKS.items():
+        for n in args.sizes:
+            ours[f"{prefix}{n}"] = vector_env(env_id, n, args.seconds, **kwargs)
+    results = {"rotorgym": ours, "peers": peer}
+    names = ["single", "track_single"] + [f"{p}{n}" for p in TASKS for n in args.sizes]
+    header = f"{'figure':<14}{'rotorgym':>14}" + "".join(f"{name:>14}{'ratio':>9}" for name in peer)
+    print(header)
+    for key in names:
+        row = f"{key:<14}{ours[key]:>14,.0f}"
+        for figures in peer.values():
+            value = figures.get(key)
+            row += f"{value:>14,.0f}{ours[key] / value:>8.2f}x" if value else f"{'':>14}{'':>9}"
+        print(row)
+    per_env = {p: [1e9 / ours[f"{p}{n}"] for n in args.sizes] for p in TASKS}
+    for p, costs in per_env.items():
+        print(f"{p}: ns per env step (both cores) at N = {args.sizes}: " + ", ".join(f"{c:.0f}" for c in costs))
     if args.json:
         args.json.write_text(json.dumps(results, indent=2))
 

@@ -1,11 +1,11 @@
 """RLlib PPO (new API stack) on rotorgym/Hover-v0, each env runner stepping the native vector env.
 
 RLlib pins gymnasium 1.2.2 and the project's test venv pins 1.4.0, so RLlib lives in a venv
-of its own (requirements-rllib.txt)::
+of its own (requirements-train.txt)::
 
-    python3 -m venv /var/tmp/rllib-venv
-    /var/tmp/rllib-venv/bin/pip install -r requirements-rllib.txt
-    /var/tmp/rllib-venv/bin/pip install --no-deps dist/rotorgym-*.whl   # maturin build --release
+    python3 -m venv /var/tmp/rotorgym-train-venv
+    /var/tmp/rotorgym-train-venv/bin/pip install -r requirements-train.txt
+    /var/tmp/rotorgym-train-venv/bin/pip install --no-deps dist/rotorgym-*.whl   # maturin build --release
 
 One machine (starts a local Ray cluster of ``--num-cpus`` CPUs by itself)::
 

@@ -294,11 +294,12 @@ impl BatchEnv {
         let extra = num_envs % chunks_wanted;
         let mut chunks = Vec::with_capacity(chunks_wanted);
         let mut next = 0u64;
+        let shared = std::sync::Arc::new(config.clone());
         for c in 0..chunks_wanted {
             let n = base + usize::from(c < extra);
             let world = super::config::build_world(config, n)?;
             let episodes = (0..n)
-                .map(|k| Episode::validated(config.clone(), seed.wrapping_add(next + k as u64)))
+                .map(|k| Episode::validated(shared.clone(), seed.wrapping_add(next + k as u64)))
                 .collect::<Vec<_>>();
             next += n as u64;
             chunks.push(Chunk {

@@ -16,6 +16,8 @@ use crate::model::Thrust;
 use crate::physics::BodyReading;
 use crate::scenario::{self, sample_hover, RefPoint, Scenario};
 
+use std::sync::Arc;
+
 use super::config::{EnvConfig, SensorNoise, Task};
 use super::observation::{write_observation, OBS_DIM};
 use super::plant::Plant;
@@ -59,23 +61,18 @@ pub struct Snapshot {
     pub rotor_speed: [f64; 4],
 }
 
-/// |θ| (rad) beyond which the attitude matrix is taken from the body's quaternion instead
-/// of the ZYX Euler angles, whose roll and yaw lose precision toward θ = ±π/2.
-pub const EULER_SAFE_PITCH: f64 = 1.5;
-
-/// The body-to-world rotation of `state`, from its Euler angles away from the Euler
-/// singularity and from `attitude` near it (the two agree to rounding where both are valid).
-pub fn attitude_matrix(state: &State, attitude: &UnitQuaternion<f64>) -> Matrix3<f64> {
-    if state[idx::THETA].abs() < EULER_SAFE_PITCH {
-        body_to_world(state[idx::PHI], state[idx::THETA], state[idx::PSI])
-    } else {
-        attitude.to_rotation_matrix().into_inner()
-    }
+/// The body-to-world rotation of a stepped body, from its quaternion `attitude` (cheaper
+/// than the Euler angles' trigonometry, and exact through θ = ±π/2 where roll and yaw lose
+/// precision).
+pub fn attitude_matrix(attitude: &UnitQuaternion<f64>) -> Matrix3<f64> {
+    attitude.to_rotation_matrix().into_inner()
 }
 
 /// Episode bookkeeping of one environment.
 pub struct Episode {
-    config: EnvConfig,
+    /// Shared by every episode of a batch (read-only, and one copy keeps a large batch's
+    /// per-environment memory small).
+    config: Arc<EnvConfig>,
     rng: ChaCha8Rng,
     noise_rng: ChaCha8Rng,
     randomization: Randomization,
@@ -163,12 +160,12 @@ impl Episode {
     /// The configuration's randomization draws each episode's plant around its nominal one.
     pub fn new(config: EnvConfig, seed: u64) -> Result<Self> {
         config.validate()?;
-        Ok(Self::validated(config, seed))
+        Ok(Self::validated(Arc::new(config), seed))
     }
 
     /// [`Episode::new`] for a configuration already validated (the batch validates once
     /// for all of its environments).
-    pub(crate) fn validated(config: EnvConfig, seed: u64) -> Self {
+    pub(crate) fn validated(config: Arc<EnvConfig>, seed: u64) -> Self {
         let plant = config.nominal_plant();
         let randomization = config.randomization.clone();
         let (mut rng, noise_rng) = seeded(seed);
@@ -290,7 +287,7 @@ impl Episode {
             .check(state, ground_contact, &now.position);
         let terminated = cause.is_some();
         let truncated = self.steps >= self.max_steps;
-        let r = attitude_matrix(state, &body.attitude);
+        let r = attitude_matrix(&body.attitude);
         self.rotation = Some((*state, r));
         let v_world = r * Vector3::new(state[idx::U], state[idx::V], state[idx::W]);
         let terms = self.config.reward.evaluate(&RewardInputs {

@@ -35,19 +35,24 @@ struct Arrays<'py> {
 
 impl<'py> Arrays<'py> {
     fn new(py: Python<'py>, n: usize) -> Self {
-        Self {
-            obs: PyArray2::zeros(py, [n, OBS_DIM], false),
-            reward: PyArray1::zeros(py, n, false),
-            terminated: PyArray1::from_vec(py, vec![false; n]),
-            truncated: PyArray1::from_vec(py, vec![false; n]),
-            state: PyArray2::zeros(py, [n, 12], false),
-            t: PyArray1::zeros(py, n, false),
-            reference: PyArray2::zeros(py, [n, 3], false),
-            thrust: PyArray2::zeros(py, [n, 4], false),
-            terms: PyArray2::zeros(py, [n, N_TERMS], false),
-            quaternion: PyArray2::zeros(py, [n, 4], false),
-            rotor_speed: PyArray2::zeros(py, [n, 4], false),
-            plant: PyArray2::zeros(py, [n, N_PLANT], false),
+        // SAFETY: the arrays are left uninitialized (a large batch would otherwise spend a
+        // memset on every step); every batch step and reset writes every element of every
+        // row before the arrays reach Python, and on an error they are dropped unread.
+        unsafe {
+            Self {
+                obs: PyArray2::new(py, [n, OBS_DIM], false),
+                reward: PyArray1::new(py, n, false),
+                terminated: PyArray1::new(py, n, false),
+                truncated: PyArray1::new(py, n, false),
+                state: PyArray2::new(py, [n, 12], false),
+                t: PyArray1::new(py, n, false),
+                reference: PyArray2::new(py, [n, 3], false),
+                thrust: PyArray2::new(py, [n, 4], false),
+                terms: PyArray2::new(py, [n, N_TERMS], false),
+                quaternion: PyArray2::new(py, [n, 4], false),
+                rotor_speed: PyArray2::new(py, [n, 4], false),
+                plant: PyArray2::new(py, [n, N_PLANT], false),
+            }
         }
     }
 

@@ -1,7 +1,7 @@
-"""RLlib (new API stack) on the native vector env, in the RLlib venv (requirements-rllib.txt).
+"""RLlib (new API stack) on the native vector env, in the trainers' venv (requirements-train.txt; `make train-test`).
 
 Not part of tests/python: RLlib pins gymnasium 1.2.2, the main test venv 1.4.0. Run with
-``/var/tmp/rllib-venv/bin/python -m pytest -q tests/rllib`` after installing the rotorgym
+``/var/tmp/rotorgym-train-venv/bin/python -m pytest -q tests/rllib`` after installing the rotorgym
 wheel into that venv.
 """
 
