@@ -78,11 +78,11 @@ def async_soak(steps: int, workers: int = 2) -> dict:
             "rss_warm_mib": warm, "rss_end_mib": end, "growth": rel}
 
 
-def recording_soak(episodes: int, num_envs: int = 16) -> dict:
+def recording_soak(episodes: int, num_envs: int = 16, manifest: bool = True) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "soak.rrd"
         env = gym.make_vec("rotorgym/Hover-v0", num_envs=num_envs, vectorization_mode="vector_entry_point",
-                           render_mode="rerun", record_envs=[0], rrd_path=path)
+                           render_mode="rerun", record_envs=[0], rrd_path=path, rrd_manifest=manifest)
         env.reset(seed=0)
         rng = np.random.default_rng(0)
         ended, samples, start = 0, [], time.perf_counter()
@@ -106,15 +106,22 @@ def main() -> None:
     parser.add_argument("--vector-steps", type=float, default=1e7)
     parser.add_argument("--async-steps", type=float, default=1e6)
     parser.add_argument("--episodes", type=int, default=1000)
-    parser.add_argument("--json", type=Path, default=None)
+    parser.add_argument("--json", type=Path, default=None, help="results file (updated in place)")
+    parser.add_argument("--only", nargs="+", choices=["vector", "async", "recording"],
+                        default=["vector", "async", "recording"])
     args = parser.parse_args()
-    results = {"vector": vector_soak(int(args.vector_steps))}
-    print(f"vector env N=1024: {results['vector']}", flush=True)
-    results["async"] = async_soak(int(args.async_steps))
-    print(f"AsyncVectorEnv, 2 workers: {results['async']}", flush=True)
-    if rotorgym._native.RERUN:
+    results = json.loads(args.json.read_text()) if args.json and args.json.exists() else {}
+    if "vector" in args.only:
+        results["vector"] = vector_soak(int(args.vector_steps))
+        print(f"vector env N=1024: {results['vector']}", flush=True)
+    if "async" in args.only:
+        results["async"] = async_soak(int(args.async_steps))
+        print(f"AsyncVectorEnv, 2 workers: {results['async']}", flush=True)
+    if "recording" in args.only and rotorgym._native.RERUN:
         results["recording"] = recording_soak(args.episodes)
         print(f"recording vector env: {results['recording']}", flush=True)
+        results["recording_no_manifest"] = recording_soak(args.episodes, manifest=False)
+        print(f"recording vector env, rrd_manifest=False: {results['recording_no_manifest']}", flush=True)
     if args.json:
         args.json.write_text(json.dumps(results, indent=2))
 

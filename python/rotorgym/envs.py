@@ -36,6 +36,10 @@ Both environments share one observation and action layout:
   with ``pip install rerun-sdk==0.36.3 && rerun file.rrd``; the entity paths are in the
   README. ``render_mode="rgb_array"`` makes ``render()`` return a 360 x 480 RGB frame drawn
   in Rust (quadrotor, thrust, reference path, trail), e.g. for video recorders.
+  ``rrd_manifest=False`` leaves rerun's chunk index (the file's footer) out of the file:
+  rerun builds it in memory while the file is open (about 1 KiB per entity and episode),
+  so very long recordings keep their memory flat without it; the file is then rerun's
+  legacy layout, and ``rerun rrd optimize in.rrd -o out.rrd`` writes the index.
 * **info**: ``state`` (float64 12-vector ``[x y z phi theta psi u v w p q r]``), ``t`` (s),
   ``reference`` (reference position now, m), ``thrust`` (applied rotor thrusts, N),
   ``quaternion`` (attitude body FRD -> world NED, ``[w, x, y, z]``), ``reward_terms``,
@@ -107,6 +111,7 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
         render_mode: str | None = None,
         rrd_path: str | os.PathLike[str] | None = None,
         rerun_address: str | None = None,
+        rrd_manifest: bool = True,
         **params: Any,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -129,7 +134,7 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
         self.params = dict(params)
         self._native = _native.NativeEnv(task, 0, **params)
         if recording:
-            self._native.record(None if rrd_path is None else os.fspath(rrd_path), rerun_address)
+            self._native.record(None if rrd_path is None else os.fspath(rrd_path), rerun_address, rrd_manifest)
         self._seeded = False
         self._noisy = self._native.has_measurement
         self._rotor_speed = self._native.has_rotor_speed

@@ -17,7 +17,9 @@ for every env's episode.
 ``render_mode="rerun"`` logs the environments ``record_envs`` (default ``[0]``) for the
 rerun viewer, to the file ``rrd_path=`` or live to the viewer at ``rerun_address=``, as
 the single environment does: one recording per episode (named ``env <i> / ...``),
-autoresets included, complete after ``close()``.
+autoresets included, complete after ``close()``. ``rrd_manifest=False`` leaves rerun's
+chunk index out of the file, so that memory stays flat over thousands of recorded episodes
+(see the single environment).
 """
 
 from __future__ import annotations
@@ -53,6 +55,7 @@ class QuadrotorVectorEnv(VectorEnv):
         record_envs: list[int] | None = None,
         rrd_path: str | os.PathLike[str] | None = None,
         rerun_address: str | None = None,
+        rrd_manifest: bool = True,
         **params: Any,
     ) -> None:
         params.pop("max_episode_steps", None)
@@ -70,7 +73,8 @@ class QuadrotorVectorEnv(VectorEnv):
         self._rotor_speed = _has_rotor_speed(params)
         if recording:
             envs = [0] if record_envs is None else [int(i) for i in record_envs]
-            self._native.record(envs, None if rrd_path is None else os.fspath(rrd_path), rerun_address)
+            rrd = None if rrd_path is None else os.fspath(rrd_path)
+            self._native.record(envs, rrd, rerun_address, rrd_manifest)
         self.num_envs = num_envs
         self.task = task
         self.single_action_space = spaces.Box(-1.0, 1.0, (4,), np.float32)

@@ -366,16 +366,18 @@ impl BatchEnv {
 
     /// Records the environments `envs` (batch indices) to the `.rrd` file `path` or the
     /// viewer at `address` (exactly one), one recording per episode named `env <i> / …`
-    /// (see [`BatchEnv::set_recorders`]).
+    /// (see [`BatchEnv::set_recorders`]); `manifest` chooses whether a file ends with
+    /// rerun's chunk index ([`crate::log::recorder`]).
     pub fn record(
         &mut self,
         envs: &[usize],
         path: Option<&std::path::Path>,
         address: Option<&str>,
+        manifest: bool,
     ) -> Result<()> {
         self.check_envs(envs, "record")?;
         let labels: Vec<String> = envs.iter().map(|i| format!("env {i}")).collect();
-        let recorders = crate::log::recorders(path, address, &labels)?;
+        let recorders = crate::log::recorders(path, address, &labels, manifest)?;
         self.set_recorders(envs.iter().copied().zip(recorders).collect())
     }
 

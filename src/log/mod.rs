@@ -78,6 +78,7 @@ pub fn recorders(
     path: Option<&Path>,
     address: Option<&str>,
     labels: &[String],
+    manifest: bool,
 ) -> Result<Vec<Box<dyn Recorder + Send + Sync>>> {
     match (path, address) {
         (None, None) | (Some(_), Some(_)) => Err(Error::InvalidParameter(
@@ -86,7 +87,7 @@ pub fn recorders(
         #[cfg(feature = "rerun")]
         (path, address) => {
             let first = match path {
-                Some(p) => RerunRecorder::to_file(p)?,
+                Some(p) => RerunRecorder::to_file_with(p, manifest)?,
                 None => RerunRecorder::connect(address.unwrap_or_default())?,
             };
             Ok(labels
@@ -99,7 +100,7 @@ pub fn recorders(
         }
         #[cfg(not(feature = "rerun"))]
         _ => {
-            let _ = labels;
+            let _ = (labels, manifest);
             Err(Error::InvalidParameter(
                 "cannot record: this build of rotorgym has no rerun support (cargo feature `rerun`)"
                     .into(),
@@ -114,10 +115,12 @@ pub const RERUN_ENABLED: bool = cfg!(feature = "rerun");
 /// The recorder for an optional `.rrd` file `path` or viewer `address` (`host:port` or a
 /// `rerun+http://host:port/proxy` URL; at most one of the two): a [`NullRecorder`] when
 /// both are `None`, otherwise the rerun recorder. Without the `rerun` feature, asking for
-/// a recording is an error.
+/// a recording is an error. `manifest` chooses whether a file ends with rerun's chunk
+/// index (see [`RerunRecorder::to_file_with`]).
 pub fn recorder(
     path: Option<&Path>,
     address: Option<&str>,
+    manifest: bool,
 ) -> Result<Box<dyn Recorder + Send + Sync>> {
     match (path, address) {
         (None, None) => Ok(Box::new(NullRecorder)),
@@ -125,15 +128,18 @@ pub fn recorder(
             "give either an .rrd path or a rerun viewer address, not both".into(),
         )),
         #[cfg(feature = "rerun")]
-        (Some(p), None) => Ok(Box::new(RerunRecorder::to_file(p)?)),
+        (Some(p), None) => Ok(Box::new(RerunRecorder::to_file_with(p, manifest)?)),
         #[cfg(feature = "rerun")]
         (None, Some(a)) => Ok(Box::new(RerunRecorder::connect(a)?)),
         #[cfg(not(feature = "rerun"))]
-        (p, a) => Err(Error::InvalidParameter(format!(
+        (p, a) => Err({
+            let _ = manifest;
+            Error::InvalidParameter(format!(
             "cannot record to {}: this build of rotorgym has no rerun support (cargo feature `rerun`)",
             p.map(|p| p.display().to_string())
                 .or(a.map(str::to_string))
                 .unwrap_or_default()
-        ))),
+        ))
+        }),
     }
 }

@@ -199,8 +199,21 @@ impl RerunRecorder {
     /// Records to the `.rrd` file at `path` (created or truncated now). Every episode goes
     /// to this file; it is complete once the recorder is dropped.
     pub fn to_file(path: impl AsRef<Path>) -> Result<Self> {
+        Self::to_file_with(path, true)
+    }
+
+    /// [`RerunRecorder::to_file`], choosing whether the file ends with rerun's chunk
+    /// manifest (its footer: an index entry of about 1 KiB per chunk, one chunk per entity
+    /// and episode here, which rerun keeps in memory until the file closes). Very long
+    /// recordings can leave it out (`manifest = false`) to keep memory flat; the file is
+    /// then rerun's legacy layout, which the viewer reads by scanning it, and which
+    /// `rerun rrd verify` accepts only after `rerun rrd optimize` has written the index.
+    pub fn to_file_with(path: impl AsRef<Path>, manifest: bool) -> Result<Self> {
         let path = path.as_ref();
-        let sink = FileSink::new(path)
+        let options = ::rerun::sink::FileSinkOptions {
+            write_footer: manifest,
+        };
+        let sink = FileSink::with_options(path, options)
             .map_err(|e| Error::Recording(format!("cannot write {}: {e}", path.display())))?;
         Ok(Self::new(Target::File(Arc::new(sink))))
     }

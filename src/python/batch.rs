@@ -233,17 +233,19 @@ impl NativeBatchEnv {
 
     /// Records the environments `envs` (batch indices) to the `.rrd` file `rrd` or the
     /// rerun viewer at `address` (exactly one); recording starts at the next reset or
-    /// autoreset. Closes any previous recording.
-    #[pyo3(signature = (envs, rrd=None, address=None))]
+    /// autoreset. Closes any previous recording. `manifest=False` leaves rerun's chunk
+    /// index out of the file, so that memory stays flat over very long recordings.
+    #[pyo3(signature = (envs, rrd=None, address=None, manifest=true))]
     fn record(
         &mut self,
         py: Python<'_>,
         envs: Vec<usize>,
         rrd: Option<std::path::PathBuf>,
         address: Option<String>,
+        manifest: bool,
     ) -> PyResult<()> {
         let inner = &mut self.inner;
-        py.detach(|| inner.record(&envs, rrd.as_deref(), address.as_deref()))
+        py.detach(|| inner.record(&envs, rrd.as_deref(), address.as_deref(), manifest))
             .map_err(to_py_err)
     }
 

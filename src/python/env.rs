@@ -74,16 +74,20 @@ impl NativeEnv {
     /// Records episodes to the `.rrd` file `rrd` or streams them to the rerun viewer at
     /// `address` (`host:port` or `rerun+http://host:port/proxy`); with neither, stops
     /// recording. Recording starts at the next reset; closes any previous recording.
-    #[pyo3(signature = (rrd=None, address=None))]
+    #[pyo3(signature = (rrd=None, address=None, manifest=true))]
     fn record(
         &mut self,
         py: Python<'_>,
         rrd: Option<std::path::PathBuf>,
         address: Option<String>,
+        manifest: bool,
     ) -> PyResult<()> {
         let recorder = match (&rrd, &address) {
             (None, None) => None,
-            _ => Some(crate::log::recorder(rrd.as_deref(), address.as_deref()).map_err(to_py_err)?),
+            _ => Some(
+                crate::log::recorder(rrd.as_deref(), address.as_deref(), manifest)
+                    .map_err(to_py_err)?,
+            ),
         };
         let inner = &mut self.inner;
         py.detach(|| inner.set_recorder(recorder))

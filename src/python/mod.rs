@@ -143,7 +143,7 @@ fn airframes(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
 pub(crate) fn recorder_for(
     path: Option<&std::path::Path>,
 ) -> crate::Result<Box<dyn crate::log::Recorder + Send + Sync>> {
-    crate::log::recorder(path, None)
+    crate::log::recorder(path, None, true)
 }
 
 /// The compiled module `rotorgym._native`.

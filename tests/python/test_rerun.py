@@ -199,6 +199,44 @@ def test_vector_env_records_chosen_envs(tmp_path, hover_action):
         check_episode(rec, 30, solve_time=False)
 
 
+@pytest.mark.parametrize("vector", [False, True])
+def test_recording_without_the_manifest_holds_the_same_episodes(tmp_path, hover_action, vector):
+    sizes = {}
+    for manifest in (True, False):
+        path = tmp_path / f"m{int(manifest)}.rrd"
+        kwargs = dict(render_mode="rerun", rrd_path=path, rrd_manifest=manifest)
+        if vector:
+            env = gym.make_vec("rotorgym/Hover-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                               record_envs=[1], **kwargs)
+            actions = np.tile(hover_action, (2, 1))
+        else:
+            env = gym.make("rotorgym/Hover-v0", **kwargs)
+            actions = hover_action
+        for seed in (3, 4):
+            env.reset(seed=seed)
+            for _ in range(25):
+                env.step(actions)
+        env.close()
+        sizes[manifest] = path.stat().st_size
+        if not manifest:
+            # Without its footer the file is rerun's legacy layout: `rrd verify` refuses it
+            # until `rrd optimize` writes the index.
+            raw = subprocess.run([*_rerun_cli(), "rrd", "verify", str(path)], env=_RERUN_ENV,
+                                 capture_output=True, text=True, timeout=120)
+            assert raw.returncode != 0 and "footer" in raw.stderr + raw.stdout
+            optimized = tmp_path / "optimized.rrd"
+            subprocess.run([*_rerun_cli(), "rrd", "optimize", str(path), "-o", str(optimized)],
+                           env=_RERUN_ENV, capture_output=True, timeout=120, check=True)
+            path = optimized
+        verify(path)
+        recs = read(path)
+        assert len(recs) == 2
+        for rec in recs:
+            check_episode(rec, 25, solve_time=False)
+    # The manifest (rerun's chunk index, the file's footer) is what the option leaves out.
+    assert sizes[False] < 0.8 * sizes[True]
+
+
 def test_vector_env_recording_checks_indices(tmp_path):
     with pytest.raises(ValueError, match="environment 5"):
         gym.make_vec(
