@@ -11,6 +11,8 @@ use crate::error::{Error, Result};
 use crate::model::{QuadParams, State, Thrust};
 
 #[cfg(feature = "rerun")]
+pub mod blueprint;
+#[cfg(feature = "rerun")]
 pub mod rerun;
 #[cfg(feature = "rerun")]
 pub use self::rerun::RerunRecorder;

@@ -60,7 +60,7 @@ pub const TRAIL_EVERY: u64 = 10;
 pub const THRUST_ARROW_M_PER_N: f64 = 0.12;
 
 /// Scalar series logged once per step, in the order of [`Pending::series`].
-const SERIES: [&str; 14] = [
+pub(super) const SERIES: [&str; 14] = [
     "plots/position/x",
     "plots/position/y",
     "plots/position/z",
@@ -76,7 +76,7 @@ const SERIES: [&str; 14] = [
     "plots/thrust/f4",
     "plots/reward",
 ];
-const SOLVE_TIME: &str = "plots/solve_time_ms";
+pub(super) const SOLVE_TIME: &str = "plots/solve_time_ms";
 
 /// Where recordings go.
 #[derive(Clone)]
@@ -164,6 +164,9 @@ impl Pending {
 /// entity paths). Recording errors are kept and returned by [`Recorder::finish`].
 pub struct RerunRecorder {
     target: Target,
+    /// Whether the viewer layout has gone out on this target (shared by the recorders
+    /// of one file or viewer, so that it is sent once).
+    layout_sent: Arc<std::sync::atomic::AtomicBool>,
     rec: Option<rr::RecordingStream>,
     episodes: u64,
     flush_every: usize,
@@ -242,6 +245,7 @@ impl RerunRecorder {
     fn new(target: Target) -> Self {
         Self {
             rec: None,
+            layout_sent: Arc::default(),
             episodes: 0,
             flush_every: match target {
                 Target::File(_) => FILE_FLUSH_EVERY,
@@ -260,7 +264,9 @@ impl RerunRecorder {
     /// A second recorder writing to the same destination (the same file, or the same
     /// viewer), for recording several environments at once.
     pub fn sharing(&self) -> Self {
-        Self::new(self.target.clone())
+        let mut shared = Self::new(self.target.clone());
+        shared.layout_sent = self.layout_sent.clone();
+        shared
     }
 
     /// Prefixes recording names with `label` (e.g. `"env 3"`).
@@ -504,6 +510,14 @@ impl Recorder for RerunRecorder {
             self.keep(ended);
         }
         let opened = self.open(meta).and_then(|rec| {
+            // The default layout goes with the first recording of a file or viewer
+            // connection; the viewer applies it to every recording of the application.
+            if !self
+                .layout_sent
+                .swap(true, std::sync::atomic::Ordering::Relaxed)
+            {
+                super::blueprint::send(&rec).map_err(log_err)?;
+            }
             Self::log_static_scene(&rec, meta)?;
             Ok(rec)
         });

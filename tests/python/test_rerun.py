@@ -12,6 +12,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+import pyarrow as pa
 import pytest
 
 import rotorgym
@@ -293,3 +294,50 @@ def test_pickled_recording_env_does_not_record(tmp_path):
     assert env._native.recording
     env.close()
     copy.close()
+
+
+def _blueprint_strings(path: Path) -> tuple[int, str]:
+    """(number of blueprint stores, every value they hold, as one string)."""
+    reader = rr_experimental.RrdReader(path)
+    blueprints = reader.blueprints()
+    text = []
+    for entry in blueprints:
+        for chunk in reader.stream(store=entry):
+            text.append(chunk.entity_path)
+            batch = chunk.to_record_batch()
+            for field, column in zip(batch.schema, batch.columns):
+                if not pa.types.is_temporal(field.type):
+                    text.append(str(column.to_pylist()))
+    return len(blueprints), "\n".join(text)
+
+
+def test_recordings_carry_the_default_layout_once_per_file(tmp_path, hover_action):
+    path = tmp_path / "layout.rrd"
+    envs = gym.make_vec("rotorgym/Hover-v0", num_envs=3, vectorization_mode="vector_entry_point",
+                        render_mode="rerun", record_envs=[0, 2], rrd_path=path)
+    for seed in (1, 2):
+        envs.reset(seed=seed)
+        for _ in range(10):
+            envs.step(np.tile(hover_action, (3, 1)))
+    envs.close()
+    verify(path)
+    assert len(read(path)) == 4
+    count, text = _blueprint_strings(path)
+    assert count == 1
+    assert "viewport" in text
+    # The 3-D view and one plot per axis with flown and reference overlaid, then attitude,
+    # thrusts, reward and solve time.
+    for name in ["flight (NED, m)", "x (m): flown, reference", "y (m): flown, reference",
+                 "z (m, down): flown, reference", "attitude (rad)", "rotor thrust (N)", "reward",
+                 "solve time (ms)"]:
+        assert name in text, name
+    for query in ["/plots/position/x", "/plots/reference/x", "/plots/reference/z", "/plots/euler/**",
+                  "/plots/thrust/**", "/plots/solve_time_ms", "/world/**"]:
+        assert query in text, query
+
+
+def test_rollout_recording_carries_the_layout(tmp_path):
+    path = tmp_path / "rollout.rrd"
+    rotorgym.rollout("lines", "sdre", rrd=path)
+    count, text = _blueprint_strings(path)
+    assert count == 1 and "flight (NED, m)" in text
