@@ -537,7 +537,9 @@ impl CondensedMpcQp {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::test_support::{fixture_matrix, mpc_fixture, mpc_fixture_spec};
+    use crate::control::test_support::{
+        fixture_cost, fixture_matrix, mpc_fixture, mpc_fixture_spec, mpc_moving_fixture, qp_case,
+    };
 
     fn to_mat12(d: &DMatrix<f64>) -> Mat12 {
         Mat12::from_fn(|i, j| d[(i, j)])
@@ -546,76 +548,138 @@ mod tests {
         Mat12x4::from_fn(|i, j| d[(i, j)])
     }
 
+    /// The condensed QP of fixture `fx` on its own model.
+    fn fixture_qp(fx: &serde_json::Value) -> CondensedMpcQp {
+        let mut qp = CondensedMpcQp::new(mpc_fixture_spec(fx)).unwrap();
+        qp.set_model(
+            &to_mat12(&fixture_matrix(&fx["Ad"])),
+            &to_mat12x4(&fixture_matrix(&fx["Bd"])),
+        );
+        qp
+    }
+
+    /// Solves `case` of `fx` and checks it against the fixture: u0 to `u0_tol` (N), J to
+    /// 1e-7 relative (the QP's own cost and the fixture's cost of our inputs, summed by
+    /// simulation), and every move Δu_i to 1e-5 N or, where the fixture's two solvers
+    /// (OSQP and clarabel) differ by more, to twice their difference: late moves of a
+    /// constrained case barely change J and are only determined that well. Returns the
+    /// solution.
+    fn check_case(
+        fx: &serde_json::Value,
+        qp: &mut CondensedMpcQp,
+        case: &str,
+        u0_tol: f64,
+    ) -> QpSolution {
+        let c = qp_case(fx, case);
+        let sol = qp.solve(&c.x0, &c.u_prev, &c.refs).unwrap();
+        assert_eq!(sol.status, SolverStatus::Solved, "{case}");
+        for i in 0..4 {
+            assert!(
+                (sol.inputs[0][i] - c.u0[i]).abs() < u0_tol,
+                "{case} u0[{i}]: {} vs {}",
+                sol.inputs[0][i],
+                c.u0[i]
+            );
+        }
+        let j = fixture_cost(fx, &c, &sol.inputs);
+        assert!((j - c.j).abs() < 1e-7 * c.j, "{case} J {j} vs {}", c.j);
+        assert!(
+            (sol.cost - c.j).abs() < 1e-7 * c.j,
+            "{case} QP J {} vs {}",
+            sol.cost,
+            c.j
+        );
+        let osqp = fx
+            .get(format!("{case}_z_osqp").as_str())
+            .map(|v| fixture_matrix(v).as_slice().to_vec());
+        let mut prev = c.u_prev;
+        for (i, u) in sol.inputs.iter().enumerate() {
+            for k in 0..4 {
+                let spread = osqp
+                    .as_ref()
+                    .map_or(0.0, |z| (z[4 * i + k] - c.moves[4 * i + k]).abs());
+                assert!(
+                    (u[k] - prev[k] - c.moves[4 * i + k]).abs() < 1e-5_f64.max(2.0 * spread),
+                    "{case} Δu[{i}][{k}]: {} vs {}",
+                    u[k] - prev[k],
+                    c.moves[4 * i + k]
+                );
+            }
+            prev = *u;
+        }
+        sol
+    }
+
     #[test]
     fn reproduces_the_reference_qp() {
         let fx = mpc_fixture();
-        let ad = to_mat12(&fixture_matrix(&fx["Ad"]));
-        let bd = to_mat12x4(&fixture_matrix(&fx["Bd"]));
-        let spec = mpc_fixture_spec(&fx);
-        let (n, q, r) = (spec.n, spec.q, spec.r);
-        let mut qp = CondensedMpcQp::new(spec).unwrap();
-        qp.set_model(&ad, &bd);
-        for (case, shortcut) in [
-            ("step1", true),
-            ("step3", true),
-            ("step1", false),
-            ("step3", false),
-        ] {
+        let mut qp = fixture_qp(&fx);
+        for shortcut in [true, false] {
             qp.set_shortcut(shortcut);
-            let x0 = State::from_column_slice(
-                &fixture_matrix(&fx[format!("{case}_x0").as_str()]).as_slice()[..12],
-            );
-            let up = fixture_matrix(&fx[format!("{case}_u_prev").as_str()]);
-            let u_prev = Vector4::new(up[0], up[1], up[2], up[3]);
-            let rr = fixture_matrix(&fx[format!("{case}_Rref").as_str()]);
-            let refs: Vec<State> = (0..n).map(|k| State::from_fn(|i, _| rr[(k, i)])).collect();
-            let sol = qp.solve(&x0, &u_prev, &refs).unwrap();
-            assert_eq!(sol.status, SolverStatus::Solved);
-            let u0_ref = fixture_matrix(&fx[format!("{case}_u0").as_str()]);
-            let j_ref = fx[format!("{case}_J").as_str()].as_f64().unwrap();
-            for i in 0..4 {
-                assert!(
-                    (sol.inputs[0][i] - u0_ref[i]).abs() < 1e-6,
-                    "{case} u0[{i}]: {} vs {}",
-                    sol.inputs[0][i],
-                    u0_ref[i]
-                );
+            for case in ["step1", "step3"] {
+                check_case(&fx, &mut qp, case, 1e-6);
             }
-            // Independent cost: simulate the prediction and sum the thesis cost.
-            let z: Vec<f64> = sol
-                .inputs
-                .iter()
-                .flat_map(|u| u.iter().copied().collect::<Vec<_>>())
-                .collect();
-            let xs = qp.predict(&x0, &z);
-            let mut j = 0.0;
-            for (k, x) in xs.iter().enumerate() {
-                let e = x - refs[k];
-                j += e.dot(&e) * q[0];
+        }
+    }
+
+    /// Which inputs (of u_0 … u_{M−1}, per rotor) are on a thrust bound, to 1e-6 N.
+    fn on_bounds(spec: &MpcQpSpec, inputs: &[Vector4<f64>]) -> Vec<bool> {
+        inputs
+            .iter()
+            .flat_map(|u| u.iter().copied().collect::<Vec<_>>())
+            .map(|v| (v - spec.lb).abs() < 1e-6 || (v - spec.ub).abs() < 1e-6)
+            .collect()
+    }
+
+    /// The fixture's inputs u_j = u_prev + Σ_{i ≤ j} Δu_i of `case`.
+    fn fixture_inputs(c: &crate::control::test_support::QpCase) -> Vec<Vector4<f64>> {
+        let mut u = c.u_prev;
+        c.moves
+            .chunks(4)
+            .map(|d| {
+                u += Vector4::new(d[0], d[1], d[2], d[3]);
+                u
+            })
+            .collect()
+    }
+
+    /// The moving reference: the free response A^k x0, the u_prev term of the first move
+    /// and per-state weights. With 80 of 100 bounds active clarabel must run even with the
+    /// shortcut on; without active bounds the shortcut −H⁻¹f is the optimum.
+    #[test]
+    fn reproduces_the_moving_reference_qp() {
+        let fx = mpc_moving_fixture();
+        let spec = mpc_fixture_spec(&fx);
+        assert_eq!(spec.q[0], 1000.0);
+        assert_eq!(spec.q[11], 1.0);
+        let active = on_bounds(&spec, &fixture_inputs(&qp_case(&fx, "moving")));
+        assert_eq!(active.iter().filter(|a| **a).count(), 80);
+        let mut qp = fixture_qp(&fx);
+        for shortcut in [true, false] {
+            qp.set_shortcut(shortcut);
+            let sol = check_case(&fx, &mut qp, "moving", 1e-6);
+            assert!(sol.iterations > 0, "bounds active: clarabel must run");
+            // Every bound active in the reference is active here (two more inputs end
+            // within 1e-6 N of a bound, as in the reference's OSQP solution).
+            let ours = on_bounds(&spec, &sol.inputs);
+            for (i, (a, o)) in active.iter().zip(&ours).enumerate() {
+                assert!(!a || *o, "input {i} should be on its bound");
             }
-            let mut prev = u_prev;
-            for u in &sol.inputs {
-                j += (u - prev).norm_squared() * r[0];
-                prev = *u;
-            }
-            assert!((j - j_ref).abs() < 1e-6 * j_ref, "{case} J {j} vs {j_ref}");
+            let sol = check_case(&fx, &mut qp, "moving_free", 1e-7);
+            assert!(on_bounds(&spec, &sol.inputs).iter().all(|a| !a));
+            assert_eq!(sol.iterations == 0, shortcut, "shortcut {shortcut}");
+        }
+        // The shortcut's minimizer by hand: z = −H⁻¹ f from the Hessian and linear term.
+        let c = qp_case(&fx, "moving_free");
+        let (f, _) = qp.linear_term(&c.x0, &c.u_prev, &c.refs);
+        let z = -qp.hessian().clone().cholesky().unwrap().solve(&f);
+        for i in 0..4 {
             assert!(
-                (sol.cost - j_ref).abs() < 1e-6 * j_ref,
-                "{case} QP J {} vs {j_ref}",
-                sol.cost
+                (z[i] - c.u0[i]).abs() < 1e-8,
+                "−H⁻¹f u0[{i}]: {} vs {}",
+                z[i],
+                c.u0[i]
             );
-            let zref = fixture_matrix(&fx[format!("{case}_z_clarabel").as_str()]);
-            // Moves Δu of the fixture versus ours.
-            let mut prev = u_prev;
-            for (i, u) in sol.inputs.iter().enumerate() {
-                for c in 0..4 {
-                    assert!(
-                        (u[c] - prev[c] - zref[4 * i + c]).abs() < 1e-5,
-                        "{case} Δu[{i}][{c}]"
-                    );
-                }
-                prev = *u;
-            }
         }
     }
 

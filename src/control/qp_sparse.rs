@@ -1,10 +1,17 @@
 //! Sparse (non-condensed) form of the same MPC QP as [`super::qp`].
 //!
-//! Variables z = [x_1 … x_N, u_0 … u_{M−1}] (12N + 4M). Equalities (zero cone):
-//! x_{k+1} − A x_k − B u_{min(k, M−1)} = 0 for k = 0 … N−1 (with A x_0 on the right for
-//! k = 0). Inequalities (nonnegative cone): lb ≤ u_i ≤ ub and |φ_k| ≤ φ_max, |θ_k| ≤ θ_max
-//! as simple bounds on the state variables. The cost is block diagonal (Q per stage, R̄ on
-//! the inputs). The constraint matrix keeps dense A and B blocks (explicit zeros included)
+//! Variables z = [e_1 … e_N, u_0 … u_{M−1}] (12N + 4M), with e_k = x_k − r_k the predicted
+//! state's error to its reference. Equalities (zero cone): e_1 − B u_0 = A x_0 − r_1 and
+//! e_{k+1} − A e_k − B u_{min(k, M−1)} = A r_k − r_{k+1} for k = 1 … N−1 (the model
+//! x_{k+1} = A x_k + B u_k written for the errors). Inequalities (nonnegative cone):
+//! lb ≤ u_i ≤ ub and |φ_k| ≤ φ_max, |θ_k| ≤ θ_max as simple bounds on the errors, shifted
+//! by the reference's angles. The cost is block diagonal (Q per stage, R̄ on the inputs)
+//! and has no state constant. In the absolute states x_k the cost would carry the
+//! constant Σ‖r_k‖²_Q and a linear term −2 Q r_k that grow with the distance from the
+//! origin, and clarabel's relative gap tolerance, measured against them, would leave the
+//! inputs less accurate the farther the quadrotor is from the origin (2.4e-5 N in u0 on
+//! the moving reference at 1.2 m with position weight 1000); in errors it is the same
+//! anywhere. The constraint matrix keeps dense A and B blocks (explicit zeros included)
 //! so that a new model is written in place with `update_A`; a new state or reference only
 //! changes `b` and `q`.
 
@@ -68,7 +75,8 @@ impl SparseMpcQp {
         12 * self.spec.n
     }
 
-    /// Column-major constraint matrix: equality rows, then input bounds, then angles.
+    /// Column-major constraint matrix: equality rows, then input bounds, then angles (the
+    /// same for absolute states and for errors).
     fn build_a(&self) -> CscMatrix<f64> {
         let (n, m) = (self.spec.n, self.spec.m);
         let nx = self.nx();
@@ -80,7 +88,7 @@ impl SparseMpcQp {
         let mut rowval = Vec::new();
         let mut nzval = Vec::new();
         colptr.push(0);
-        // State columns x_{k+1}, k = 0..N−1: +I in equality block k, −A in block k+1.
+        // State (error) columns e_{k+1}, k = 0..N−1: +I in equality block k, −A in block k+1.
         for k in 0..n {
             for s in 0..12 {
                 rowval.push(12 * k + s);
@@ -169,30 +177,29 @@ impl SparseMpcQp {
         let nx = self.nx();
         let mut q = vec![0.0; nx + 4 * m];
         let mut c = 0.0;
-        for k in 0..n {
-            for s in 0..12 {
-                q[12 * k + s] = -2.0 * self.spec.q[s] * refs[k][s];
-                c += self.spec.q[s] * refs[k][s] * refs[k][s];
-            }
-        }
         for cc in 0..4 {
             q[nx + cc] = -2.0 * self.spec.r[cc] * u_prev[cc];
             c += self.spec.r[cc] * u_prev[cc] * u_prev[cc];
         }
         let n_eq = 12 * n;
         let mut b = vec![0.0; n_eq + 8 * m + 4 * n];
-        let ax0 = self.a * x0;
-        b[..12].copy_from_slice(ax0.as_slice());
+        let first = self.a * x0 - refs[0];
+        b[..12].copy_from_slice(first.as_slice());
+        for k in 1..n {
+            let rhs = self.a * refs[k - 1] - refs[k];
+            b[12 * k..12 * (k + 1)].copy_from_slice(rhs.as_slice());
+        }
         for i in 0..4 * m {
             b[n_eq + i] = self.spec.ub;
             b[n_eq + 4 * m + i] = -self.spec.lb;
         }
-        for k in 0..n {
+        for (k, r) in refs.iter().enumerate().take(n) {
             let r0 = n_eq + 8 * m + 4 * k;
-            b[r0] = self.spec.phi_max;
-            b[r0 + 1] = self.spec.phi_max;
-            b[r0 + 2] = self.spec.theta_max;
-            b[r0 + 3] = self.spec.theta_max;
+            let (phi, theta) = (r[idx::PHI], r[idx::THETA]);
+            b[r0] = self.spec.phi_max - phi;
+            b[r0 + 1] = self.spec.phi_max + phi;
+            b[r0 + 2] = self.spec.theta_max - theta;
+            b[r0 + 3] = self.spec.theta_max + theta;
         }
         if self.solver.is_none() {
             let p = self.build_p();
@@ -256,35 +263,44 @@ impl SparseMpcQp {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::test_support::{fixture_matrix, mpc_fixture, mpc_fixture_spec};
+    use crate::control::test_support::{
+        fixture_cost, fixture_matrix, mpc_fixture, mpc_fixture_spec, mpc_moving_fixture, qp_case,
+    };
 
-    #[test]
-    fn sparse_form_reproduces_the_reference_qp() {
-        let fx = mpc_fixture();
+    /// Solves every case of `fx` with the sparse QP: u0 to 1e-6 N and J (clarabel's
+    /// objective plus the constant, and the fixture's cost of our inputs) to 1e-7 relative.
+    fn check_fixture(fx: &serde_json::Value, cases: &[&str]) {
         let adm = fixture_matrix(&fx["Ad"]);
         let bdm = fixture_matrix(&fx["Bd"]);
         let ad = Mat12::from_fn(|i, j| adm[(i, j)]);
         let bd = Mat12x4::from_fn(|i, j| bdm[(i, j)]);
-        let mut qp = SparseMpcQp::new(mpc_fixture_spec(&fx)).unwrap();
+        let mut qp = SparseMpcQp::new(mpc_fixture_spec(fx)).unwrap();
         qp.set_model(&ad, &bd);
-        for case in ["step1", "step3"] {
-            let rr = fixture_matrix(&fx[format!("{case}_Rref").as_str()]);
-            let refs: Vec<State> = (0..40).map(|k| State::from_fn(|i, _| rr[(k, i)])).collect();
+        for case in cases {
+            let c = qp_case(fx, case);
             let t0 = std::time::Instant::now();
-            let sol = qp.solve(&State::zeros(), &Vector4::zeros(), &refs).unwrap();
+            let sol = qp.solve(&c.x0, &c.u_prev, &c.refs).unwrap();
             let dt = t0.elapsed();
-            let u0_ref = fixture_matrix(&fx[format!("{case}_u0").as_str()]);
-            let j_ref = fx[format!("{case}_J").as_str()].as_f64().unwrap();
+            assert_eq!(sol.status, clarabel::solver::SolverStatus::Solved, "{case}");
             for i in 0..4 {
                 assert!(
-                    (sol.inputs[0][i] - u0_ref[i]).abs() < 1e-6,
-                    "{case} u0[{i}]"
+                    (sol.inputs[0][i] - c.u0[i]).abs() < 1e-6,
+                    "{case} u0[{i}]: {} vs {}",
+                    sol.inputs[0][i],
+                    c.u0[i]
                 );
             }
             assert!(
-                (sol.cost - j_ref).abs() < 1e-6 * j_ref,
-                "{case} J {} vs {j_ref}",
-                sol.cost
+                (sol.cost - c.j).abs() < 1e-7 * c.j,
+                "{case} J {} vs {}",
+                sol.cost,
+                c.j
+            );
+            let j = fixture_cost(fx, &c, &sol.inputs);
+            assert!(
+                (j - c.j).abs() < 1e-7 * c.j,
+                "{case} J of inputs {j} vs {}",
+                c.j
             );
             println!(
                 "sparse {case}: {:.3} ms, {} iterations",
@@ -292,5 +308,15 @@ mod tests {
                 sol.iterations
             );
         }
+    }
+
+    #[test]
+    fn sparse_form_reproduces_the_reference_qp() {
+        check_fixture(&mpc_fixture(), &["step1", "step3"]);
+    }
+
+    #[test]
+    fn sparse_form_reproduces_the_moving_reference_qp() {
+        check_fixture(&mpc_moving_fixture(), &["moving", "moving_free"]);
     }
 }
