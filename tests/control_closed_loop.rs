@@ -7,14 +7,31 @@ use rotorgym::model::QuadParams;
 
 /// Thesis average RMS figures (Tables 4.2, 5.2, 6.2); MPC is held to the NMPC figures.
 fn thesis_avg_rms(controller: &str, scenario: &str) -> f64 {
-    let s = ["smooth", "helix", "lines", "spiral"]
-        .iter()
-        .position(|x| *x == scenario)
-        .unwrap();
+    let s = scenario_index(scenario);
     match controller {
         "sdre" => [1.7473, 2.4066, 0.5944, 1.3458][s],
         "nmpc" | "mpc" => [0.8285, 0.3831, 0.4273, 0.9883][s],
         "blended" => [0.6855, 0.3986, 0.4083, 1.2281][s],
+        _ => unreachable!(),
+    }
+}
+
+fn scenario_index(scenario: &str) -> usize {
+    ["smooth", "helix", "lines", "spiral"]
+        .iter()
+        .position(|x| *x == scenario)
+        .unwrap()
+}
+
+/// Measured average RMS (m) on the analytic model (`cargo run --release --example
+/// control_table`), held to 1.25×.
+fn measured_avg_rms(controller: &str, scenario: &str) -> f64 {
+    let s = scenario_index(scenario);
+    match controller {
+        "mpc" => [0.0355, 0.0216, 0.0098, 0.0129][s],
+        "sdre" => [0.0358, 0.0369, 0.0335, 0.0248][s],
+        "nmpc" => [0.0127, 0.0109, 0.0082, 0.0062][s],
+        "blended" => [0.0130, 0.0105, 0.0084, 0.0061][s],
         _ => unreachable!(),
     }
 }
@@ -47,6 +64,12 @@ fn every_controller_flies_every_scenario() {
             assert!(
                 r.avg_rms <= thesis_avg_rms(name, scenario_name),
                 "{name} on {scenario_name}: avg RMS {} above the thesis figure",
+                r.avg_rms
+            );
+            let bound = 1.25 * measured_avg_rms(name, scenario_name);
+            assert!(
+                r.avg_rms <= bound,
+                "{name} on {scenario_name}: avg RMS {} above 1.25 × measured ({bound})",
                 r.avg_rms
             );
             best = best.min(r.avg_rms);

@@ -23,9 +23,24 @@ fn thesis_average(controller: &str) -> [f64; 4] {
     }
 }
 
+/// Measured motor-mode average RMS (m) for smooth, helix, lines, spiral (seed 0, thesis
+/// airframe; the controllers in their heading frame with the yaw error bounded at 0.3 rad).
+fn motor_measured(controller: &str) -> [f64; 4] {
+    match controller {
+        "mpc" => [0.0356, 0.0220, 0.0097, 0.0133],
+        "sdre" => [0.0360, 0.0375, 0.0320, 0.0253],
+        "nmpc" => [0.0125, 0.0108, 0.0081, 0.0062],
+        "blended" => [0.0129, 0.0108, 0.0083, 0.0061],
+        _ => unreachable!(),
+    }
+}
+
+/// Every expert flies every scenario to its end within its constraints, beats the thesis's
+/// figure by far and stays within 1.25× its measured average RMS of [`motor_measured`].
 #[test]
 fn experts_fly_every_scenario_within_constraints_and_beat_the_thesis() {
     let mut best = [f64::INFINITY; 4];
+    let mut problems = Vec::new();
     for controller in ["mpc", "sdre", "nmpc", "blended"] {
         for (k, scenario) in ScenarioName::ALL_THESIS.iter().enumerate() {
             let config = EnvConfig::new(Task::Track(*scenario));
@@ -62,6 +77,10 @@ fn experts_fly_every_scenario_within_constraints_and_beat_the_thesis() {
                 avg <= thesis_average(controller)[k],
                 "{label}: average RMS {avg}"
             );
+            let bound = 1.25 * motor_measured(controller)[k];
+            if avg > bound {
+                problems.push(format!("{label}: average RMS {avg:.4} m > {bound:.4} m"));
+            }
             best[k] = best[k].min(avg);
             println!("{label}: rms {rms:?} avg {avg:.4}");
         }
@@ -69,6 +88,7 @@ fn experts_fly_every_scenario_within_constraints_and_beat_the_thesis() {
     for (k, b) in best.iter().enumerate() {
         assert!(*b <= 0.05, "best average RMS on scenario {k} is {b}");
     }
+    assert!(problems.is_empty(), "{problems:#?}");
 }
 
 /// Flies `controller` on `scenario` (thesis airframe, seed 0) in `action_mode`; returns its
@@ -145,10 +165,11 @@ fn experts_in_ctbr_mode_track_within_1_25x_their_motor_mode_rms() {
 }
 
 /// Measured attitude-mode average RMS (m) for smooth, helix, lines, spiral (seed 0, thesis
-/// airframe and its inner-loop gains and limits).
+/// airframe and its inner-loop gains and limits; the linear MPC's row re-measured with the
+/// controllers in their heading frame).
 fn attitude_measured(controller: &str) -> [f64; 4] {
     match controller {
-        "mpc" => [0.0376, 0.0321, 0.0105, 0.0197],
+        "mpc" => [0.0366, 0.0224, 0.0105, 0.0131],
         "sdre" => [0.0363, 0.0376, 0.0334, 0.0253],
         "nmpc" => [0.0140, 0.0112, 0.0084, 0.0062],
         "blended" => [0.0142, 0.0112, 0.0086, 0.0061],

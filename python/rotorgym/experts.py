@@ -7,8 +7,10 @@
 Names: ``mpc`` (linear MPC, ch. 3), ``sdre`` (ch. 4), ``nmpc`` (SDC-based nonlinear MPC,
 ch. 5), ``blended`` (alpha NMPC + (1 - alpha) SDRE, ch. 6). Keyword overrides: ``q``, ``r``,
 ``q_diag`` (12), ``r_diag`` (4), ``horizon``, ``control_horizon``, ``alpha``, ``max_iter``,
-``clarabel_every_step``, ``max_roll``, ``max_pitch``. With sensor noise in the environment
-the expert sees only ``info["measurement"]`` and filters it with a Kalman observer.
+``clarabel_every_step``, ``max_roll``, ``max_pitch``, ``max_yaw_error`` (rad, default 0.3: the
+largest yaw error the controllers act on; they plan in the quadrotor's heading frame, so any
+initial yaw is recovered). With sensor noise in the environment the expert sees only
+``info["measurement"]`` and filters it with a Kalman observer.
 
 Experts act in the environment's action mode: in ``ctbr`` and ``attitude`` they command what
 makes the inner loops reproduce their planned rotor thrusts. Under ``randomize=`` they plan

@@ -28,7 +28,8 @@ impl Blended {
             params: params.clone(),
             alpha: cfg.alpha,
             nmpc: SdcNmpc::new(params, cfg)?,
-            sdre: Sdre::with_weights(params, &cfg.sdre_weights.q, &cfg.sdre_weights.r)?,
+            sdre: Sdre::with_weights(params, &cfg.sdre_weights.q, &cfg.sdre_weights.r)?
+                .with_max_yaw_error(cfg.max_yaw_error),
             diag: Diagnostics::default(),
         })
     }

@@ -77,6 +77,9 @@ pub struct ControllerOptions {
     pub max_roll: Option<f64>,
     /// Pitch limit on predicted states, rad (default π/2).
     pub max_pitch: Option<f64>,
+    /// Bound on the yaw error the controllers act on, rad (default
+    /// [`super::DEFAULT_MAX_YAW_ERROR`]; see [`super::ControlFrame`]).
+    pub max_yaw_error: Option<f64>,
 }
 
 /// Fully resolved configuration of one controller.
@@ -100,6 +103,8 @@ pub struct ControllerConfig {
     pub max_roll: f64,
     /// Pitch limit, rad.
     pub max_pitch: f64,
+    /// Bound on the yaw error acted on, rad.
+    pub max_yaw_error: f64,
 }
 
 fn check_weight(name: &str, v: f64, allow_zero: bool) -> Result<()> {
@@ -161,7 +166,11 @@ impl ControllerOptions {
                 )));
             }
         }
-        for (name, v) in [("max_roll", self.max_roll), ("max_pitch", self.max_pitch)] {
+        for (name, v) in [
+            ("max_roll", self.max_roll),
+            ("max_pitch", self.max_pitch),
+            ("max_yaw_error", self.max_yaw_error),
+        ] {
             if let Some(v) = v {
                 if !(v.is_finite() && v > 0.0) {
                     return Err(Error::InvalidParameter(format!(
@@ -207,6 +216,7 @@ impl ControllerOptions {
             clarabel_every_step: self.clarabel_every_step.unwrap_or(false),
             max_roll: self.max_roll.unwrap_or(std::f64::consts::PI),
             max_pitch: self.max_pitch.unwrap_or(std::f64::consts::FRAC_PI_2),
+            max_yaw_error: self.max_yaw_error.unwrap_or(super::DEFAULT_MAX_YAW_ERROR),
         })
     }
 }
@@ -268,7 +278,7 @@ pub fn thesis_weights(controller: &str, scenario: &str) -> Option<(f64, f64)> {
 }
 
 /// Keyword names accepted by [`ControllerOptions::apply`].
-pub const CONTROLLER_KEYWORDS: [&str; 11] = [
+pub const CONTROLLER_KEYWORDS: [&str; 12] = [
     "q",
     "r",
     "q_diag",
@@ -280,6 +290,7 @@ pub const CONTROLLER_KEYWORDS: [&str; 11] = [
     "clarabel_every_step",
     "max_roll",
     "max_pitch",
+    "max_yaw_error",
 ];
 
 impl ControllerOptions {
@@ -305,6 +316,7 @@ impl ControllerOptions {
             "clarabel_every_step" => self.clarabel_every_step = Some(value.boolean(key)?),
             "max_roll" => self.max_roll = Some(value.number(key)?),
             "max_pitch" => self.max_pitch = Some(value.number(key)?),
+            "max_yaw_error" => self.max_yaw_error = Some(value.number(key)?),
             _ => {
                 return Err(crate::keywords::unknown(
                     "controller option",
@@ -357,6 +369,14 @@ mod tests {
             },
             ControllerOptions {
                 max_pitch: Some(0.0),
+                ..Default::default()
+            },
+            ControllerOptions {
+                max_yaw_error: Some(-0.5),
+                ..Default::default()
+            },
+            ControllerOptions {
+                max_yaw_error: Some(f64::INFINITY),
                 ..Default::default()
             },
         ];

@@ -1,8 +1,9 @@
 //! Linear MPC on the hover model (thesis ch. 3).
 //!
 //! Model: the ZOH discretization (Ts = `params.dt`) of the hover linearization, in the
-//! public state coordinates (the model is translation invariant, so the absolute state is
-//! used directly) and with inputs u = F − F_h. Horizons N = 40, M = 25 by default; cost and
+//! heading frame of [`super::ControlFrame`] (where the state's yaw is 0, the heading the
+//! model is linearized at; the model is translation invariant, so the absolute state in
+//! that frame is used directly) and with inputs u = F − F_h. Horizons N = 40, M = 25 by default; cost and
 //! constraints as in [`super::qp`]. The Hessian is constant, so each step only updates the
 //! linear term of the reused clarabel solver.
 
@@ -13,7 +14,7 @@ use nalgebra::Vector4;
 use super::defaults::ControllerConfig;
 use super::qp::{CondensedMpcQp, MpcQpSpec};
 use super::{
-    reference_state, saturate, to_dmatrix, unwrap_angles, Controller, Diagnostics, LqrFallback,
+    saturate, to_dmatrix, unwrap_angles, ControlFrame, Controller, Diagnostics, LqrFallback,
     SolveStatus,
 };
 use crate::error::Result;
@@ -28,6 +29,7 @@ pub struct LinearMpc {
     fallback: LqrFallback,
     u_prev: Vector4<f64>,
     refs: Vec<State>,
+    max_yaw_error: f64,
     diag: Diagnostics,
 }
 
@@ -49,21 +51,23 @@ pub(crate) fn build_qp(params: &QuadParams, cfg: &ControllerConfig) -> Result<Co
     Ok(qp)
 }
 
-/// Fills `refs[k−1]` with the reference state at t + k Ts, k = 1..N.
+/// Fills `refs[k−1]` with the reference state at t + k Ts in `frame`, k = 1..N.
 pub(crate) fn fill_refs(
     params: &QuadParams,
     reference: &dyn Scenario,
     t: f64,
+    frame: &ControlFrame,
     refs: &mut Vec<State>,
     n: usize,
 ) {
     refs.clear();
     for k in 1..=n {
-        refs.push(reference_state(params, reference, t + k as f64 * params.dt));
+        refs.push(frame.reference(params, reference, t + k as f64 * params.dt));
     }
 }
 
-/// The shared MPC step: solve, then apply u_0 or fall back. Returns the thrust.
+/// The shared MPC step: solve, then apply u_0 or fall back. Returns the thrust. `state`,
+/// `refs` and `x_ref_now` are in the controller's [`ControlFrame`].
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn mpc_step(
     params: &QuadParams,
@@ -123,6 +127,7 @@ impl LinearMpc {
             fallback: LqrFallback::new(params, &cfg.weights.q, &cfg.weights.r)?,
             u_prev: Vector4::zeros(),
             refs: Vec::with_capacity(cfg.horizon),
+            max_yaw_error: cfg.max_yaw_error,
             diag: Diagnostics::default(),
         })
     }
@@ -141,15 +146,16 @@ impl Controller for LinearMpc {
     fn act(&mut self, state: &State, t: f64, reference: &dyn Scenario) -> Thrust {
         let start = Instant::now();
         let n = self.qp.horizon();
-        fill_refs(&self.params, reference, t, &mut self.refs, n);
-        let x_ref = reference_state(&self.params, reference, t);
+        let frame = ControlFrame::new(state, 0.0, self.max_yaw_error);
+        fill_refs(&self.params, reference, t, &frame, &mut self.refs, n);
+        let x_ref = frame.reference(&self.params, reference, t);
         mpc_step(
             &self.params,
             &mut self.qp,
             &self.fallback,
             &mut self.u_prev,
             &self.refs,
-            state,
+            &frame.state(state),
             &x_ref,
             &mut self.diag,
             start,

@@ -1,7 +1,7 @@
 //! SDC-based nonlinear MPC (thesis ch. 5, eqs. 5.2–5.6).
 //!
 //! At every step the SDC matrices A(x_k), B(x_k) of [`crate::model::sdc`] at the current
-//! state are ZOH-discretized and replace the hover model in the condensed MPC QP. As in the
+//! state (in the heading frame of [`super::ControlFrame`]) are ZOH-discretized and replace the hover model in the condensed MPC QP. As in the
 //! thesis, the frozen pair is applied to the whole predicted state over the horizon:
 //! x_{j+1} = A_d(x_k) x_j + B_d(x_k) u_j. Because the SDC form is exact, the prediction's
 //! first derivative at x_k equals the nonlinear model's (including gravity and the
@@ -17,7 +17,7 @@ use nalgebra::Vector4;
 use super::defaults::ControllerConfig;
 use super::mpc::{build_qp, fill_refs, mpc_step};
 use super::qp::CondensedMpcQp;
-use super::{reference_state, to_dmatrix, Controller, Diagnostics, LqrFallback};
+use super::{to_dmatrix, ControlFrame, Controller, Diagnostics, LqrFallback};
 use crate::error::Result;
 use crate::model::sdc::{sdc_matrices, Mat12, Mat12x4};
 use crate::model::{idx, QuadParams, State, Thrust};
@@ -30,6 +30,7 @@ pub struct SdcNmpc {
     fallback: LqrFallback,
     u_prev: Vector4<f64>,
     refs: Vec<State>,
+    max_yaw_error: f64,
     diag: Diagnostics,
 }
 
@@ -43,6 +44,7 @@ impl SdcNmpc {
             fallback: LqrFallback::new(params, &cfg.weights.q, &cfg.weights.r)?,
             u_prev: Vector4::zeros(),
             refs: Vec::with_capacity(cfg.horizon),
+            max_yaw_error: cfg.max_yaw_error,
             diag: Diagnostics::default(),
         })
     }
@@ -80,7 +82,9 @@ impl Controller for SdcNmpc {
 
     fn act(&mut self, state: &State, t: f64, reference: &dyn Scenario) -> Thrust {
         let start = Instant::now();
-        let x_ref = reference_state(&self.params, reference, t);
+        let frame = ControlFrame::new(state, 0.0, self.max_yaw_error);
+        let x_ref = frame.reference(&self.params, reference, t);
+        let state = &frame.state(state);
         if !self.update_model(state) {
             let f = self.fallback.act(state, &x_ref);
             self.u_prev = f - Thrust::repeat(self.params.hover_thrust());
@@ -93,7 +97,7 @@ impl Controller for SdcNmpc {
             return f;
         }
         let n = self.qp.horizon();
-        fill_refs(&self.params, reference, t, &mut self.refs, n);
+        fill_refs(&self.params, reference, t, &frame, &mut self.refs, n);
         mpc_step(
             &self.params,
             &mut self.qp,

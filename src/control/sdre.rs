@@ -1,6 +1,7 @@
 //! State-dependent Riccati equation controller (thesis ch. 4).
 //!
-//! Every step: A(x), B(x) from the exact SDC factorization → ZOH over Ts → DARE (eq. 4.5)
+//! Every step, in the heading frame of [`super::ControlFrame`]: A(x), B(x) from the exact
+//! SDC factorization → ZOH over Ts → DARE (eq. 4.5)
 //! → K(x) (eq. 4.6) → F = F_h − K(x) (x − x_ref), saturated to [0, f_max]. A failed
 //! Riccati solve (or a non-finite state) falls back to the hover-LQR gain.
 
@@ -8,8 +9,8 @@ use std::time::Instant;
 
 use super::defaults::ControllerConfig;
 use super::{
-    diag, reference_state, riccati, saturate, state_error, to_dmatrix, Controller, Diagnostics,
-    LqrFallback, SolveStatus,
+    diag, riccati, saturate, state_error, to_dmatrix, ControlFrame, Controller, Diagnostics,
+    LqrFallback, SolveStatus, DEFAULT_MAX_YAW_ERROR,
 };
 use crate::error::Result;
 use crate::model::sdc::sdc_matrices;
@@ -23,16 +24,25 @@ pub struct Sdre {
     q: DMatrix<f64>,
     r: DMatrix<f64>,
     fallback: LqrFallback,
+    max_yaw_error: f64,
     diag: Diagnostics,
 }
 
 impl Sdre {
     /// SDRE with a resolved configuration (uses `cfg.weights`).
     pub fn new(params: &QuadParams, cfg: &ControllerConfig) -> Result<Self> {
-        Self::with_weights(params, &cfg.weights.q, &cfg.weights.r)
+        Ok(Self::with_weights(params, &cfg.weights.q, &cfg.weights.r)?
+            .with_max_yaw_error(cfg.max_yaw_error))
     }
 
-    /// SDRE with diagonal weights `q` (12) and `r` (4).
+    /// The same controller acting on a yaw error bounded by `max_yaw_error` (rad; see
+    /// [`ControlFrame`]).
+    pub fn with_max_yaw_error(mut self, max_yaw_error: f64) -> Self {
+        self.max_yaw_error = max_yaw_error;
+        self
+    }
+
+    /// SDRE with diagonal weights `q` (12) and `r` (4) and the default yaw-error bound.
     pub fn with_weights(params: &QuadParams, q: &[f64; 12], r: &[f64; 4]) -> Result<Self> {
         params.validate()?;
         Ok(Self {
@@ -40,6 +50,7 @@ impl Sdre {
             q: diag(q),
             r: diag(r),
             fallback: LqrFallback::new(params, q, r)?,
+            max_yaw_error: DEFAULT_MAX_YAW_ERROR,
             diag: Diagnostics::default(),
         })
     }
@@ -71,7 +82,9 @@ impl Controller for Sdre {
 
     fn act(&mut self, state: &State, t: f64, reference: &dyn Scenario) -> Thrust {
         let start = Instant::now();
-        let x_ref = reference_state(&self.params, reference, t);
+        let frame = ControlFrame::new(state, 0.0, self.max_yaw_error);
+        let x_ref = frame.reference(&self.params, reference, t);
+        let state = &frame.state(state);
         let fh = Thrust::repeat(self.params.hover_thrust());
         let (f, status) = match self.gain(state) {
             Ok(k) => {
