@@ -54,6 +54,17 @@ impl RolloutData {
 /// An expert acting in an environment: the controller, the mapping of its plan onto the
 /// environment's action mode and, for a privileged expert (`known_plant`), a controller
 /// rebuilt on each episode's true plant instead of the nominal one.
+///
+/// **Episodes.** The expert starts afresh by itself at every new episode: when it is asked
+/// to act at the first step of an episode (the episode's step counter is 0), or when the
+/// step counter or the time went back since its last call (the environment was reset), it
+/// resets its controller first — previous input, state estimate and solve-time record — so
+/// its first action equals a freshly made expert's, bit for bit.
+///
+/// **Applied input.** Within an episode the input applied over the last step (reported
+/// by [`ExpertPolicy::observe`] or passed to [`ExpertPolicy::act_applied`]; under DAgger a
+/// student's) replaces the expert's own last output as its previous input and as its
+/// observer's prediction input (see [`Controller::observe`]). Ask it once per step.
 pub struct ExpertPolicy {
     name: String,
     options: ControllerOptions,
@@ -63,6 +74,10 @@ pub struct ExpertPolicy {
     plant: crate::model::QuadParams,
     controller: Box<dyn Controller>,
     actions: ExpertActions,
+    /// (episode step counter, t) of the last call.
+    last_call: Option<(u64, f64)>,
+    /// Applied thrust (N, the episode's plant) reported since the last call.
+    applied: Option<Thrust>,
 }
 
 impl ExpertPolicy {
@@ -82,11 +97,15 @@ impl ExpertPolicy {
             plant: config.params.clone(),
             controller: make_expert(name, config, options)?,
             actions: ExpertActions::new(config),
+            last_call: None,
+            applied: None,
         })
     }
 
     /// The (normalized action, planned thrust in N) for the (measured) `state` at `t` (s) in
-    /// `episode`, tracking its reference.
+    /// `episode`, tracking its reference. Every state gives a finite action in [−1, 1]⁴: a
+    /// state the controller cannot act on (non-finite, beyond its pitch guard) gets the
+    /// fallback law's, counted in the diagnostics.
     pub fn act(
         &mut self,
         episode: &crate::env::Episode,
@@ -100,6 +119,23 @@ impl ExpertPolicy {
             self.controller = make_expert(&self.name, &config, &self.options)?;
             self.plant = true_params.clone();
         }
+        let step = episode.steps();
+        let new_episode = match self.last_call {
+            None => true,
+            Some((last_step, last_t)) => step == 0 || step < last_step || t < last_t,
+        };
+        let applied = self.applied.take();
+        if new_episode {
+            // Nothing has been applied in this episode yet.
+            self.controller.reset();
+        } else if let Some(f) = applied {
+            // The applied thrust in the newtons of the plant the controller plans on (the
+            // action is the fraction of the true plant's f_max).
+            let scale = self.plant.f_max / true_params.f_max;
+            self.controller
+                .observe(&if scale != 1.0 { f * scale } else { f });
+        }
+        self.last_call = Some((step, t));
         let plan = self.controller.act(state, t, episode.reference());
         // Commands are fractions of the thrust bound: a plan in the true plant's newtons
         // maps onto the nominal scale the action modes use.
@@ -108,12 +144,47 @@ impl ExpertPolicy {
         } else {
             plan
         };
-        Ok((self.actions.action(&nominal_plan, state), plan))
+        let mut action = self.actions.action(&nominal_plan, state);
+        for a in &mut action {
+            *a = if a.is_finite() {
+                a.clamp(-1.0, 1.0)
+            } else {
+                0.0
+            };
+        }
+        Ok((action, plan))
+    }
+
+    /// [`ExpertPolicy::act`] after reporting `applied`, the rotor thrusts (N) applied over
+    /// the last step (e.g. `info["thrust"]`); `None` keeps what was reported by
+    /// [`ExpertPolicy::observe`] or, failing that, the expert's own last output.
+    pub fn act_applied(
+        &mut self,
+        episode: &crate::env::Episode,
+        state: &State,
+        t: f64,
+        applied: Option<Thrust>,
+    ) -> Result<([f32; 4], Thrust)> {
+        if let Some(f) = applied {
+            self.observe(&f);
+        }
+        self.act(episode, state, t)
+    }
+
+    /// Reports the rotor thrusts (N, in the episode's plant) applied since the last action
+    /// (a student's under DAgger); the next action within the episode takes them as the
+    /// previous input. Ignored at the first step of an episode.
+    pub fn observe(&mut self, applied: &Thrust) {
+        if applied.iter().all(|v| v.is_finite()) {
+            self.applied = Some(*applied);
+        }
     }
 
     /// Forgets the previous input, the estimate and the diagnostics.
     pub fn reset(&mut self) {
         self.controller.reset();
+        self.last_call = None;
+        self.applied = None;
     }
 
     /// The controller.
@@ -230,6 +301,8 @@ pub fn rollout(
         data.thrust.push(next.thrust);
         data.reward.push(report.reward);
         data.solve_time.push(diag.last_solve_time);
+        // What the rotors really did is the controller's previous input.
+        controller.observe(&next.thrust);
         snap = next;
         if report.terminated {
             data.terminated = true;

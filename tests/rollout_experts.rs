@@ -30,7 +30,7 @@ fn motor_measured(controller: &str) -> [f64; 4] {
         "mpc" => [0.0356, 0.0220, 0.0097, 0.0133],
         "sdre" => [0.0360, 0.0375, 0.0320, 0.0253],
         "nmpc" => [0.0125, 0.0108, 0.0081, 0.0062],
-        "blended" => [0.0129, 0.0108, 0.0083, 0.0061],
+        "blended" => [0.0130, 0.0110, 0.0083, 0.0061],
         _ => unreachable!(),
     }
 }
@@ -165,14 +165,14 @@ fn experts_in_ctbr_mode_track_within_1_25x_their_motor_mode_rms() {
 }
 
 /// Measured attitude-mode average RMS (m) for smooth, helix, lines, spiral (seed 0, thesis
-/// airframe and its inner-loop gains and limits; the linear MPC's row re-measured with the
-/// controllers in their heading frame).
+/// airframe and its inner-loop gains and limits; re-measured with the controllers in their
+/// heading frame and remembering the applied rotor thrusts).
 fn attitude_measured(controller: &str) -> [f64; 4] {
     match controller {
         "mpc" => [0.0366, 0.0224, 0.0105, 0.0131],
         "sdre" => [0.0363, 0.0376, 0.0334, 0.0253],
-        "nmpc" => [0.0140, 0.0112, 0.0084, 0.0062],
-        "blended" => [0.0142, 0.0112, 0.0086, 0.0061],
+        "nmpc" => [0.0142, 0.0112, 0.0085, 0.0062],
+        "blended" => [0.0145, 0.0112, 0.0087, 0.0061],
         _ => unreachable!(),
     }
 }

@@ -12,6 +12,12 @@ largest yaw error the controllers act on; they plan in the quadrotor's heading f
 initial yaw is recovered). With sensor noise in the environment the expert sees only
 ``info["measurement"]`` and filters it with a Kalman observer.
 
+Episodes and the applied input: the expert resets itself at the first step of every episode,
+and within an episode takes ``info["thrust"]`` (or :meth:`Expert.observe`) as the input that
+was applied, so that under DAgger its previous input and observer follow the student's
+actions. Every state gives a finite action in the action space; what the controller cannot
+act on goes through its fallback (saturated hover LQR), counted in ``diagnostics``.
+
 Experts act in the environment's action mode: in ``ctbr`` and ``attitude`` they command what
 makes the inner loops reproduce their planned rotor thrusts. Under ``randomize=`` they plan
 on the nominal plant; ``known_plant=True`` makes a privileged expert that plans on each
@@ -45,13 +51,30 @@ class Expert:
         self.known_plant = known_plant
 
     def __call__(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
-        """The action (float32, in [-1, 1]^4) for the state in ``info`` at ``info["t"]``."""
-        state = info.get("measurement", info["state"])
-        action, _thrust = self._native.act(self._env._native, state, float(info["t"]))
+        """The action (float32, in [-1, 1]^4) for the state in ``info`` at ``info["t"]``.
+
+        At the first step of an episode (after ``env.reset()``) the expert starts afresh by
+        itself, as :meth:`reset` would. Within an episode it takes ``info["thrust"]`` (the
+        rotor thrusts really applied over the last step, e.g. a student's action under
+        DAgger) as its previous input and as its observer's input; ask it once per step.
+        Any state gives a finite action: one the controller cannot act on (NaN or inf,
+        |theta| beyond its guard) takes the fallback law, counted in :attr:`diagnostics`."""
+        state = np.asarray(info.get("measurement", info["state"]), dtype=np.float64)
+        applied = info.get("thrust")
+        if applied is not None:
+            applied = np.asarray(applied, dtype=np.float64)
+        action, _thrust = self._native.act(self._env._native, state, float(info["t"]), applied)
         return action
 
+    def observe(self, applied_thrust: np.ndarray) -> None:
+        """Report the rotor thrusts (N) applied since the expert's last action, for an info
+        without ``"thrust"``; the next action in the episode takes them as its previous
+        input (``info["thrust"]``, when given, is reported the same way)."""
+        self._native.observe(np.asarray(applied_thrust, dtype=np.float64))
+
     def reset(self) -> None:
-        """Forget the previous input, the state estimate and the diagnostics."""
+        """Forget the previous input, the state estimate and the diagnostics (done by itself
+        at the first step of every episode)."""
         self._native.reset()
 
     @property
@@ -61,7 +84,7 @@ class Expert:
 
     @property
     def solve_times(self) -> np.ndarray:
-        """Wall time of every solve since reset, s."""
+        """Wall time of every solve since reset (the last 65,536 at most), s."""
         return self._native.solve_times
 
     @property

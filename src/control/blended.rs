@@ -1,7 +1,8 @@
 //! NMPC + SDRE blend (thesis ch. 6, eq. 6.1): U = α U_nmpc + (1 − α) U_sdre.
 //!
 //! Both parts act on the same state every step; the convex combination of two thrusts in
-//! [0, f_max] stays in [0, f_max]. α defaults to thesis Table 6.1. The NMPC part uses the
+//! [0, f_max] stays in [0, f_max]. The blended thrust is what is applied, so it (not the
+//! NMPC's own output) is the NMPC's previous input u_{−1} at the next step. α defaults to thesis Table 6.1. The NMPC part uses the
 //! configuration's weights, the SDRE part `cfg.sdre_weights`.
 
 use std::time::Instant;
@@ -29,7 +30,8 @@ impl Blended {
             alpha: cfg.alpha,
             nmpc: SdcNmpc::new(params, cfg)?,
             sdre: Sdre::with_weights(params, &cfg.sdre_weights.q, &cfg.sdre_weights.r)?
-                .with_max_yaw_error(cfg.max_yaw_error),
+                .with_max_yaw_error(cfg.max_yaw_error)
+                .with_pitch_guard(cfg.pitch_guard),
             diag: Diagnostics::default(),
         })
     }
@@ -56,6 +58,8 @@ impl Controller for Blended {
         let fn_ = self.nmpc.act(state, t, reference);
         let fs = self.sdre.act(state, t, reference);
         let f = saturate(&(fn_ * self.alpha + fs * (1.0 - self.alpha)), &self.params);
+        // The blend is what is applied: it is the NMPC's previous input at the next step.
+        self.nmpc.observe(&f);
         let dn = self.nmpc.diagnostics();
         let ds = self.sdre.diagnostics();
         let fell_back = dn.last_was_fallback || ds.last_was_fallback;
@@ -70,7 +74,67 @@ impl Controller for Blended {
         f
     }
 
+    fn observe(&mut self, applied: &Thrust) {
+        self.nmpc.observe(applied);
+    }
+
     fn diagnostics(&self) -> &Diagnostics {
         &self.diag
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::test_support::Circle;
+    use crate::control::ControllerOptions;
+    use crate::model::idx;
+
+    fn circle() -> Circle {
+        Circle {
+            radius: 1.0,
+            period: 5.0,
+            duration: 3.0,
+        }
+    }
+
+    fn state(t: f64) -> State {
+        let mut x = State::zeros();
+        x[idx::Z] = -1.0;
+        x[idx::X] = 0.05 * t;
+        x[idx::THETA] = -0.02;
+        x[idx::U] = 0.3;
+        x
+    }
+
+    /// The NMPC inside the blend remembers the blended thrust (what is applied) as its
+    /// previous input: the blend's second action equals α NMPC + (1 − α) SDRE of parts
+    /// acting alone, where the NMPC was told the blend's first action.
+    #[test]
+    fn the_nmpc_part_remembers_the_blended_input() {
+        let p = QuadParams::default();
+        let cfg = ControllerOptions::default()
+            .resolve("blended", "helix")
+            .unwrap();
+        let mut blend = Blended::new(&p, &cfg).unwrap();
+        let mut nmpc = SdcNmpc::new(&p, &cfg).unwrap();
+        let mut own = SdcNmpc::new(&p, &cfg).unwrap();
+        let mut sdre = Sdre::with_weights(&p, &cfg.sdre_weights.q, &cfg.sdre_weights.r)
+            .unwrap()
+            .with_max_yaw_error(cfg.max_yaw_error)
+            .with_pitch_guard(cfg.pitch_guard);
+        let c = circle();
+        let f0 = blend.act(&state(0.0), 0.0, &c);
+        nmpc.act(&state(0.0), 0.0, &c);
+        own.act(&state(0.0), 0.0, &c);
+        nmpc.observe(&f0);
+        let f1 = blend.act(&state(0.01), 0.01, &c);
+        let n1 = nmpc.act(&state(0.01), 0.01, &c);
+        let s1 = sdre.act(&state(0.01), 0.01, &c);
+        let expected = saturate(&(n1 * blend.alpha() + s1 * (1.0 - blend.alpha())), &p);
+        assert_eq!(f1, expected);
+        // An NMPC that remembers its own output instead acts differently.
+        let o1 = own.act(&state(0.01), 0.01, &c);
+        assert_ne!(n1, o1);
     }
 }

@@ -86,6 +86,6 @@ pub fn simulate(
     res.avg_rms = res.rms.iter().sum::<f64>() / 3.0;
     res.completed = completed && res.steps == steps;
     res.fallback_count = controller.diagnostics().fallback_count;
-    res.solve_times = controller.diagnostics().solve_times.clone();
+    res.solve_times = controller.diagnostics().solve_times.to_vec();
     res
 }

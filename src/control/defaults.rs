@@ -80,6 +80,9 @@ pub struct ControllerOptions {
     /// Bound on the yaw error the controllers act on, rad (default
     /// [`super::DEFAULT_MAX_YAW_ERROR`]; see [`super::ControlFrame`]).
     pub max_yaw_error: Option<f64>,
+    /// |θ| (rad, in (0, π/2)) from which the controllers hand over to their fallback law
+    /// (default [`super::DEFAULT_PITCH_GUARD`]).
+    pub pitch_guard: Option<f64>,
 }
 
 /// Fully resolved configuration of one controller.
@@ -105,6 +108,8 @@ pub struct ControllerConfig {
     pub max_pitch: f64,
     /// Bound on the yaw error acted on, rad.
     pub max_yaw_error: f64,
+    /// |θ| from which the fallback law acts, rad.
+    pub pitch_guard: f64,
 }
 
 fn check_weight(name: &str, v: f64, allow_zero: bool) -> Result<()> {
@@ -179,6 +184,13 @@ impl ControllerOptions {
                 }
             }
         }
+        if let Some(g) = self.pitch_guard {
+            if !(g.is_finite() && g > 0.0 && g < std::f64::consts::FRAC_PI_2) {
+                return Err(Error::InvalidParameter(format!(
+                    "pitch_guard must be an angle in (0, pi/2) rad, got {g}"
+                )));
+            }
+        }
         Ok(())
     }
 
@@ -217,6 +229,7 @@ impl ControllerOptions {
             max_roll: self.max_roll.unwrap_or(std::f64::consts::PI),
             max_pitch: self.max_pitch.unwrap_or(std::f64::consts::FRAC_PI_2),
             max_yaw_error: self.max_yaw_error.unwrap_or(super::DEFAULT_MAX_YAW_ERROR),
+            pitch_guard: self.pitch_guard.unwrap_or(super::DEFAULT_PITCH_GUARD),
         })
     }
 }
@@ -278,7 +291,7 @@ pub fn thesis_weights(controller: &str, scenario: &str) -> Option<(f64, f64)> {
 }
 
 /// Keyword names accepted by [`ControllerOptions::apply`].
-pub const CONTROLLER_KEYWORDS: [&str; 12] = [
+pub const CONTROLLER_KEYWORDS: [&str; 13] = [
     "q",
     "r",
     "q_diag",
@@ -291,6 +304,7 @@ pub const CONTROLLER_KEYWORDS: [&str; 12] = [
     "max_roll",
     "max_pitch",
     "max_yaw_error",
+    "pitch_guard",
 ];
 
 impl ControllerOptions {
@@ -317,6 +331,7 @@ impl ControllerOptions {
             "max_roll" => self.max_roll = Some(value.number(key)?),
             "max_pitch" => self.max_pitch = Some(value.number(key)?),
             "max_yaw_error" => self.max_yaw_error = Some(value.number(key)?),
+            "pitch_guard" => self.pitch_guard = Some(value.number(key)?),
             _ => {
                 return Err(crate::keywords::unknown(
                     "controller option",
@@ -377,6 +392,10 @@ mod tests {
             },
             ControllerOptions {
                 max_yaw_error: Some(f64::INFINITY),
+                ..Default::default()
+            },
+            ControllerOptions {
+                pitch_guard: Some(std::f64::consts::FRAC_PI_2),
                 ..Default::default()
             },
         ];

@@ -5,9 +5,11 @@
 //! position in m, ZYX Euler angles in rad, FRD body velocity in m/s and rates in rad/s);
 //! actions are the four rotor thrusts in N, always finite and within [0, f_max].
 //!
-//! Every controller tracks the full 12-state reference of [`reference_state`] and, when its
-//! solver fails or returns a non-finite result, falls back to the saturated hover-LQR law
-//! (counted in [`Diagnostics`]).
+//! Every controller tracks the full 12-state reference in its heading frame
+//! ([`ControlFrame`]) and, for a state outside its domain ([`in_domain`]: non-finite, or
+//! |θ| ≥ [`DEFAULT_PITCH_GUARD`]) or when its solver fails or returns a non-finite result,
+//! falls back to the saturated hover-LQR law (counted in [`Diagnostics`]). Every state
+//! thus gives a finite action in [0, f_max].
 
 pub mod blended;
 pub mod closed_loop;
@@ -81,6 +83,83 @@ impl SolveStatus {
     }
 }
 
+/// How many solve times a controller keeps: the last 65,536 (about 11 minutes of control
+/// at 100 Hz, 512 KiB), so that an expert that is never reset stays bounded in memory.
+pub const SOLVE_TIME_CAPACITY: usize = 1 << 16;
+
+/// The wall times of the last solves (s), oldest first, in a ring of bounded capacity.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolveTimes {
+    buf: Vec<f64>,
+    next: usize,
+    capacity: usize,
+    total: u64,
+}
+
+impl Default for SolveTimes {
+    fn default() -> Self {
+        Self::with_capacity(SOLVE_TIME_CAPACITY)
+    }
+}
+
+impl SolveTimes {
+    /// An empty record keeping the last `capacity` (≥ 1) times.
+    pub fn with_capacity(capacity: usize) -> Self {
+        Self {
+            buf: Vec::new(),
+            next: 0,
+            capacity: capacity.max(1),
+            total: 0,
+        }
+    }
+
+    /// Records one time, dropping the oldest when full.
+    pub fn push(&mut self, time: f64) {
+        if self.buf.len() < self.capacity {
+            self.buf.push(time);
+        } else {
+            self.buf[self.next] = time;
+        }
+        self.next = (self.next + 1) % self.capacity;
+        self.total += 1;
+    }
+
+    /// Number of times held (at most the capacity).
+    pub fn len(&self) -> usize {
+        self.buf.len()
+    }
+
+    /// Whether no time is held.
+    pub fn is_empty(&self) -> bool {
+        self.buf.is_empty()
+    }
+
+    /// The capacity.
+    pub fn capacity(&self) -> usize {
+        self.capacity
+    }
+
+    /// Number of times recorded since the last clear, including those dropped.
+    pub fn total(&self) -> u64 {
+        self.total
+    }
+
+    /// The times held, oldest first.
+    pub fn iter(&self) -> impl Iterator<Item = &f64> + '_ {
+        let split = if self.buf.len() < self.capacity {
+            0
+        } else {
+            self.next
+        };
+        self.buf[split..].iter().chain(self.buf[..split].iter())
+    }
+
+    /// The times held, oldest first, as a vector.
+    pub fn to_vec(&self) -> Vec<f64> {
+        self.iter().copied().collect()
+    }
+}
+
 /// Solver statistics of a controller.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Diagnostics {
@@ -94,8 +173,8 @@ pub struct Diagnostics {
     pub last_was_fallback: bool,
     /// Number of fallback actions since reset.
     pub fallback_count: usize,
-    /// Wall time of every `act` since reset, s.
-    pub solve_times: Vec<f64>,
+    /// Wall time of the last [`SOLVE_TIME_CAPACITY`] `act` calls since reset, s.
+    pub solve_times: SolveTimes,
 }
 
 impl Diagnostics {
@@ -124,6 +203,15 @@ pub trait Controller: Send {
     /// Rotor thrusts (N, each finite and in [0, f_max]) for `state` at time `t` (s) while
     /// tracking `reference`.
     fn act(&mut self, state: &State, t: f64, reference: &dyn Scenario) -> Thrust;
+    /// Tells the controller the rotor thrusts (N) that were really applied over the period
+    /// since its last `act`, when they may differ from its own output (a student's action
+    /// under DAgger, the blend's mix, the inner loops of another action mode). Its previous
+    /// input (u_{−1} of the ΔU penalty) and its observer's prediction then use them. Call
+    /// it between two `act`s; a non-finite thrust is ignored. The SDRE has no memory of
+    /// its input and ignores it.
+    fn observe(&mut self, applied: &Thrust) {
+        let _ = applied;
+    }
     /// Statistics of the solves since reset.
     fn diagnostics(&self) -> &Diagnostics;
 }
@@ -159,6 +247,31 @@ pub fn make_controller(
             )))
         }
     })
+}
+
+/// Default |θ| (rad, about 74.5°) from which every controller hands over to its fallback
+/// law, the saturated hover LQR (option `pitch_guard`).
+///
+/// Chosen by measurement (`pitch_guard_study` in `tests/control_closed_loop.rs`): the SDC
+/// matrices and their Riccati solution stay well defined up to |θ| = 1.55 (relative DARE
+/// residual below 1e-14, gains within 1.5× of hover's), but the frozen, discretized SDC
+/// model the NMPC predicts with does not: its median error over 0.1 s against the
+/// nonlinear model is 1.45×, 1.75×, 2.7×, 4.3×, 8.6× and 44× the error at hover at |θ| =
+/// 1.2, 1.3, 1.4, 1.45, 1.5 and 1.55 (worst case 6.9×, 12.6×, 52×, …), and the Euler
+/// kinematics it relies on scale with 1/cos θ (3.7 at 1.3, 14 at 1.5). 1.3 rad is the last
+/// of these before the error grows steeply. From rest at θ0 = 0.8 … 1.55 the linear MPC
+/// and the NMPC recover with every guard tried (1.0 … π/2); the blend recovers up to 1.5
+/// with this guard but not from 1.55, where it did with the former guard at π/2 − 1e-6
+/// (its SDRE part does not recover from tilts of 0.8 rad or more with any guard).
+pub const DEFAULT_PITCH_GUARD: f64 = 1.3;
+
+/// Whether a (controller-frame) state is one a controller acts on: finite, and |θ| below
+/// `pitch_guard` (rad). Every other state — NaN or inf anywhere, |θ| at or beyond the guard
+/// (including |θ| ≥ π/2, where ZYX Euler angles are singular) — gets the fallback law,
+/// the saturated hover LQR of [`LqrFallback`] (the hover thrust for a non-finite state),
+/// and is counted in [`Diagnostics::fallback_count`].
+pub fn in_domain(x: &State, pitch_guard: f64) -> bool {
+    x.iter().all(|v| v.is_finite()) && x[idx::THETA].abs() < pitch_guard
 }
 
 /// Default bound on the yaw error a controller acts on, rad (see [`ControlFrame`]).
@@ -732,6 +845,35 @@ mod tests {
         let fnan = ControlFrame::new(&x, 0.0, 0.5);
         assert_eq!(fnan.heading(), 0.0);
         assert!(fnan.state(&x)[idx::PSI].is_nan());
+    }
+
+    #[test]
+    fn solve_time_record_is_bounded_and_keeps_the_latest() {
+        let mut r = SolveTimes::with_capacity(4);
+        assert!(r.is_empty());
+        for k in 0..3 {
+            r.push(k as f64);
+        }
+        assert_eq!(r.to_vec(), vec![0.0, 1.0, 2.0]);
+        for k in 3..10 {
+            r.push(k as f64);
+        }
+        assert_eq!(r.len(), 4);
+        assert_eq!(r.total(), 10);
+        assert_eq!(r.to_vec(), vec![6.0, 7.0, 8.0, 9.0]);
+        // A controller's record holds at most SOLVE_TIME_CAPACITY times.
+        let mut d = Diagnostics::default();
+        for k in 0..SOLVE_TIME_CAPACITY + 10 {
+            d.record(k as f64, 0, SolveStatus::Solved, false);
+        }
+        assert_eq!(d.solve_times.len(), SOLVE_TIME_CAPACITY);
+        assert_eq!(d.solve_times.to_vec()[0], 10.0);
+        assert_eq!(
+            *d.solve_times.iter().last().unwrap(),
+            (SOLVE_TIME_CAPACITY + 9) as f64
+        );
+        d.clear();
+        assert!(d.solve_times.is_empty());
     }
 
     #[test]

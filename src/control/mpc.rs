@@ -30,6 +30,7 @@ pub struct LinearMpc {
     u_prev: Vector4<f64>,
     refs: Vec<State>,
     max_yaw_error: f64,
+    pitch_guard: f64,
     diag: Diagnostics,
 }
 
@@ -66,7 +67,8 @@ pub(crate) fn fill_refs(
     }
 }
 
-/// The shared MPC step: solve, then apply u_0 or fall back. Returns the thrust. `state`,
+/// The shared MPC step: solve, then apply u_0 or fall back (outside the controller's
+/// domain, see [`super::in_domain`], or when the solve fails). Returns the thrust. `state`,
 /// `refs` and `x_ref_now` are in the controller's [`ControlFrame`].
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn mpc_step(
@@ -77,6 +79,7 @@ pub(crate) fn mpc_step(
     refs: &[State],
     state: &State,
     x_ref_now: &State,
+    pitch_guard: f64,
     diag: &mut Diagnostics,
     start: Instant,
 ) -> Thrust {
@@ -84,7 +87,7 @@ pub(crate) fn mpc_step(
     let mut status = SolveStatus::NonFinite;
     let mut iterations = 0;
     let mut thrust = None;
-    if state.iter().all(|v| v.is_finite()) {
+    if super::in_domain(state, pitch_guard) {
         // The QP works on the absolute state; moving its angles by whole turns to within π
         // of the reference makes every predicted error the wrapped one (the hover and SDC
         // models do not depend on the angles' whole turns).
@@ -128,6 +131,7 @@ impl LinearMpc {
             u_prev: Vector4::zeros(),
             refs: Vec::with_capacity(cfg.horizon),
             max_yaw_error: cfg.max_yaw_error,
+            pitch_guard: cfg.pitch_guard,
             diag: Diagnostics::default(),
         })
     }
@@ -140,6 +144,7 @@ impl Controller for LinearMpc {
 
     fn reset(&mut self) {
         self.u_prev = Vector4::zeros();
+        self.qp.reset_solver();
         self.diag.clear();
     }
 
@@ -157,12 +162,63 @@ impl Controller for LinearMpc {
             &self.refs,
             &frame.state(state),
             &x_ref,
+            self.pitch_guard,
             &mut self.diag,
             start,
         )
     }
 
+    fn observe(&mut self, applied: &Thrust) {
+        if applied.iter().all(|v| v.is_finite()) {
+            self.u_prev = applied - Thrust::repeat(self.params.hover_thrust());
+        }
+    }
+
     fn diagnostics(&self) -> &Diagnostics {
         &self.diag
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::test_support::Circle;
+    use crate::control::ControllerOptions;
+    use crate::model::idx;
+
+    /// `observe` sets the previous input of the ΔU penalty: after it, the MPC's action is
+    /// the first input of its QP solved directly with u_prev = applied − F_h; and a fresh
+    /// MPC's first action is that of the QP with u_prev = 0.
+    #[test]
+    fn the_observed_input_is_the_previous_input() {
+        let p = QuadParams::default();
+        let cfg = ControllerOptions::default()
+            .resolve("mpc", "smooth")
+            .unwrap();
+        let c = Circle {
+            radius: 1.0,
+            period: 5.0,
+            duration: 3.0,
+        };
+        let mut x = State::zeros();
+        x[idx::Z] = -1.0;
+        x[idx::PHI] = 0.05;
+        let mut mpc = LinearMpc::new(&p, &cfg).unwrap();
+        let mut reference = LinearMpc::new(&p, &cfg).unwrap();
+        let fh = Thrust::repeat(p.hover_thrust());
+        let solve = |m: &mut LinearMpc, x: &State, t: f64, u_prev: Vector4<f64>| {
+            let frame = ControlFrame::new(x, 0.0, cfg.max_yaw_error);
+            fill_refs(&p, &c, t, &frame, &mut m.refs, cfg.horizon);
+            let sol = m.qp.solve(&frame.state(x), &u_prev, &m.refs).unwrap();
+            saturate(&(fh + sol.inputs[0]), &p)
+        };
+        let f0 = mpc.act(&x, 0.0, &c);
+        assert_eq!(f0, solve(&mut reference, &x, 0.0, Vector4::zeros()));
+        let applied = Thrust::new(0.3, 2.2, 1.0, 0.0);
+        mpc.observe(&applied);
+        x[idx::THETA] = -0.03;
+        let f1 = mpc.act(&x, 0.01, &c);
+        assert_eq!(f1, solve(&mut reference, &x, 0.01, applied - fh));
+        assert_ne!(f1, solve(&mut reference, &x, 0.01, f0 - fh));
     }
 }

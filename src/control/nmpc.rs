@@ -20,7 +20,7 @@ use super::qp::CondensedMpcQp;
 use super::{to_dmatrix, ControlFrame, Controller, Diagnostics, LqrFallback};
 use crate::error::Result;
 use crate::model::sdc::{sdc_matrices, Mat12, Mat12x4};
-use crate::model::{idx, QuadParams, State, Thrust};
+use crate::model::{QuadParams, State, Thrust};
 use crate::scenario::Scenario;
 
 /// SDC-NMPC controller.
@@ -31,6 +31,7 @@ pub struct SdcNmpc {
     u_prev: Vector4<f64>,
     refs: Vec<State>,
     max_yaw_error: f64,
+    pitch_guard: f64,
     diag: Diagnostics,
 }
 
@@ -45,15 +46,14 @@ impl SdcNmpc {
             u_prev: Vector4::zeros(),
             refs: Vec::with_capacity(cfg.horizon),
             max_yaw_error: cfg.max_yaw_error,
+            pitch_guard: cfg.pitch_guard,
             diag: Diagnostics::default(),
         })
     }
 
     /// Rebuilds the prediction model at `state`; false if it could not be built.
     fn update_model(&mut self, state: &State) -> bool {
-        if state.iter().any(|v| !v.is_finite())
-            || state[idx::THETA].abs() >= std::f64::consts::FRAC_PI_2 - 1e-6
-        {
+        if !super::in_domain(state, self.pitch_guard) {
             return false;
         }
         let (a, b) = sdc_matrices(&self.params, state);
@@ -77,6 +77,7 @@ impl Controller for SdcNmpc {
 
     fn reset(&mut self) {
         self.u_prev = Vector4::zeros();
+        self.qp.reset_solver();
         self.diag.clear();
     }
 
@@ -106,9 +107,16 @@ impl Controller for SdcNmpc {
             &self.refs,
             state,
             &x_ref,
+            self.pitch_guard,
             &mut self.diag,
             start,
         )
+    }
+
+    fn observe(&mut self, applied: &Thrust) {
+        if applied.iter().all(|v| v.is_finite()) {
+            self.u_prev = applied - Thrust::repeat(self.params.hover_thrust());
+        }
     }
 
     fn diagnostics(&self) -> &Diagnostics {

@@ -1,7 +1,7 @@
 //! A state observer in front of any controller (thesis eq. 3.3), for noisy measurements.
 //!
 //! The estimate is propagated with the nonlinear model (one RK4 step of the applied thrust
-//! over Ts) and corrected with the steady-state Kalman gain of the ZOH hover model for
+//! over Ts: the controller's own output, or what [`Controller::observe`] reported) and corrected with the steady-state Kalman gain of the ZOH hover model for
 //! full-state measurements: x̂ ← x̂⁻ + L (y − x̂⁻). The gain comes from
 //! [`super::KalmanFilter`] with the measurement covariance of the sensor noise and a small
 //! process covariance. Nonlinear prediction keeps the estimate unbiased on aggressive
@@ -106,6 +106,13 @@ impl Controller for Observed {
         let thrust = self.inner.act(&x_hat, t, reference);
         self.last_thrust = thrust;
         thrust
+    }
+
+    fn observe(&mut self, applied: &Thrust) {
+        if applied.iter().all(|v| v.is_finite()) {
+            self.last_thrust = *applied;
+        }
+        self.inner.observe(applied);
     }
 
     fn diagnostics(&self) -> &Diagnostics {

@@ -177,6 +177,15 @@ impl CondensedMpcQp {
         self.spec.n
     }
 
+    /// Drops the reused clarabel solver; the next constrained solve builds it afresh. A
+    /// reused solver keeps internal state from one solve to the next (its results then
+    /// differ in the last bits from a fresh one's), so a controller calls this at reset to
+    /// start every episode exactly as a new one, and after a failed solve so that a
+    /// numerical failure is not carried on.
+    pub fn reset_solver(&mut self) {
+        self.solver = None;
+    }
+
     /// Sets the discrete prediction model x⁺ = A x + B u and rebuilds the Hessian.
     pub fn set_model(&mut self, a: &Mat12, b: &Mat12x4) {
         self.a = *a;
@@ -324,6 +333,11 @@ impl CondensedMpcQp {
         }
         let nz = 4 * self.spec.m;
         let (f, c) = self.linear_term(x0, u_prev, refs);
+        if !(f.iter().all(|v| v.is_finite()) && c.is_finite()) {
+            return Err(Error::Numerical(
+                "MPC QP: the linear term is not finite (state or reference too large)".into(),
+            ));
+        }
         if self.shortcut {
             if self.chol.is_none() {
                 self.chol = self.h.clone().cholesky();
@@ -414,6 +428,9 @@ impl CondensedMpcQp {
             status = st2;
             iterations += it2;
             used_angle_rows = true;
+        }
+        if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+            self.solver = None;
         }
         let zv = DVector::from_column_slice(&z);
         let cost = (zv.transpose() * &self.h * &zv)[(0, 0)] + 2.0 * f.dot(&zv) + c;

@@ -10,11 +10,11 @@ use std::time::Instant;
 use super::defaults::ControllerConfig;
 use super::{
     diag, riccati, saturate, state_error, to_dmatrix, ControlFrame, Controller, Diagnostics,
-    LqrFallback, SolveStatus, DEFAULT_MAX_YAW_ERROR,
+    LqrFallback, SolveStatus, DEFAULT_MAX_YAW_ERROR, DEFAULT_PITCH_GUARD,
 };
 use crate::error::Result;
 use crate::model::sdc::sdc_matrices;
-use crate::model::{idx, QuadParams, State, Thrust};
+use crate::model::{QuadParams, State, Thrust};
 use crate::scenario::Scenario;
 use nalgebra::{DMatrix, SMatrix};
 
@@ -25,6 +25,7 @@ pub struct Sdre {
     r: DMatrix<f64>,
     fallback: LqrFallback,
     max_yaw_error: f64,
+    pitch_guard: f64,
     diag: Diagnostics,
 }
 
@@ -32,7 +33,14 @@ impl Sdre {
     /// SDRE with a resolved configuration (uses `cfg.weights`).
     pub fn new(params: &QuadParams, cfg: &ControllerConfig) -> Result<Self> {
         Ok(Self::with_weights(params, &cfg.weights.q, &cfg.weights.r)?
-            .with_max_yaw_error(cfg.max_yaw_error))
+            .with_max_yaw_error(cfg.max_yaw_error)
+            .with_pitch_guard(cfg.pitch_guard))
+    }
+
+    /// The same controller handing over to its fallback from |θ| ≥ `pitch_guard` (rad).
+    pub fn with_pitch_guard(mut self, pitch_guard: f64) -> Self {
+        self.pitch_guard = pitch_guard;
+        self
     }
 
     /// The same controller acting on a yaw error bounded by `max_yaw_error` (rad; see
@@ -51,18 +59,19 @@ impl Sdre {
             r: diag(r),
             fallback: LqrFallback::new(params, q, r)?,
             max_yaw_error: DEFAULT_MAX_YAW_ERROR,
+            pitch_guard: DEFAULT_PITCH_GUARD,
             diag: Diagnostics::default(),
         })
     }
 
-    /// The SDRE gain K(x) (4×12) at `state`.
+    /// The SDRE gain K(x) (4×12) at `state`; an error outside the controller's domain
+    /// (a non-finite state or |θ| ≥ the pitch guard).
     pub fn gain(&self, state: &State) -> Result<SMatrix<f64, 4, 12>> {
-        if state.iter().any(|v| !v.is_finite())
-            || state[idx::THETA].abs() >= std::f64::consts::FRAC_PI_2 - 1e-6
-        {
-            return Err(crate::error::Error::InvalidState(
-                "SDRE needs a finite state with |theta| < pi/2".into(),
-            ));
+        if !super::in_domain(state, self.pitch_guard) {
+            return Err(crate::error::Error::InvalidState(format!(
+                "SDRE needs a finite state with |theta| < {} rad",
+                self.pitch_guard
+            )));
         }
         let (a, b) = sdc_matrices(&self.params, state);
         let (ad, bd) = super::zoh(&to_dmatrix(&a), &to_dmatrix(&b), self.params.dt)?;

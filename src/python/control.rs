@@ -8,7 +8,7 @@ use pyo3::types::PyDict;
 use super::env::NativeEnv;
 use super::{config_for, overrides_from_dict, to_py_err};
 use crate::control::ControllerOptions;
-use crate::model::state::state_from_slice;
+use crate::model::{State, Thrust};
 
 type Matrix<'py> = Bound<'py, PyArray2<f64>>;
 type ActionAndThrust<'py> = (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f64>>);
@@ -55,6 +55,31 @@ pub fn lqr<'py>(
         .detach(|| crate::control::lqr(&a, &b, &q, &r))
         .map_err(to_py_err)?;
     Ok((to_numpy(py, &k), to_numpy(py, &p)))
+}
+
+/// A 12-vector of any values (NaN, inf, |θ| ≥ π/2 included): the controllers fall back on
+/// what they cannot act on. Only a wrong length is refused.
+fn any_state(values: &PyReadonlyArray1<'_, f64>) -> PyResult<State> {
+    let v = values.as_array();
+    if v.len() != 12 {
+        return Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "expected 12 values [x y z phi theta psi u v w p q r], got {}",
+            v.len()
+        )));
+    }
+    Ok(State::from_iterator(v.iter().copied()))
+}
+
+/// Four rotor thrusts, N.
+fn thrust_from(values: &PyReadonlyArray1<'_, f64>) -> PyResult<Thrust> {
+    let v = values.as_array();
+    if v.len() != 4 {
+        return Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "expected 4 rotor thrusts (N), got {}",
+            v.len()
+        )));
+    }
+    Ok(Thrust::from_iterator(v.iter().copied()))
 }
 
 fn options(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<ControllerOptions> {
@@ -113,23 +138,37 @@ impl NativeExpert {
     }
 
     /// (action in [−1, 1]⁴ as float32, thrust in N) for the (measured) `state` at `t`,
-    /// tracking the reference of `env`'s current episode.
+    /// tracking the reference of `env`'s current episode; `applied` is the rotor thrust
+    /// (N) applied over the last step (`info["thrust"]`). Any 12 floats give a finite
+    /// action (a state the controller cannot act on takes the fallback law); only a state
+    /// of the wrong length raises `ValueError`.
+    #[pyo3(signature = (env, state, t, applied=None))]
     fn act<'py>(
         &mut self,
         py: Python<'py>,
         env: PyRef<'py, NativeEnv>,
         state: PyReadonlyArray1<'py, f64>,
         t: f64,
+        applied: Option<PyReadonlyArray1<'py, f64>>,
     ) -> PyResult<ActionAndThrust<'py>> {
-        let state = state_from_slice(&state.as_array().to_vec()).map_err(to_py_err)?;
+        let state = any_state(&state)?;
+        let applied = applied.map(|a| thrust_from(&a)).transpose()?;
         let (action, thrust) = self
             .policy()
-            .act(env.inner.episode(), &state, t)
+            .act_applied(env.inner.episode(), &state, t, applied)
             .map_err(to_py_err)?;
         Ok((
             PyArray1::from_slice(py, &action),
             PyArray1::from_slice(py, thrust.as_slice()),
         ))
+    }
+
+    /// Reports the rotor thrusts (N) applied since the last action; the next action in the
+    /// episode takes them as the previous input.
+    fn observe(&mut self, applied: PyReadonlyArray1<'_, f64>) -> PyResult<()> {
+        let f = thrust_from(&applied)?;
+        self.policy().observe(&f);
+        Ok(())
     }
 
     /// Forgets the previous input, the estimate and the diagnostics.
@@ -149,10 +188,14 @@ impl NativeExpert {
         self.controller().diagnostics().last_solve_time
     }
 
-    /// Wall time of every solve since reset, s.
+    /// Wall time of the solves since reset (the last 65,536 at most), s.
     #[getter]
     fn solve_times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.controller().diagnostics().solve_times.to_pyarray(py)
+        self.controller()
+            .diagnostics()
+            .solve_times
+            .to_vec()
+            .to_pyarray(py)
     }
 
     /// Solver iterations of the last solve.
