@@ -9,7 +9,8 @@ ch. 5), ``blended`` (alpha NMPC + (1 - alpha) SDRE, ch. 6). Keyword overrides: `
 ``q_diag`` (12), ``r_diag`` (4), ``horizon``, ``control_horizon``, ``alpha``, ``max_iter``,
 ``clarabel_every_step``, ``max_roll``, ``max_pitch``, ``max_yaw_error`` (rad, default 0.3: the
 largest yaw error the controllers act on; they plan in the quadrotor's heading frame, so any
-initial yaw is recovered). With sensor noise in the environment the expert sees only
+initial yaw is recovered), ``pitch_guard`` (rad, default 1.3: from this |theta| on the
+fallback law acts). With sensor noise in the environment the expert sees only
 ``info["measurement"]`` and filters it with a Kalman observer.
 
 Episodes and the applied input: the expert resets itself at the first step of every episode,
