@@ -1,8 +1,9 @@
 //! Linear MPC on the hover model (thesis ch. 3).
 //!
 //! Model: the ZOH discretization (Ts = `params.dt`) of the hover linearization, in the
-//! public state coordinates (the model is translation invariant, so the absolute state is
-//! used directly) and with inputs u = F − F_h. Horizons N = 40, M = 25 by default; cost and
+//! heading frame of [`super::ControlFrame`] (where the state's yaw is 0, the heading the
+//! model is linearized at; the model is translation invariant, so the absolute state in
+//! that frame is used directly) and with inputs u = F − F_h. Horizons N = 40, M = 25 by default; cost and
 //! constraints as in [`super::qp`]. The Hessian is constant, so each step only updates the
 //! linear term of the reused clarabel solver.
 
@@ -13,7 +14,7 @@ use nalgebra::Vector4;
 use super::defaults::ControllerConfig;
 use super::qp::{CondensedMpcQp, MpcQpSpec};
 use super::{
-    reference_state, saturate, to_dmatrix, unwrap_angles, Controller, Diagnostics, LqrFallback,
+    saturate, to_dmatrix, unwrap_angles, ControlFrame, Controller, Diagnostics, LqrFallback,
     SolveStatus,
 };
 use crate::error::Result;
@@ -28,6 +29,8 @@ pub struct LinearMpc {
     fallback: LqrFallback,
     u_prev: Vector4<f64>,
     refs: Vec<State>,
+    max_yaw_error: f64,
+    pitch_guard: f64,
     diag: Diagnostics,
 }
 
@@ -49,21 +52,24 @@ pub(crate) fn build_qp(params: &QuadParams, cfg: &ControllerConfig) -> Result<Co
     Ok(qp)
 }
 
-/// Fills `refs[k−1]` with the reference state at t + k Ts, k = 1..N.
+/// Fills `refs[k−1]` with the reference state at t + k Ts in `frame`, k = 1..N.
 pub(crate) fn fill_refs(
     params: &QuadParams,
     reference: &dyn Scenario,
     t: f64,
+    frame: &ControlFrame,
     refs: &mut Vec<State>,
     n: usize,
 ) {
     refs.clear();
     for k in 1..=n {
-        refs.push(reference_state(params, reference, t + k as f64 * params.dt));
+        refs.push(frame.reference(params, reference, t + k as f64 * params.dt));
     }
 }
 
-/// The shared MPC step: solve, then apply u_0 or fall back. Returns the thrust.
+/// The shared MPC step: solve, then apply u_0 or fall back (outside the controller's
+/// domain, see [`super::in_domain`], or when the solve fails). Returns the thrust. `state`,
+/// `refs` and `x_ref_now` are in the controller's [`ControlFrame`].
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn mpc_step(
     params: &QuadParams,
@@ -73,6 +79,7 @@ pub(crate) fn mpc_step(
     refs: &[State],
     state: &State,
     x_ref_now: &State,
+    pitch_guard: f64,
     diag: &mut Diagnostics,
     start: Instant,
 ) -> Thrust {
@@ -80,7 +87,7 @@ pub(crate) fn mpc_step(
     let mut status = SolveStatus::NonFinite;
     let mut iterations = 0;
     let mut thrust = None;
-    if state.iter().all(|v| v.is_finite()) {
+    if super::in_domain(state, pitch_guard) {
         // The QP works on the absolute state; moving its angles by whole turns to within π
         // of the reference makes every predicted error the wrapped one (the hover and SDC
         // models do not depend on the angles' whole turns).
@@ -123,6 +130,8 @@ impl LinearMpc {
             fallback: LqrFallback::new(params, &cfg.weights.q, &cfg.weights.r)?,
             u_prev: Vector4::zeros(),
             refs: Vec::with_capacity(cfg.horizon),
+            max_yaw_error: cfg.max_yaw_error,
+            pitch_guard: cfg.pitch_guard,
             diag: Diagnostics::default(),
         })
     }
@@ -135,28 +144,81 @@ impl Controller for LinearMpc {
 
     fn reset(&mut self) {
         self.u_prev = Vector4::zeros();
+        self.qp.reset_solver();
         self.diag.clear();
     }
 
     fn act(&mut self, state: &State, t: f64, reference: &dyn Scenario) -> Thrust {
         let start = Instant::now();
         let n = self.qp.horizon();
-        fill_refs(&self.params, reference, t, &mut self.refs, n);
-        let x_ref = reference_state(&self.params, reference, t);
+        let frame = ControlFrame::new(state, 0.0, self.max_yaw_error);
+        fill_refs(&self.params, reference, t, &frame, &mut self.refs, n);
+        let x_ref = frame.reference(&self.params, reference, t);
         mpc_step(
             &self.params,
             &mut self.qp,
             &self.fallback,
             &mut self.u_prev,
             &self.refs,
-            state,
+            &frame.state(state),
             &x_ref,
+            self.pitch_guard,
             &mut self.diag,
             start,
         )
     }
 
+    fn observe(&mut self, applied: &Thrust) {
+        if applied.iter().all(|v| v.is_finite()) {
+            self.u_prev = applied - Thrust::repeat(self.params.hover_thrust());
+        }
+    }
+
     fn diagnostics(&self) -> &Diagnostics {
         &self.diag
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::test_support::Circle;
+    use crate::control::ControllerOptions;
+    use crate::model::idx;
+
+    /// `observe` sets the previous input of the ΔU penalty: after it, the MPC's action is
+    /// the first input of its QP solved directly with u_prev = applied − F_h; and a fresh
+    /// MPC's first action is that of the QP with u_prev = 0.
+    #[test]
+    fn the_observed_input_is_the_previous_input() {
+        let p = QuadParams::default();
+        let cfg = ControllerOptions::default()
+            .resolve("mpc", "smooth")
+            .unwrap();
+        let c = Circle {
+            radius: 1.0,
+            period: 5.0,
+            duration: 3.0,
+        };
+        let mut x = State::zeros();
+        x[idx::Z] = -1.0;
+        x[idx::PHI] = 0.05;
+        let mut mpc = LinearMpc::new(&p, &cfg).unwrap();
+        let mut reference = LinearMpc::new(&p, &cfg).unwrap();
+        let fh = Thrust::repeat(p.hover_thrust());
+        let solve = |m: &mut LinearMpc, x: &State, t: f64, u_prev: Vector4<f64>| {
+            let frame = ControlFrame::new(x, 0.0, cfg.max_yaw_error);
+            fill_refs(&p, &c, t, &frame, &mut m.refs, cfg.horizon);
+            let sol = m.qp.solve(&frame.state(x), &u_prev, &m.refs).unwrap();
+            saturate(&(fh + sol.inputs[0]), &p)
+        };
+        let f0 = mpc.act(&x, 0.0, &c);
+        assert_eq!(f0, solve(&mut reference, &x, 0.0, Vector4::zeros()));
+        let applied = Thrust::new(0.3, 2.2, 1.0, 0.0);
+        mpc.observe(&applied);
+        x[idx::THETA] = -0.03;
+        let f1 = mpc.act(&x, 0.01, &c);
+        assert_eq!(f1, solve(&mut reference, &x, 0.01, applied - fh));
+        assert_ne!(f1, solve(&mut reference, &x, 0.01, f0 - fh));
     }
 }

@@ -1,7 +1,7 @@
 //! SDC-based nonlinear MPC (thesis ch. 5, eqs. 5.2–5.6).
 //!
 //! At every step the SDC matrices A(x_k), B(x_k) of [`crate::model::sdc`] at the current
-//! state are ZOH-discretized and replace the hover model in the condensed MPC QP. As in the
+//! state (in the heading frame of [`super::ControlFrame`]) are ZOH-discretized and replace the hover model in the condensed MPC QP. As in the
 //! thesis, the frozen pair is applied to the whole predicted state over the horizon:
 //! x_{j+1} = A_d(x_k) x_j + B_d(x_k) u_j. Because the SDC form is exact, the prediction's
 //! first derivative at x_k equals the nonlinear model's (including gravity and the
@@ -17,10 +17,10 @@ use nalgebra::Vector4;
 use super::defaults::ControllerConfig;
 use super::mpc::{build_qp, fill_refs, mpc_step};
 use super::qp::CondensedMpcQp;
-use super::{reference_state, to_dmatrix, Controller, Diagnostics, LqrFallback};
+use super::{to_dmatrix, ControlFrame, Controller, Diagnostics, LqrFallback};
 use crate::error::Result;
 use crate::model::sdc::{sdc_matrices, Mat12, Mat12x4};
-use crate::model::{idx, QuadParams, State, Thrust};
+use crate::model::{QuadParams, State, Thrust};
 use crate::scenario::Scenario;
 
 /// SDC-NMPC controller.
@@ -30,6 +30,8 @@ pub struct SdcNmpc {
     fallback: LqrFallback,
     u_prev: Vector4<f64>,
     refs: Vec<State>,
+    max_yaw_error: f64,
+    pitch_guard: f64,
     diag: Diagnostics,
 }
 
@@ -43,15 +45,15 @@ impl SdcNmpc {
             fallback: LqrFallback::new(params, &cfg.weights.q, &cfg.weights.r)?,
             u_prev: Vector4::zeros(),
             refs: Vec::with_capacity(cfg.horizon),
+            max_yaw_error: cfg.max_yaw_error,
+            pitch_guard: cfg.pitch_guard,
             diag: Diagnostics::default(),
         })
     }
 
     /// Rebuilds the prediction model at `state`; false if it could not be built.
     fn update_model(&mut self, state: &State) -> bool {
-        if state.iter().any(|v| !v.is_finite())
-            || state[idx::THETA].abs() >= std::f64::consts::FRAC_PI_2 - 1e-6
-        {
+        if !super::in_domain(state, self.pitch_guard) {
             return false;
         }
         let (a, b) = sdc_matrices(&self.params, state);
@@ -75,12 +77,15 @@ impl Controller for SdcNmpc {
 
     fn reset(&mut self) {
         self.u_prev = Vector4::zeros();
+        self.qp.reset_solver();
         self.diag.clear();
     }
 
     fn act(&mut self, state: &State, t: f64, reference: &dyn Scenario) -> Thrust {
         let start = Instant::now();
-        let x_ref = reference_state(&self.params, reference, t);
+        let frame = ControlFrame::new(state, 0.0, self.max_yaw_error);
+        let x_ref = frame.reference(&self.params, reference, t);
+        let state = &frame.state(state);
         if !self.update_model(state) {
             let f = self.fallback.act(state, &x_ref);
             self.u_prev = f - Thrust::repeat(self.params.hover_thrust());
@@ -93,7 +98,7 @@ impl Controller for SdcNmpc {
             return f;
         }
         let n = self.qp.horizon();
-        fill_refs(&self.params, reference, t, &mut self.refs, n);
+        fill_refs(&self.params, reference, t, &frame, &mut self.refs, n);
         mpc_step(
             &self.params,
             &mut self.qp,
@@ -102,9 +107,16 @@ impl Controller for SdcNmpc {
             &self.refs,
             state,
             &x_ref,
+            self.pitch_guard,
             &mut self.diag,
             start,
         )
+    }
+
+    fn observe(&mut self, applied: &Thrust) {
+        if applied.iter().all(|v| v.is_finite()) {
+            self.u_prev = applied - Thrust::repeat(self.params.hover_thrust());
+        }
     }
 
     fn diagnostics(&self) -> &Diagnostics {
