@@ -25,6 +25,7 @@ __all__ = [
     "PLANT_PARAMETERS",
     "Rollout",
     "control",
+    "datasets",
     "experts",
     "rollout",
     "SCENARIOS",
@@ -40,6 +41,17 @@ ACTION_MODES: tuple[str, ...] = tuple(_native.ACTION_MODES)
 PLANT_PARAMETERS: tuple[str, ...] = tuple(_native.PLANT_PARAMETERS)
 #: Scenario names accepted by ``rotorgym/Track-v0``.
 SCENARIOS: tuple[str, ...] = ("smooth", "helix", "lines", "spiral", "random")
+
+
+def __getattr__(name: str):
+    # rotorgym.datasets (Minari datasets) loads on first use; it imports Minari only when
+    # one of its functions runs, so ``import rotorgym`` never needs Minari.
+    if name == "datasets":
+        import importlib
+
+        return importlib.import_module(".datasets", __name__)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 gym.register(
     id="rotorgym/Track-v0",

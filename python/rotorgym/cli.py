@@ -1,9 +1,10 @@
-"""Command line: ``python -m rotorgym table`` and ``python -m rotorgym fly``."""
+"""Command line: ``python -m rotorgym table``, ``python -m rotorgym fly`` and ``python -m rotorgym dataset``."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from typing import Any
@@ -120,6 +121,76 @@ def fly(controller: str, scenario: str, seed: int, rrd: str | None, **env_kwargs
         print(f"wrote {rrd}; view it with: rerun {rrd}  (viewer: pip install rerun-sdk==0.36.3)")
 
 
+def json_object(text: str) -> dict[str, Any]:
+    """A JSON object given on the command line (``--env-kwargs '{"airframe": "cf2x"}'``)."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise argparse.ArgumentTypeError(f"not JSON: {e}") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"expected a JSON object, got {text!r}")
+    return value
+
+
+def dataset_destination(out: str | None, dataset_id: str | None, default_id: str) -> tuple[str, str | None]:
+    """``(dataset id, data path)`` for ``dataset --out OUT [--id ID]``.
+
+    ``OUT`` is a directory (written under it, as ``MINARI_DATASETS_PATH`` would) when it
+    exists as one, ends in a path separator, starts with ``.``, ``~`` or ``/``, or is not a
+    Minari id; otherwise it is the dataset id, in Minari's default root
+    (``MINARI_DATASETS_PATH`` or ``~/.minari/datasets``)."""
+    from .datasets import is_dataset_id
+
+    if out is None:
+        return dataset_id or default_id, None
+    is_dir = (
+        os.path.isdir(out)
+        or out.endswith(("/", os.sep))
+        or out.startswith((".", "~", "/", os.sep))
+        or not is_dataset_id(out)
+    )
+    if is_dir:
+        return dataset_id or default_id, os.path.expanduser(out)
+    if dataset_id is not None and dataset_id != out:
+        raise ValueError(f"--out {out!r} is a dataset id; --id {dataset_id!r} would contradict it")
+    return out, None
+
+
+def dataset(
+    expert: str,
+    scenario: str,
+    episodes: int,
+    out: str | None,
+    dataset_id: str | None,
+    seed: int,
+    env_kwargs: dict[str, Any],
+    expert_options: dict[str, Any],
+    data_format: str,
+    progress: bool,
+) -> None:
+    from . import datasets
+
+    name, data_path = dataset_destination(out, dataset_id, datasets.default_dataset_id(scenario, expert))
+    start = time.perf_counter()
+    ds = datasets.write(
+        name,
+        expert=expert,
+        scenario=scenario,
+        episodes=episodes,
+        seed=seed,
+        env_kwargs=env_kwargs,
+        expert_options=expert_options,
+        progress=progress,
+        data_path=data_path,
+        data_format=data_format,
+    )
+    wall = time.perf_counter() - start
+    meta = ds.storage.metadata
+    print(f"{name}: {ds.total_episodes} episodes, {ds.total_steps} steps, mean return "
+          f"{meta['rotorgym']['mean_return']:.1f} (random actions {meta['ref_min_score']:.1f}), "
+          f"written to {ds.storage.data_path.parent} in {wall:.1f} s")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m rotorgym", description="rotorgym command line")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -133,6 +204,28 @@ def main(argv: list[str] | None = None) -> int:
     f.add_argument("--scenario", default="helix", choices=SCENARIOS + ("random", "hover"))
     f.add_argument("--seed", type=int, default=0)
     f.add_argument("--rrd", default=None, help="write a rerun recording here")
+    d = sub.add_parser("dataset", help="expert episodes written as a Minari dataset (needs rotorgym[datasets])",
+                       description="Fly an expert through the Gymnasium environment and write the episodes as a "
+                                   "Minari dataset (observations, expert actions, rewards, terminations, "
+                                   "truncations, infos); load it with minari.load_dataset(id).")
+    d.add_argument("--expert", default="nmpc", choices=CONTROLLERS)
+    d.add_argument("--scenario", default="random", choices=SCENARIOS + ("random", "hover"),
+                   help="a Track-v0 scenario, or hover for Hover-v0 (default random)")
+    d.add_argument("--episodes", type=int, default=200)
+    d.add_argument("--seed", type=int, default=0, help="episode k resets with seed + k (default 0)")
+    d.add_argument("--out", default=None, metavar="DIR_OR_ID",
+                   help="a directory to write under (as MINARI_DATASETS_PATH) or a Minari dataset id "
+                        "(namespace/name-vN) in the default Minari root; default: the default id in the default root")
+    d.add_argument("--id", dest="dataset_id", default=None,
+                   help="dataset id when --out is a directory (default rotorgym/track-<scenario>-<expert>-v0, "
+                        "or rotorgym/hover-<expert>-v0)")
+    d.add_argument("--env-kwargs", type=json_object, default={}, metavar="JSON",
+                   help='environment keywords as a JSON object, e.g. \'{"airframe": "cf2x", "action_mode": "ctbr"}\'')
+    d.add_argument("--expert-options", type=json_object, default={}, metavar="JSON",
+                   help='expert keywords as a JSON object, e.g. \'{"horizon": 30}\'')
+    d.add_argument("--format", dest="data_format", default="arrow", choices=("arrow", "parquet"),
+                   help="Minari storage format (default arrow)")
+    d.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     for p in (t, f):
         p.add_argument("--action-mode", choices=ACTION_MODES, default=None,
                        help="action mode of the environment (default motor); the experts' planned thrusts "
@@ -140,6 +233,14 @@ def main(argv: list[str] | None = None) -> int:
         p.add_argument("--env", nargs="+", type=env_keyword, default=[], metavar="KEY=VALUE",
                        help="environment keywords, values as JSON or plain strings (e.g. airframe=cf2x drag=0.1)")
     args = parser.parse_args(argv)
+    if args.command == "dataset":
+        try:
+            dataset(args.expert, args.scenario, args.episodes, args.out, args.dataset_id, args.seed,
+                    args.env_kwargs, args.expert_options, args.data_format, args.progress)
+        except (ImportError, ValueError, TypeError, RuntimeError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        return 0
     env_kwargs = dict(args.env)
     if args.action_mode is not None:
         env_kwargs["action_mode"] = args.action_mode
