@@ -39,7 +39,7 @@ cargo-test:
 pytest: develop
 	CI=1 RERUN_ANALYTICS=false $(PY) -m pytest -q
 
-# The trainers (RLlib, Stable-Baselines3, PyTorch) in their own venv, outside the clone
+# The trainers (RLlib, Stable-Baselines3, PyTorch; tests/train is examples/train_fast.py) in their own venv, outside the clone
 # (RLlib pins gymnasium 1.2.2). Its stamp is named after the requirements' hash, so a clean
 # clone reuses an existing venv and a changed requirements file builds a new one. The first
 # build downloads about 3.2 GB, almost all of it PyTorch's CUDA wheels.
@@ -58,7 +58,7 @@ train-test: develop $(TRAIN_STAMP)
 	$(VENV)/bin/maturin build --release -q -o $(TRAIN_WHEELS)
 	$(TRAIN_VENV)/bin/pip install -q --no-deps --force-reinstall $(TRAIN_WHEELS)/rotorgym-*.whl
 	CI=1 RAY_USAGE_STATS_ENABLED=0 RERUN_ANALYTICS=false $(TRAIN_VENV)/bin/python -m pytest -q \
-		tests/rllib tests/python/test_sb3.py
+		tests/rllib tests/python/test_sb3.py tests/train
 
 test: cargo-test pytest train-test
 
