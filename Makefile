@@ -45,7 +45,6 @@ pytest: develop
 # build downloads about 3.2 GB, almost all of it PyTorch's CUDA wheels.
 TRAIN_VENV ?= /var/tmp/rotorgym-train-venv
 TRAIN_STAMP := $(TRAIN_VENV)/.installed-$(shell sha256sum requirements-train.txt | cut -c1-16)
-TRAIN_WHEELS := $(CARGO_TARGET_DIR)/wheels-train
 
 $(TRAIN_STAMP):
 	rm -rf $(TRAIN_VENV)
@@ -53,11 +52,13 @@ $(TRAIN_STAMP):
 	$(TRAIN_VENV)/bin/pip install -q -r requirements-train.txt
 	touch $@
 
+# `develop` installs the package in editable mode, so python/rotorgym holds the freshly built
+# abi3 extension: the trainers' venv imports it from there (PYTHONPATH, also inherited by
+# Ray's workers) instead of building and installing a wheel.
 train-test: develop $(TRAIN_STAMP)
-	rm -rf $(TRAIN_WHEELS)
-	$(VENV)/bin/maturin build --release -q -o $(TRAIN_WHEELS)
-	$(TRAIN_VENV)/bin/pip install -q --no-deps --force-reinstall $(TRAIN_WHEELS)/rotorgym-*.whl
-	CI=1 RAY_USAGE_STATS_ENABLED=0 RERUN_ANALYTICS=false $(TRAIN_VENV)/bin/python -m pytest -q \
+	-$(TRAIN_VENV)/bin/pip uninstall -q -y rotorgym 2>/dev/null
+	PYTHONPATH=$(CURDIR)/python CI=1 RAY_USAGE_STATS_ENABLED=0 RERUN_ANALYTICS=false \
+		$(TRAIN_VENV)/bin/python -m pytest -q \
 		tests/rllib tests/python/test_sb3.py tests/train
 
 test: cargo-test pytest train-test

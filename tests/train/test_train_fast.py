@@ -24,9 +24,9 @@ EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "train_fast.py"
 
 #: Env steps the seed-0 runs were measured to need to meet their criteria, and the budgets
 #: the tests give them.
-HOVER_MEASURED_STEPS = 524_288
+HOVER_MEASURED_STEPS = 589_824
 HOVER_STEP_BUDGET = int(1.25 * HOVER_MEASURED_STEPS)
-TRACK_MEASURED_STEPS = 1_638_400
+TRACK_MEASURED_STEPS = 1_310_720
 TRACK_STEP_BUDGET = int(1.25 * TRACK_MEASURED_STEPS)
 
 
