@@ -239,7 +239,11 @@ pub fn make_expert(
     };
     let controller = make_controller(name, scenario, &config.params, options)?;
     Ok(match &config.noise() {
-        Some(noise) => Box::new(Observed::new(controller, &config.params, noise)?),
+        Some(noise) => Box::new(Observed::new(
+            controller,
+            &config.params,
+            &noise.per_component(),
+        )?),
         None => controller,
     })
 }

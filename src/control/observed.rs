@@ -12,7 +12,6 @@ use nalgebra::{DMatrix, DVector, SMatrix};
 use super::discretize::zoh;
 use super::kalman::KalmanFilter;
 use super::{state_error, to_dmatrix, wrap_angles, Controller, Diagnostics};
-use crate::env::SensorNoise;
 use crate::error::Result;
 use crate::model::sdc::hover_linearization;
 use crate::model::{rk4_step, QuadParams, State, Thrust};
@@ -34,11 +33,12 @@ pub struct Observed {
 }
 
 impl Observed {
-    /// Wraps `inner` with an observer tuned to `noise`.
+    /// Wraps `inner` with an observer tuned to the measurement noise `noise_sd`: the
+    /// standard deviation of each state component, in state order (m, rad, m/s, rad/s).
     pub fn new(
         inner: Box<dyn Controller>,
         params: &QuadParams,
-        noise: &SensorNoise,
+        noise_sd: &[f64; 12],
     ) -> Result<Self> {
         let (a, b) = hover_linearization(params);
         let (ad, bd) = zoh(&to_dmatrix(&a), &to_dmatrix(&b), params.dt)?;
@@ -48,7 +48,7 @@ impl Observed {
         ));
         let v = DMatrix::from_diagonal(&DVector::from_iterator(
             12,
-            noise.per_component().iter().map(|s| (s * s).max(1e-12)),
+            noise_sd.iter().map(|s| (s * s).max(1e-12)),
         ));
         let filter = KalmanFilter::new(
             ad,
