@@ -91,11 +91,7 @@ mod tests {
     use crate::model::idx;
 
     fn circle() -> Circle {
-        Circle {
-            radius: 1.0,
-            period: 5.0,
-            duration: 3.0,
-        }
+        Circle::standard()
     }
 
     fn state(t: f64) -> State {

@@ -695,6 +695,17 @@ pub(crate) mod test_support {
         pub duration: f64,
     }
 
+    impl Circle {
+        /// The circle the controller tests fly: 1 m radius, 5 s period, 3 s long.
+        pub fn standard() -> Self {
+            Self {
+                radius: 1.0,
+                period: 5.0,
+                duration: 3.0,
+            }
+        }
+    }
+
     impl Scenario for Circle {
         fn name(&self) -> &str {
             "circle"
@@ -729,11 +740,7 @@ mod tests {
     use super::*;
 
     fn circle() -> Circle {
-        Circle {
-            radius: 1.0,
-            period: 5.0,
-            duration: 3.0,
-        }
+        Circle::standard()
     }
 
     #[test]
