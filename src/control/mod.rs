@@ -17,6 +17,7 @@ pub mod defaults;
 pub mod discretize;
 pub mod kalman;
 pub mod mpc;
+pub mod name;
 pub mod nmpc;
 pub mod observed;
 pub mod qp;
@@ -26,7 +27,7 @@ pub mod sdre;
 
 use nalgebra::{DMatrix, SMatrix, Vector3};
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::model::sdc::hover_linearization;
 use crate::model::{idx, QuadParams, State, Thrust};
 use crate::scenario::Scenario;
@@ -37,6 +38,7 @@ pub use defaults::{default_weights, ControllerOptions, Weights, CONTROLLER_KEYWO
 pub use discretize::{expm, zoh};
 pub use kalman::KalmanFilter;
 pub use mpc::LinearMpc;
+pub use name::ControllerName;
 pub use nmpc::SdcNmpc;
 pub use observed::Observed;
 pub use riccati::{dare, dare_residual, lqr};
@@ -216,7 +218,7 @@ pub trait Controller: Send {
     fn diagnostics(&self) -> &Diagnostics;
 }
 
-/// Names accepted by [`make_controller`].
+/// Names accepted by [`make_controller`], in the order of [`ControllerName::ALL`].
 pub const CONTROLLER_NAMES: [&str; 4] = ["mpc", "sdre", "nmpc", "blended"];
 
 /// Builds a controller by name with the per-scenario defaults of [`defaults`] and the
@@ -227,25 +229,15 @@ pub fn make_controller(
     params: &QuadParams,
     overrides: &ControllerOptions,
 ) -> Result<Box<dyn Controller>> {
+    let name: ControllerName = name.parse()?;
     params.validate()?;
     overrides.validate()?;
+    let options = overrides.resolve(name.as_str(), scenario)?;
     Ok(match name {
-        "mpc" => Box::new(LinearMpc::new(
-            params,
-            &overrides.resolve("mpc", scenario)?,
-        )?),
-        "sdre" => Box::new(Sdre::new(params, &overrides.resolve("sdre", scenario)?)?),
-        "nmpc" => Box::new(SdcNmpc::new(params, &overrides.resolve("nmpc", scenario)?)?),
-        "blended" => Box::new(Blended::new(
-            params,
-            &overrides.resolve("blended", scenario)?,
-        )?),
-        other => {
-            return Err(Error::InvalidParameter(format!(
-                "unknown controller {other:?}: expected one of {}",
-                CONTROLLER_NAMES.join(", ")
-            )))
-        }
+        ControllerName::Mpc => Box::new(LinearMpc::new(params, &options)?),
+        ControllerName::Sdre => Box::new(Sdre::new(params, &options)?),
+        ControllerName::Nmpc => Box::new(SdcNmpc::new(params, &options)?),
+        ControllerName::Blended => Box::new(Blended::new(params, &options)?),
     })
 }
 
@@ -887,7 +879,7 @@ mod tests {
     fn unknown_controller_lists_valid_names() {
         let p = QuadParams::default();
         match make_controller("pid", "smooth", &p, &ControllerOptions::default()) {
-            Err(Error::InvalidParameter(msg)) => {
+            Err(crate::error::Error::InvalidParameter(msg)) => {
                 for n in CONTROLLER_NAMES {
                     assert!(msg.contains(n), "{msg}");
                 }
