@@ -331,7 +331,6 @@ impl CondensedMpcQp {
                 refs.len()
             )));
         }
-        let nz = 4 * self.spec.m;
         let (f, c) = self.linear_term(x0, u_prev, refs);
         if !(f.iter().all(|v| v.is_finite()) && c.is_finite()) {
             return Err(Error::Numerical(
@@ -339,78 +338,13 @@ impl CondensedMpcQp {
             ));
         }
         if self.shortcut {
-            if self.chol.is_none() {
-                self.chol = self.h.clone().cholesky();
-            }
-            if let Some(ch) = &self.chol {
-                let z = -ch.solve(&f);
-                let tol = 1e-12;
-                let inside = z
-                    .iter()
-                    .all(|v| *v >= self.spec.lb - tol && *v <= self.spec.ub + tol);
-                if inside
-                    && z.iter().all(|v| v.is_finite())
-                    && !self.angles_violated(x0, z.as_slice())
-                {
-                    let cost = (z.transpose() * &self.h * &z)[(0, 0)] + 2.0 * f.dot(&z) + c;
-                    let inputs = (0..self.spec.m)
-                        .map(|i| Vector4::new(z[4 * i], z[4 * i + 1], z[4 * i + 2], z[4 * i + 3]))
-                        .collect();
-                    return Ok(QpSolution {
-                        inputs,
-                        cost,
-                        iterations: 0,
-                        status: SolverStatus::Solved,
-                        used_angle_rows: false,
-                    });
-                }
+            if let Some(z) = self.unconstrained_optimum(x0, &f) {
+                return Ok(self.solution(z.as_slice(), &f, c, 0, SolverStatus::Solved, false));
             }
         }
         let q: Vec<f64> = f.iter().map(|v| 2.0 * v).collect();
-        if self.solver.is_none() {
-            let p = upper_csc(&self.h, 2.0);
-            let mut colptr = Vec::with_capacity(nz + 1);
-            let mut rowval = Vec::with_capacity(2 * nz);
-            let mut nzval = Vec::with_capacity(2 * nz);
-            colptr.push(0);
-            for j in 0..nz {
-                rowval.push(j);
-                nzval.push(1.0);
-                rowval.push(nz + j);
-                nzval.push(-1.0);
-                colptr.push(rowval.len());
-            }
-            let a = CscMatrix::new(2 * nz, nz, colptr, rowval, nzval);
-            let mut b = vec![self.spec.ub; nz];
-            b.extend(std::iter::repeat_n(-self.spec.lb, nz));
-            let cones: [SupportedConeT<f64>; 1] = [NonnegativeConeT(2 * nz)];
-            let solver = DefaultSolver::new(
-                &p,
-                &q,
-                &a,
-                &b,
-                &cones,
-                settings(self.spec.max_iter, self.tol),
-            )
-            .map_err(|e| Error::Numerical(format!("clarabel setup failed: {e}")))?;
-            self.p_values = p.nzval.clone();
-            self.solver = Some(solver);
-            self.p_dirty = false;
-        }
-        if self.p_dirty {
-            let mut k = 0;
-            for j in 0..nz {
-                for i in 0..=j {
-                    self.p_values[k] = 2.0 * self.h[(i, j)];
-                    k += 1;
-                }
-            }
-            let solver = self.solver.as_mut().expect("solver built above");
-            solver
-                .update_P(&self.p_values)
-                .map_err(|e| Error::Numerical(format!("clarabel update_P failed: {e}")))?;
-            self.p_dirty = false;
-        }
+        self.ensure_solver(&q)?;
+        self.refresh_hessian()?;
         let solver = self.solver.as_mut().expect("solver built above");
         solver
             .update_q(&q)
@@ -430,20 +364,109 @@ impl CondensedMpcQp {
             used_angle_rows = true;
         }
         if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+            // A failed solve can leave clarabel's internal state off; start afresh.
             self.solver = None;
         }
-        let zv = DVector::from_column_slice(&z);
+        Ok(self.solution(&z, &f, c, iterations, status, used_angle_rows))
+    }
+
+    /// The unconstrained minimizer −H⁻¹f when it meets every thrust bound and every angle
+    /// bound (then it is the constrained optimum, and clarabel is not needed); `None`
+    /// otherwise, or when H has no Cholesky factor.
+    fn unconstrained_optimum(&mut self, x0: &State, f: &DVector<f64>) -> Option<DVector<f64>> {
+        if self.chol.is_none() {
+            self.chol = self.h.clone().cholesky();
+        }
+        let z = -self.chol.as_ref()?.solve(f);
+        let tol = 1e-12;
+        let inside = z
+            .iter()
+            .all(|v| *v >= self.spec.lb - tol && *v <= self.spec.ub + tol);
+        (inside && z.iter().all(|v| v.is_finite()) && !self.angles_violated(x0, z.as_slice()))
+            .then_some(z)
+    }
+
+    /// Builds the clarabel solver on first use (or after a failed solve): P = 2H (upper
+    /// triangle), the linear term `q`, and the thrust bounds lb ≤ z ≤ ub as 2·4M rows.
+    fn ensure_solver(&mut self, q: &[f64]) -> Result<()> {
+        if self.solver.is_some() {
+            return Ok(());
+        }
+        let nz = 4 * self.spec.m;
+        let p = upper_csc(&self.h, 2.0);
+        let mut colptr = Vec::with_capacity(nz + 1);
+        let mut rowval = Vec::with_capacity(2 * nz);
+        let mut nzval = Vec::with_capacity(2 * nz);
+        colptr.push(0);
+        for j in 0..nz {
+            rowval.push(j);
+            nzval.push(1.0);
+            rowval.push(nz + j);
+            nzval.push(-1.0);
+            colptr.push(rowval.len());
+        }
+        let a = CscMatrix::new(2 * nz, nz, colptr, rowval, nzval);
+        let mut b = vec![self.spec.ub; nz];
+        b.extend(std::iter::repeat_n(-self.spec.lb, nz));
+        let cones: [SupportedConeT<f64>; 1] = [NonnegativeConeT(2 * nz)];
+        let solver = DefaultSolver::new(
+            &p,
+            q,
+            &a,
+            &b,
+            &cones,
+            settings(self.spec.max_iter, self.tol),
+        )
+        .map_err(|e| Error::Numerical(format!("clarabel setup failed: {e}")))?;
+        self.p_values = p.nzval.clone();
+        self.solver = Some(solver);
+        self.p_dirty = false;
+        Ok(())
+    }
+
+    /// Hands a changed Hessian (the NMPC's model update) to the built solver.
+    fn refresh_hessian(&mut self) -> Result<()> {
+        if !self.p_dirty {
+            return Ok(());
+        }
+        let nz = 4 * self.spec.m;
+        let mut k = 0;
+        for j in 0..nz {
+            for i in 0..=j {
+                self.p_values[k] = 2.0 * self.h[(i, j)];
+                k += 1;
+            }
+        }
+        let solver = self.solver.as_mut().expect("solver built before");
+        solver
+            .update_P(&self.p_values)
+            .map_err(|e| Error::Numerical(format!("clarabel update_P failed: {e}")))?;
+        self.p_dirty = false;
+        Ok(())
+    }
+
+    /// The moves `z` as a [`QpSolution`], with the cost zᵀHz + 2fᵀz + c.
+    fn solution(
+        &self,
+        z: &[f64],
+        f: &DVector<f64>,
+        c: f64,
+        iterations: u32,
+        status: SolverStatus,
+        used_angle_rows: bool,
+    ) -> QpSolution {
+        let zv = DVector::from_column_slice(z);
         let cost = (zv.transpose() * &self.h * &zv)[(0, 0)] + 2.0 * f.dot(&zv) + c;
         let inputs = (0..self.spec.m)
             .map(|i| Vector4::new(z[4 * i], z[4 * i + 1], z[4 * i + 2], z[4 * i + 3]))
             .collect();
-        Ok(QpSolution {
+        QpSolution {
             inputs,
             cost,
             iterations,
             status,
             used_angle_rows,
-        })
+        }
     }
 
     fn input_at(&self, z: &[f64], j: usize) -> Vector4<f64> {
