@@ -17,6 +17,7 @@ pub mod defaults;
 pub mod discretize;
 pub mod kalman;
 pub mod mpc;
+mod mpc_core;
 pub mod name;
 pub mod nmpc;
 pub mod observed;

@@ -10,14 +10,10 @@
 //! and is rebuilt in O(N M) with the block-Toeplitz recursion, then written into the reused
 //! clarabel solver with `update_P`.
 
-use std::time::Instant;
-
-use nalgebra::Vector4;
-
 use super::defaults::ControllerConfig;
-use super::mpc::{build_qp, fill_refs, mpc_step};
+use super::mpc_core::MpcCore;
 use super::qp::CondensedMpcQp;
-use super::{to_dmatrix, ControlFrame, Controller, Diagnostics, LqrFallback};
+use super::{to_dmatrix, Controller, Diagnostics};
 use crate::error::Result;
 use crate::model::sdc::{sdc_matrices, Mat12, Mat12x4};
 use crate::model::{QuadParams, State, Thrust};
@@ -25,48 +21,39 @@ use crate::scenario::Scenario;
 
 /// SDC-NMPC controller.
 pub struct SdcNmpc {
-    params: QuadParams,
-    qp: CondensedMpcQp,
-    fallback: LqrFallback,
-    u_prev: Vector4<f64>,
-    refs: Vec<State>,
-    max_yaw_error: f64,
-    pitch_guard: f64,
-    diag: Diagnostics,
+    core: MpcCore,
 }
 
 impl SdcNmpc {
     /// SDC-NMPC with a resolved configuration.
     pub fn new(params: &QuadParams, cfg: &ControllerConfig) -> Result<Self> {
-        params.validate()?;
         Ok(Self {
-            params: params.clone(),
-            qp: build_qp(params, cfg)?,
-            fallback: LqrFallback::new(params, &cfg.weights.q, &cfg.weights.r)?,
-            u_prev: Vector4::zeros(),
-            refs: Vec::with_capacity(cfg.horizon),
-            max_yaw_error: cfg.max_yaw_error,
-            pitch_guard: cfg.pitch_guard,
-            diag: Diagnostics::default(),
+            core: MpcCore::new(params, cfg)?,
         })
     }
+}
 
-    /// Rebuilds the prediction model at `state`; false if it could not be built.
-    fn update_model(&mut self, state: &State) -> bool {
-        if !super::in_domain(state, self.pitch_guard) {
-            return false;
+/// Rebuilds the prediction model of `qp` at the (control-frame) `state`; false outside
+/// the controller's domain (see [`super::in_domain`]) or when the model cannot be built.
+fn update_model(
+    params: &QuadParams,
+    qp: &mut CondensedMpcQp,
+    state: &State,
+    pitch_guard: f64,
+) -> bool {
+    if !super::in_domain(state, pitch_guard) {
+        return false;
+    }
+    let (a, b) = sdc_matrices(params, state);
+    match super::zoh(&to_dmatrix(&a), &to_dmatrix(&b), params.dt) {
+        Ok((ad, bd)) => {
+            qp.set_model(
+                &Mat12::from_fn(|i, j| ad[(i, j)]),
+                &Mat12x4::from_fn(|i, j| bd[(i, j)]),
+            );
+            true
         }
-        let (a, b) = sdc_matrices(&self.params, state);
-        match super::zoh(&to_dmatrix(&a), &to_dmatrix(&b), self.params.dt) {
-            Ok((ad, bd)) => {
-                self.qp.set_model(
-                    &Mat12::from_fn(|i, j| ad[(i, j)]),
-                    &Mat12x4::from_fn(|i, j| bd[(i, j)]),
-                );
-                true
-            }
-            Err(_) => false,
-        }
+        Err(_) => false,
     }
 }
 
@@ -76,50 +63,18 @@ impl Controller for SdcNmpc {
     }
 
     fn reset(&mut self) {
-        self.u_prev = Vector4::zeros();
-        self.qp.reset_solver();
-        self.diag.clear();
+        self.core.reset();
     }
 
     fn act(&mut self, state: &State, t: f64, reference: &dyn Scenario) -> Thrust {
-        let start = Instant::now();
-        let frame = ControlFrame::new(state, 0.0, self.max_yaw_error);
-        let x_ref = frame.reference(&self.params, reference, t);
-        let state = &frame.state(state);
-        if !self.update_model(state) {
-            let f = self.fallback.act(state, &x_ref);
-            self.u_prev = f - Thrust::repeat(self.params.hover_thrust());
-            self.diag.record(
-                start.elapsed().as_secs_f64(),
-                0,
-                super::SolveStatus::NonFinite,
-                true,
-            );
-            return f;
-        }
-        let n = self.qp.horizon();
-        fill_refs(&self.params, reference, t, &frame, &mut self.refs, n);
-        mpc_step(
-            &self.params,
-            &mut self.qp,
-            &self.fallback,
-            &mut self.u_prev,
-            &self.refs,
-            state,
-            &x_ref,
-            self.pitch_guard,
-            &mut self.diag,
-            start,
-        )
+        self.core.act(state, t, reference, update_model)
     }
 
     fn observe(&mut self, applied: &Thrust) {
-        if applied.iter().all(|v| v.is_finite()) {
-            self.u_prev = applied - Thrust::repeat(self.params.hover_thrust());
-        }
+        self.core.observe(applied);
     }
 
     fn diagnostics(&self) -> &Diagnostics {
-        &self.diag
+        self.core.diagnostics()
     }
 }

@@ -1,0 +1,185 @@
+//! The part the linear MPC and the SDC-NMPC share: the condensed QP with its reused
+//! clarabel solver, the LQR fallback, the previous input of the ΔU penalty, the reference
+//! over the horizon, the bounds and the diagnostics, and the step that solves and applies
+//! u_0 or falls back. The two controllers differ only in their prediction model: fixed at
+//! hover for [`super::LinearMpc`], rebuilt at every state for [`super::SdcNmpc`].
+
+use std::time::Instant;
+
+use nalgebra::Vector4;
+
+use super::defaults::ControllerConfig;
+use super::qp::{CondensedMpcQp, MpcQpSpec};
+use super::{saturate, unwrap_angles, ControlFrame, Diagnostics, LqrFallback, SolveStatus};
+use crate::error::Result;
+use crate::model::{QuadParams, State, Thrust};
+use crate::scenario::Scenario;
+
+/// The shared state and step of the MPC controllers (see the module docs).
+pub(crate) struct MpcCore {
+    pub(crate) params: QuadParams,
+    pub(crate) qp: CondensedMpcQp,
+    fallback: LqrFallback,
+    /// Previous input u = F − F_h (N), the one really applied.
+    u_prev: Vector4<f64>,
+    /// Reference states over the horizon, in the control frame.
+    pub(crate) refs: Vec<State>,
+    max_yaw_error: f64,
+    pub(crate) pitch_guard: f64,
+    diag: Diagnostics,
+}
+
+impl MpcCore {
+    /// The core of a resolved configuration; the QP has no prediction model yet.
+    pub(crate) fn new(params: &QuadParams, cfg: &ControllerConfig) -> Result<Self> {
+        params.validate()?;
+        Ok(Self {
+            params: params.clone(),
+            qp: build_qp(params, cfg)?,
+            fallback: LqrFallback::new(params, &cfg.weights.q, &cfg.weights.r)?,
+            u_prev: Vector4::zeros(),
+            refs: Vec::with_capacity(cfg.horizon),
+            max_yaw_error: cfg.max_yaw_error,
+            pitch_guard: cfg.pitch_guard,
+            diag: Diagnostics::default(),
+        })
+    }
+
+    /// Back to a fresh episode: zero previous input, a new solver, empty diagnostics.
+    pub(crate) fn reset(&mut self) {
+        self.u_prev = Vector4::zeros();
+        self.qp.reset_solver();
+        self.diag.clear();
+    }
+
+    /// Remembers the thrust that was really applied (N); a non-finite one is ignored.
+    pub(crate) fn observe(&mut self, applied: &Thrust) {
+        if applied.iter().all(|v| v.is_finite()) {
+            self.u_prev = applied - Thrust::repeat(self.params.hover_thrust());
+        }
+    }
+
+    pub(crate) fn diagnostics(&self) -> &Diagnostics {
+        &self.diag
+    }
+
+    /// One control step at the world-frame `state` and time `t` (s). `update_model` may
+    /// replace the QP's prediction model at the control-frame state first; when it returns
+    /// false the step takes the fallback law (counted as a non-finite solve).
+    pub(crate) fn act(
+        &mut self,
+        state: &State,
+        t: f64,
+        reference: &dyn Scenario,
+        update_model: impl FnOnce(&QuadParams, &mut CondensedMpcQp, &State, f64) -> bool,
+    ) -> Thrust {
+        let start = Instant::now();
+        let frame = ControlFrame::new(state, 0.0, self.max_yaw_error);
+        let x_ref = frame.reference(&self.params, reference, t);
+        let state = &frame.state(state);
+        if !update_model(&self.params, &mut self.qp, state, self.pitch_guard) {
+            let f = self.fallback.act(state, &x_ref);
+            self.u_prev = f - Thrust::repeat(self.params.hover_thrust());
+            self.diag.record(
+                start.elapsed().as_secs_f64(),
+                0,
+                SolveStatus::NonFinite,
+                true,
+            );
+            return f;
+        }
+        let n = self.qp.horizon();
+        fill_refs(&self.params, reference, t, &frame, &mut self.refs, n);
+        mpc_step(
+            &self.params,
+            &mut self.qp,
+            &self.fallback,
+            &mut self.u_prev,
+            &self.refs,
+            state,
+            &x_ref,
+            self.pitch_guard,
+            &mut self.diag,
+            start,
+        )
+    }
+}
+
+/// Builds the condensed QP of a configuration.
+pub(crate) fn build_qp(params: &QuadParams, cfg: &ControllerConfig) -> Result<CondensedMpcQp> {
+    let fh = params.hover_thrust();
+    let mut qp = CondensedMpcQp::new(MpcQpSpec {
+        n: cfg.horizon,
+        m: cfg.control_horizon,
+        q: cfg.weights.q,
+        r: cfg.weights.r,
+        lb: -fh,
+        ub: params.f_max - fh,
+        phi_max: cfg.max_roll,
+        theta_max: cfg.max_pitch,
+        max_iter: cfg.max_iter,
+    })?;
+    qp.set_shortcut(!cfg.clarabel_every_step);
+    Ok(qp)
+}
+
+/// Fills `refs[k−1]` with the reference state at t + k Ts in `frame`, k = 1..N.
+pub(crate) fn fill_refs(
+    params: &QuadParams,
+    reference: &dyn Scenario,
+    t: f64,
+    frame: &ControlFrame,
+    refs: &mut Vec<State>,
+    n: usize,
+) {
+    refs.clear();
+    for k in 1..=n {
+        refs.push(frame.reference(params, reference, t + k as f64 * params.dt));
+    }
+}
+
+/// The shared MPC step: solve, then apply u_0 or fall back (outside the controller's
+/// domain, see [`super::in_domain`], or when the solve fails). Returns the thrust. `state`,
+/// `refs` and `x_ref_now` are in the controller's [`ControlFrame`].
+#[allow(clippy::too_many_arguments)]
+fn mpc_step(
+    params: &QuadParams,
+    qp: &mut CondensedMpcQp,
+    fallback: &LqrFallback,
+    u_prev: &mut Vector4<f64>,
+    refs: &[State],
+    state: &State,
+    x_ref_now: &State,
+    pitch_guard: f64,
+    diag: &mut Diagnostics,
+    start: Instant,
+) -> Thrust {
+    let fh = params.hover_thrust();
+    let mut status = SolveStatus::NonFinite;
+    let mut iterations = 0;
+    let mut thrust = None;
+    if super::in_domain(state, pitch_guard) {
+        // The QP works on the absolute state; moving its angles by whole turns to within π
+        // of the reference makes every predicted error the wrapped one (the hover and SDC
+        // models do not depend on the angles' whole turns).
+        let x0 = unwrap_angles(state, x_ref_now);
+        match qp.solve(&x0, u_prev, refs) {
+            Ok(sol) => {
+                status = SolveStatus::from_clarabel(sol.status);
+                iterations = sol.iterations;
+                let u0 = sol.inputs[0];
+                if status.is_ok() && u0.iter().all(|v| v.is_finite()) {
+                    thrust = Some(saturate(&(Thrust::repeat(fh) + u0), params));
+                } else if status.is_ok() {
+                    status = SolveStatus::NonFinite;
+                }
+            }
+            Err(_) => status = SolveStatus::NumericalError,
+        }
+    }
+    let fell_back = thrust.is_none();
+    let f = thrust.unwrap_or_else(|| fallback.act(state, x_ref_now));
+    *u_prev = f - Thrust::repeat(fh);
+    diag.record(start.elapsed().as_secs_f64(), iterations, status, fell_back);
+    f
+}
