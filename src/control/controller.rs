@@ -1,0 +1,185 @@
+//! The [`Controller`] trait and what a controller reports: [`SolveStatus`], the bounded
+//! [`SolveTimes`] record and [`Diagnostics`].
+
+use crate::model::{State, Thrust};
+use crate::scenario::Scenario;
+
+/// Outcome of a controller's last solve.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum SolveStatus {
+    /// No solve yet since reset.
+    #[default]
+    NotRun,
+    /// Solved to the requested accuracy.
+    Solved,
+    /// Solved to a reduced accuracy (still used).
+    AlmostSolved,
+    /// Iteration or time limit reached.
+    MaxIterations,
+    /// The problem was reported infeasible.
+    Infeasible,
+    /// Numerical failure (Riccati iteration, factorization, clarabel error).
+    NumericalError,
+    /// The state or the solver's result was not finite.
+    NonFinite,
+}
+
+impl SolveStatus {
+    pub(crate) fn from_clarabel(s: clarabel::solver::SolverStatus) -> Self {
+        use clarabel::solver::SolverStatus as C;
+        match s {
+            C::Solved => Self::Solved,
+            C::AlmostSolved => Self::AlmostSolved,
+            C::MaxIterations | C::MaxTime => Self::MaxIterations,
+            C::PrimalInfeasible
+            | C::DualInfeasible
+            | C::AlmostPrimalInfeasible
+            | C::AlmostDualInfeasible => Self::Infeasible,
+            _ => Self::NumericalError,
+        }
+    }
+
+    /// Whether the result of the solve can be used.
+    pub fn is_ok(self) -> bool {
+        matches!(self, Self::Solved | Self::AlmostSolved)
+    }
+}
+
+/// How many solve times a controller keeps: the last 65,536 (about 11 minutes of control
+/// at 100 Hz, 512 KiB), so that an expert that is never reset stays bounded in memory.
+pub const SOLVE_TIME_CAPACITY: usize = 1 << 16;
+
+/// The wall times of the last solves (s), oldest first, in a ring of bounded capacity.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolveTimes {
+    buf: Vec<f64>,
+    next: usize,
+    capacity: usize,
+    total: u64,
+}
+
+impl Default for SolveTimes {
+    fn default() -> Self {
+        Self::with_capacity(SOLVE_TIME_CAPACITY)
+    }
+}
+
+impl SolveTimes {
+    /// An empty record keeping the last `capacity` (≥ 1) times.
+    pub fn with_capacity(capacity: usize) -> Self {
+        Self {
+            buf: Vec::new(),
+            next: 0,
+            capacity: capacity.max(1),
+            total: 0,
+        }
+    }
+
+    /// Records one time, dropping the oldest when full.
+    pub fn push(&mut self, time: f64) {
+        if self.buf.len() < self.capacity {
+            self.buf.push(time);
+        } else {
+            self.buf[self.next] = time;
+        }
+        self.next = (self.next + 1) % self.capacity;
+        self.total += 1;
+    }
+
+    /// Number of times held (at most the capacity).
+    pub fn len(&self) -> usize {
+        self.buf.len()
+    }
+
+    /// Whether no time is held.
+    pub fn is_empty(&self) -> bool {
+        self.buf.is_empty()
+    }
+
+    /// The capacity.
+    pub fn capacity(&self) -> usize {
+        self.capacity
+    }
+
+    /// Number of times recorded since the last clear, including those dropped.
+    pub fn total(&self) -> u64 {
+        self.total
+    }
+
+    /// The times held, oldest first.
+    pub fn iter(&self) -> impl Iterator<Item = &f64> + '_ {
+        let split = if self.buf.len() < self.capacity {
+            0
+        } else {
+            self.next
+        };
+        self.buf[split..].iter().chain(self.buf[..split].iter())
+    }
+
+    /// The times held, oldest first, as a vector.
+    pub fn to_vec(&self) -> Vec<f64> {
+        self.iter().copied().collect()
+    }
+}
+
+/// Solver statistics of a controller.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Diagnostics {
+    /// Wall time of the last `act` (model build + solve), s.
+    pub last_solve_time: f64,
+    /// Iterations of the last solve (interior-point or doubling steps).
+    pub iterations: u32,
+    /// Status of the last solve.
+    pub status: SolveStatus,
+    /// Whether the last action came from the LQR fallback.
+    pub last_was_fallback: bool,
+    /// Number of fallback actions since reset.
+    pub fallback_count: usize,
+    /// Wall time of the last [`SOLVE_TIME_CAPACITY`] `act` calls since reset, s.
+    pub solve_times: SolveTimes,
+}
+
+impl Diagnostics {
+    pub(crate) fn record(
+        &mut self,
+        time: f64,
+        iterations: u32,
+        status: SolveStatus,
+        fallback: bool,
+    ) {
+        self.last_solve_time = time;
+        self.iterations = iterations;
+        self.status = status;
+        self.last_was_fallback = fallback;
+        if fallback {
+            self.fallback_count += 1;
+        }
+        self.solve_times.push(time);
+    }
+
+    pub(crate) fn clear(&mut self) {
+        *self = Self::default();
+    }
+}
+
+/// A feedback controller producing rotor thrusts from the state and a reference.
+pub trait Controller: Send {
+    /// Short name: `"mpc"`, `"sdre"`, `"nmpc"` or `"blended"`.
+    fn name(&self) -> &'static str;
+    /// Forgets the previous input and the diagnostics; call at the start of an episode.
+    fn reset(&mut self);
+    /// Rotor thrusts (N, each finite and in [0, f_max]) for `state` at time `t` (s) while
+    /// tracking `reference`.
+    fn act(&mut self, state: &State, t: f64, reference: &dyn Scenario) -> Thrust;
+    /// Tells the controller the rotor thrusts (N) that were really applied over the period
+    /// since its last `act`, when they may differ from its own output (a student's action
+    /// under DAgger, the blend's mix, the inner loops of another action mode). Its previous
+    /// input (u_{−1} of the ΔU penalty) and its observer's prediction then use them. Call
+    /// it between two `act`s; a non-finite thrust is ignored. The SDRE has no memory of
+    /// its input and ignores it.
+    fn observe(&mut self, applied: &Thrust) {
+        let _ = applied;
+    }
+    /// Statistics of the solves since reset.
+    fn diagnostics(&self) -> &Diagnostics;
+}
