@@ -134,11 +134,9 @@ def main() -> None:
     if args.only in (None, "native"):
         env = VecMonitor(VecEnv(ENV_ID, num_envs=args.n_envs, seed=args.seed))
         rows.append(run("sb3.VecEnv", env, args.seed, args.max_steps))
-        rows[-1]["native_batched"] = env.unwrapped.native_batched
     if args.only in (None, "make_vec_env"):
         env = make_vec_env(ENV_ID, n_envs=args.n_envs, seed=args.seed)
         rows.append(run("make_vec_env", env, args.seed, args.max_steps))
-        rows[-1]["native_batched"] = ""
     for r in rows:
         r["note"] = args.note
         r["machine"] = f"{platform.machine()} {os.cpu_count()} cpus, load {os.getloadavg()[0]:.1f} at end"

@@ -37,11 +37,8 @@ reset observation only exists after another batch step, and that step would move
 other env with an action nobody chose; resetting the batch resets every env's episode
 (time, step count, plant, random streams). So ``VecEnv`` needs a per-env reset,
 ``native.reset_envs(indices)``, called right after a step for the envs that ended (their
-reset continues their random streams, as an autoreset does). Until ``NativeBatchEnv``
-provides it, ``VecEnv`` runs on :class:`PerEnvNative`: ``num_envs`` native batches of one
-env each, which reset one env at a time but step one after another from Python (one
-native call per env per step, no parallelism across envs) — the same cost class as
-``DummyVecEnv``. ``VecEnv.native_batched`` says which one is in use.
+reset continues their random streams, as an autoreset does), so the envs keep stepping
+together in the Rust batch.
 """
 
 from __future__ import annotations
@@ -59,7 +56,7 @@ from . import _native
 from .envs import _OPTION_KEYS, _TERMS, _has_rotor_speed, _plant_option
 from .vector import QuadrotorVectorEnv
 
-__all__ = ["VecEnv", "PerEnvNative"]
+__all__ = ["VecEnv"]
 
 # make_vec keywords that are not environment parameters.
 _NOT_PARAMS = frozenset(
@@ -77,65 +74,8 @@ _NOT_PARAMS = frozenset(
         "scenario",
     }
 )
-_RECORDING = ("render_mode", "record_envs", "rrd_path", "rerun_address")
 # Attributes get_attr reads from the environment's configuration (a probe NativeEnv).
 _PROBED = ("dt", "f_max", "max_steps", "action_mode", "has_rotor_speed")
-
-
-def _has_reset_envs(native: Any) -> bool:
-    return callable(getattr(native, "reset_envs", None))
-
-
-class PerEnvNative:
-    """The ``NativeBatchEnv`` interface plus ``reset_envs`` over ``num_envs`` one-env batches.
-
-    The stand-in for ``NativeBatchEnv.reset_envs`` until the Rust batch has it: each env is
-    its own native batch (its own rapier world), so one env can be reset alone. ``step``
-    calls them one after another (``num_envs`` native calls, serial) and stacks the
-    results, so it runs at about ``DummyVecEnv``'s speed, not the batch's.
-    """
-
-    def __init__(self, task: str, num_envs: int, params: dict[str, Any] | None = None, seed: int = 0) -> None:
-        if num_envs < 1:
-            raise ValueError(f"num_envs must be at least 1, got {num_envs}")
-        params = dict(params or {})
-        self._envs = [_native.NativeBatchEnv(task, 1, seed + i, 1, **params) for i in range(num_envs)]
-        self.num_envs = num_envs
-        self.num_chunks = num_envs
-
-    @staticmethod
-    def _stack(parts: list[tuple]) -> tuple:
-        return tuple(np.concatenate(column) for column in zip(*parts))
-
-    def reset(self, seeds: list[int | None], initial_states: np.ndarray | None = None, plant=None) -> tuple:
-        if len(seeds) != self.num_envs:
-            raise ValueError(f"reset needs one seed (or None) per environment: {self.num_envs}, got {len(seeds)}")
-        if initial_states is not None and np.shape(initial_states) != (self.num_envs, 12):
-            raise ValueError(
-                f"initial_state must have shape ({self.num_envs}, 12), got {np.shape(initial_states)}"
-            )
-        parts = []
-        for i, env in enumerate(self._envs):
-            start = None if initial_states is None else np.ascontiguousarray(initial_states[i : i + 1])
-            parts.append(env.reset([seeds[i]], start, plant))
-        return self._stack(parts)
-
-    def reset_envs(self, indices: Sequence[int], seeds: Sequence[int | None] | None = None) -> tuple:
-        """Resets only the envs ``indices`` (seeding env ``indices[k]`` with ``seeds[k]`` if
-        given, else continuing its random streams); returns the reset rows, in that order."""
-        if seeds is None:
-            seeds = [None] * len(indices)
-        return self._stack([self._envs[i].reset([s]) for i, s in zip(indices, seeds)])
-
-    def step(self, actions: np.ndarray) -> tuple:
-        a = np.asarray(actions, dtype=np.float32)
-        if a.shape != (self.num_envs, 4):
-            raise ValueError(f"actions must have shape ({self.num_envs}, 4), got {a.shape}")
-        return self._stack([env.step(a[i : i + 1]) for i, env in enumerate(self._envs)])
-
-    def close(self) -> None:
-        for env in self._envs:
-            env.close()
 
 
 class VecEnv(_SB3VecEnv):
@@ -162,48 +102,31 @@ class VecEnv(_SB3VecEnv):
         if not isinstance(venv, QuadrotorVectorEnv):
             raise ValueError(f"{env_id} is not a rotorgym environment (its vector env is {type(venv).__name__})")
         params = {k: v for k, v in env_kwargs.items() if k not in _NOT_PARAMS}
-        if _has_reset_envs(venv._native):
-            native = venv._native
-        else:
-            if any(env_kwargs.get(k) is not None for k in _RECORDING):
-                venv.close()
-                raise NotImplementedError(
-                    "recording (render_mode='rerun') needs NativeBatchEnv.reset_envs, which this build lacks"
-                )
-            venv.close()
-            native = PerEnvNative(venv.task, num_envs, params)
-        self._setup(venv, native, params)
+        self._setup(venv, params)
         self.seed(seed)
 
     @classmethod
     def from_vector_env(cls, venv: QuadrotorVectorEnv, seed: int | None = None) -> VecEnv:
-        """Wraps an existing native vector env (its batch, its seeds so far). Needs
-        ``reset_envs`` on its native batch; the wrapper takes over its stepping and
-        closing (do not step ``venv`` itself any more)."""
+        """Wraps an existing native vector env (its batch, its seeds so far); the wrapper
+        takes over its stepping and closing (do not step ``venv`` itself any more)."""
         venv = venv.unwrapped
         if not isinstance(venv, QuadrotorVectorEnv):
             raise TypeError(f"expected a rotorgym QuadrotorVectorEnv, got {type(venv).__name__}")
-        if not _has_reset_envs(venv._native):
-            raise NotImplementedError(
-                "wrapping an existing QuadrotorVectorEnv needs NativeBatchEnv.reset_envs(indices, seeds) for SB3's "
-                "immediate autoreset, which this build lacks; use rotorgym.sb3.VecEnv(env_id, num_envs, **env_kwargs)"
-            )
         spec_kwargs = venv.spec.kwargs if getattr(venv, "spec", None) is not None else None
         params = None if spec_kwargs is None else {k: v for k, v in spec_kwargs.items() if k not in _NOT_PARAMS}
         self = cls.__new__(cls)
-        self._setup(venv, venv._native, params)
+        self._setup(venv, params)
         self.seed(seed)
         return self
 
-    def _setup(self, venv: QuadrotorVectorEnv, native: Any, params: dict[str, Any] | None) -> None:
+    def _setup(self, venv: QuadrotorVectorEnv, params: dict[str, Any] | None) -> None:
         self._venv = venv
-        self._native = native
+        self._native = venv._native
         self._params = params
         self._task = venv.task
         self._render_mode = venv.render_mode
         self._probe: Any = None
         self._rotor_speed = _has_rotor_speed(params) if params is not None else venv._rotor_speed
-        self.native_batched = native is venv._native
         self._actions: np.ndarray | None = None
         self._closed = False
         super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
@@ -303,10 +226,7 @@ class VecEnv(_SB3VecEnv):
         if self._closed:
             return
         self._closed = True
-        if self.native_batched:
-            self._venv.close()
-        else:
-            self._native.close()
+        self._venv.close()
 
     # -- attributes and methods ----------------------------------------------------------
 

@@ -12,7 +12,7 @@
 
 use std::sync::Arc;
 
-use ::nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use ::nalgebra::{Matrix3, Matrix4, UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rapier3d_f64::prelude::*;
@@ -112,8 +112,10 @@ pub struct BodyReading {
 struct BodyPlant {
     params: QuadParams,
     effects: PlantEffects,
-    /// Rotor positions in the body frame, m (rapier vector type: used on the hot path).
+    /// Rotor positions in the body frame, m (rapier vector type; for the ground effect).
     arms: [Vector; 4],
+    /// [`QuadParams::allocation`]: rotor thrusts → collective thrust and body moments.
+    allocation: Matrix4<f64>,
     /// True thrust bound over the nominal one: commands are fractions of the bound.
     thrust_scale: f64,
     /// Fraction of the way the rotor speed moves toward its command in one substep.
@@ -133,6 +135,7 @@ impl BodyPlant {
             arms: params
                 .rotor_positions()
                 .map(|p| to_rapier_vector(&Vector3::from(p))),
+            allocation: params.allocation(),
             thrust_scale: params.f_max / nominal_f_max,
             lag: e.lag_fraction(h),
             gust_axes: wind_axes(&e.wind),
@@ -475,18 +478,12 @@ impl QuadWorld {
         }
         body.reset_forces(false);
         body.reset_torques(false);
-        // Summed in the body frame, then rotated once: rotor k at arm a_k (body FRD, from
-        // the centre of mass) pushes −F_k along body z, so it adds a_k × (0, 0, −F_k) =
-        // (−a_y F_k, a_x F_k, 0) to the moment, and its drag torque adds to the yaw moment.
-        let mut moment = Vector::ZERO;
-        for k in 0..4 {
-            moment.x -= a[k].y * thrust[k];
-            moment.y += a[k].x * thrust[k];
-            moment.z += QuadParams::YAW_SIGNS[k] * plant.params.yaw_coeff * thrust[k];
-        }
-        let collective = thrust.sum();
-        body.add_force(rotation * Vector::new(0.0, 0.0, -collective), false);
-        body.add_torque(rotation * moment, false);
+        // The wrench in the body frame from the one allocation matrix, rotated once: the
+        // collective thrust along −z_body and the moments (L, M, N) about the FRD axes.
+        let wrench = plant.allocation * thrust;
+        let moment = Vector3::new(wrench[1], wrench[2], wrench[3]);
+        body.add_force(rotation * Vector::new(0.0, 0.0, -wrench[0]), false);
+        body.add_torque(rotation * to_rapier_vector(&moment), false);
         if plant.aero {
             let e = &plant.effects;
             let mut air = from_rapier_vector(body.linvel()) - Vector3::from(e.wind);

@@ -12,7 +12,7 @@ from stable_baselines3.common.env_util import make_vec_env  # noqa: E402
 from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize  # noqa: E402
 
 import rotorgym  # noqa: E402
-from rotorgym.sb3 import PerEnvNative, VecEnv  # noqa: E402
+from rotorgym.sb3 import VecEnv  # noqa: E402
 
 HOVER = -0.054  # about m g / 4 per rotor, normalized (see conftest.hover_action)
 
@@ -82,26 +82,18 @@ def test_sb3_vec_env_equals_dummy_vec_env_step_for_step(mode):
         assert truncations >= 2  # Hover-v0 truncates at 500 steps
 
 
-def test_batched_path_with_reset_envs_equals_dummy_vec_env():
-    """The path the Rust batch takes once NativeBatchEnv has reset_envs (until then a
-    stand-in with that method is put in place of the vector env's native batch)."""
+def test_wrapping_an_existing_vector_env_equals_dummy_vec_env():
+    """``from_vector_env`` steps the given env's Rust batch, resetting ended envs alone."""
     n = 4
     venv = gym.make_vec("rotorgym/Hover-v0", num_envs=n, vectorization_mode="vector_entry_point")
-    if not callable(getattr(venv._native, "reset_envs", None)):
-        venv._native = PerEnvNative("hover", n)
     ours = VecEnv.from_vector_env(venv, seed=3)
-    assert ours.native_batched
+    assert ours._native is venv.unwrapped._native
     assert ours.get_attr("dt") == [0.01] * n
     terminations, _ = _run_against_dummy(ours, n, "motor", {}, 600, seed=3)
     assert terminations >= 3
 
 
-def test_from_vector_env_needs_reset_envs():
-    venv = gym.make_vec("rotorgym/Hover-v0", num_envs=2, vectorization_mode="vector_entry_point")
-    if callable(getattr(venv._native, "reset_envs", None)):
-        pytest.skip("this build's NativeBatchEnv has reset_envs")
-    with pytest.raises(NotImplementedError, match="reset_envs"):
-        VecEnv.from_vector_env(venv)
+def test_from_vector_env_needs_a_rotorgym_vector_env():
     with pytest.raises(TypeError):
         VecEnv.from_vector_env(gym.make("rotorgym/Hover-v0"))
 
