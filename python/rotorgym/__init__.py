@@ -9,7 +9,7 @@ import gymnasium as gym
 
 from . import _native, control, experts
 from .envs import HoverEnv, QuadrotorEnv, TrackEnv
-from .rollouts import Rollout, rollout
+from .rollouts import Rollout, RolloutBatch, rollout, rollout_batch
 from .vector import HoverVectorEnv, QuadrotorVectorEnv, TrackVectorEnv
 
 __all__ = [
@@ -24,10 +24,12 @@ __all__ = [
     "PARAMETERS",
     "PLANT_PARAMETERS",
     "Rollout",
+    "RolloutBatch",
     "control",
     "datasets",
     "experts",
     "rollout",
+    "rollout_batch",
     "SCENARIOS",
 ]
 

@@ -19,6 +19,16 @@ was applied, so that under DAgger its previous input and observer follow the stu
 actions. Every state gives a finite action in the action space; what the controller cannot
 act on goes through its fallback (saturated hover LQR), counted in ``diagnostics``.
 
+On a native vector env (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``
+or :class:`rotorgym.vector.QuadrotorVectorEnv`), :func:`make` returns a :class:`BatchExpert`:
+one expert per env, all labelled in one call inside Rust on every core with the GIL released,
+each env's action equal bit for bit to a single expert's on that env alone::
+
+    venv = gym.make_vec("rotorgym/Track-v0", 1024, vectorization_mode="vector_entry_point", scenario="random")
+    expert = rotorgym.experts.make("nmpc", venv)
+    obs, info = venv.reset(seed=0)
+    actions = expert(obs, info)          # (1024, 4)
+
 Experts act in the environment's action mode: in ``ctbr`` and ``attitude`` they command what
 makes the inner loops reproduce their planned rotor thrusts. Under ``randomize=`` they plan
 on the nominal plant; ``known_plant=True`` makes a privileged expert that plans on each
@@ -34,6 +44,7 @@ import numpy as np
 
 from . import _native
 from .envs import QuadrotorEnv
+from .vector import QuadrotorVectorEnv
 
 #: Expert names accepted by :func:`make`.
 NAMES: tuple[str, ...] = tuple(_native.CONTROLLERS)
@@ -101,7 +112,63 @@ class Expert:
         }
 
 
-def make(name: str, env: gym.Env, known_plant: bool = False, **overrides: Any) -> Expert:
-    """The expert ``name`` (one of :data:`NAMES`) for ``env`` (a rotorgym env, wrapped or not);
-    ``known_plant=True`` plans on each episode's true (randomized) plant."""
+class BatchExpert:
+    """One expert per env of a native vector env, labelled together in Rust; see :func:`make`."""
+
+    def __init__(self, name: str, venv: QuadrotorVectorEnv, known_plant: bool = False, **overrides: Any) -> None:
+        self._venv = venv
+        self._native = _native.NativeBatchExpert(name, venv._native, known_plant, **overrides)
+        self.name = name
+        self.known_plant = known_plant
+        self.num_envs = venv.num_envs
+
+    def __call__(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        """The actions (N, 4) float32 in [-1, 1] for the states in the vector env's ``info``
+        (``info["measurement"]`` with sensor noise on) at ``info["t"]``.
+
+        As :meth:`Expert.__call__`, env by env: each env's expert starts afresh at that env's
+        episode start (autoresets included) and takes ``info["thrust"]`` as the input that
+        was applied over the last step. Ask it once per step."""
+        return self.act(info)[0]
+
+    def act(self, info: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+        """(actions (N, 4), planned rotor thrusts (N, 4) in N) for the vector env's ``info``."""
+        state = np.ascontiguousarray(info.get("measurement", info["state"]), dtype=np.float64)
+        t = np.ascontiguousarray(info["t"], dtype=np.float64)
+        applied = info.get("thrust")
+        if applied is not None:
+            applied = np.ascontiguousarray(applied, dtype=np.float64)
+        return self._native.act(self._venv._native, state, t, applied)
+
+    def observe(self, applied_thrust: np.ndarray) -> None:
+        """Report the rotor thrusts (N, 4; newtons) applied since the last action, for an
+        info without ``"thrust"``."""
+        self._native.observe(np.ascontiguousarray(applied_thrust, dtype=np.float64))
+
+    def reset(self) -> None:
+        """Forget every env's previous input, state estimate and diagnostics (done by itself
+        at each env's episode start)."""
+        self._native.reset()
+
+    @property
+    def diagnostics(self) -> dict[str, np.ndarray]:
+        """Per env (N,): last solve time (s), iterations, fallback flag and count."""
+        n = self._native
+        return {
+            "last_solve_time": n.last_solve_time,
+            "iterations": n.iterations,
+            "last_was_fallback": n.last_was_fallback,
+            "fallback_count": n.fallback_count,
+        }
+
+
+def make(
+    name: str, env: gym.Env | QuadrotorVectorEnv, known_plant: bool = False, **overrides: Any
+) -> Expert | BatchExpert:
+    """The expert ``name`` (one of :data:`NAMES`) for ``env``: an :class:`Expert` for a
+    rotorgym env (wrapped or not), a :class:`BatchExpert` for a native vector env (wrapped or
+    not). ``known_plant=True`` plans on each episode's true (randomized) plant."""
+    base = getattr(env, "unwrapped", env)
+    if isinstance(base, QuadrotorVectorEnv):
+        return BatchExpert(name, base, known_plant=known_plant, **overrides)
     return Expert(name, env, known_plant=known_plant, **overrides)

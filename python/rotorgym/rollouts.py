@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -60,3 +61,72 @@ def rollout(
         controller_options or None,
     )
     return Rollout(**out)
+
+
+@dataclass(frozen=True)
+class RolloutBatch:
+    """Many expert episodes, stacked: arrays (episodes, steps, ...) laid out as
+    :class:`Rollout`'s, NaN after each episode's end (``length[k]`` rows are real);
+    ``batch[k]`` is episode k as a :class:`Rollout`."""
+
+    scenario: list[str]
+    seed: list[int]
+    t: np.ndarray
+    state: np.ndarray
+    reference: np.ndarray
+    thrust: np.ndarray
+    reward: np.ndarray
+    solve_time: np.ndarray
+    length: np.ndarray
+    final_state: np.ndarray
+    terminated: np.ndarray
+    termination: list[str | None]
+    fallbacks: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.seed)
+
+    def __getitem__(self, k: int) -> Rollout:
+        n = int(self.length[k])
+        return Rollout(
+            t=self.t[k, :n],
+            state=self.state[k, :n],
+            reference=self.reference[k, :n],
+            thrust=self.thrust[k, :n],
+            reward=self.reward[k, :n],
+            solve_time=self.solve_time[k, :n],
+            final_state=self.final_state[k],
+            terminated=bool(self.terminated[k]),
+            termination=self.termination[k],
+            fallbacks=int(self.fallbacks[k]),
+        )
+
+    @property
+    def rms(self) -> np.ndarray:
+        """RMS position error per episode and axis (episodes, 3), m."""
+        err = (self.state[:, :, :3] - self.reference) ** 2
+        return np.sqrt(np.nanmean(err, axis=1))
+
+    @property
+    def average_rms(self) -> np.ndarray:
+        """Mean of the three per-axis RMS errors per episode (episodes,), m."""
+        return self.rms.mean(axis=1)
+
+
+def rollout_batch(
+    scenarios: str | Sequence[str],
+    controller: str,
+    seeds: Sequence[int],
+    controller_options: dict[str, Any] | None = None,
+    **env_kwargs: Any,
+) -> RolloutBatch:
+    """Fly episode k of ``scenarios[k]`` (or of one scenario for every seed) seeded
+    ``seeds[k]`` with a fresh expert ``controller``, all in parallel inside Rust on every core.
+    Episode k equals ``rollout(scenarios[k], controller, seeds[k], ...)`` float for float
+    (solve times, which are wall-clock measurements, aside)."""
+    seeds = [int(s) for s in seeds]
+    if any(s < 0 for s in seeds):
+        raise ValueError(f"seeds must be non-negative integers, got {seeds}")
+    names = [scenarios] * len(seeds) if isinstance(scenarios, str) else [str(s) for s in scenarios]
+    out = _native.rollout_batch(names, seeds, controller, env_kwargs or None, controller_options or None)
+    return RolloutBatch(scenario=names, seed=seeds, **out)

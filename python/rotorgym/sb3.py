@@ -138,11 +138,10 @@ class VecEnv(_SB3VecEnv):
         if any(s is not None and s < 0 for s in seeds):
             raise ValueError(f"seeds must be non-negative integers, got {seeds}")
         initial, plant = self._reset_options_for_native()
-        obs, state, t, reference, thrust, quaternion, rotor_speed, plant_vector = self._native.reset(
-            seeds, initial, plant
-        )
+        rows = self._native.reset(seeds, initial, plant)
+        obs = rows[0]
         for i in range(self.num_envs):
-            self.reset_infos[i] = self._reset_info(i, state, t, reference, thrust, quaternion, rotor_speed, plant_vector)
+            self.reset_infos[i] = self._reset_info(i, *rows[1:])
         self._reset_seeds()
         self._reset_options()
         self._actions = None
@@ -176,7 +175,7 @@ class VecEnv(_SB3VecEnv):
         if self._actions is None:
             raise RuntimeError("step_wait() without step_async()")
         actions, self._actions = self._actions, None
-        (obs, reward, terminated, truncated, state, t, reference, thrust, terms, quaternion, rotor_speed, _plant) = (
+        (obs, reward, terminated, truncated, state, t, reference, thrust, terms, quaternion, rotor_speed, _plant, measured) = (
             self._native.step(actions)
         )
         dones = terminated | truncated
@@ -196,18 +195,22 @@ class VecEnv(_SB3VecEnv):
             }
             if self._rotor_speed:
                 info["rotor_speed"] = rotor_speed[i]
+            if measured is not None:
+                info["measurement"] = measured[i]
             infos.append(info)
         if dones.any():
             ended = np.flatnonzero(dones)
             terminal = obs[ended].copy()
-            r_obs, r_state, r_t, r_ref, r_thrust, r_quat, r_rs, r_plant = self._native.reset_envs(ended.tolist())
-            obs[ended] = r_obs
+            rows = self._native.reset_envs(ended.tolist())
+            obs[ended] = rows[0]
             for k, i in enumerate(ended.tolist()):
                 infos[i]["terminal_observation"] = terminal[k]
-                self.reset_infos[i] = self._reset_info(k, r_state, r_t, r_ref, r_thrust, r_quat, r_rs, r_plant)
+                self.reset_infos[i] = self._reset_info(k, *rows[1:])
         return obs, reward.astype(np.float32), dones, infos
 
-    def _reset_info(self, k, state, t, reference, thrust, quaternion, rotor_speed, plant_vector) -> dict[str, Any]:
+    def _reset_info(
+        self, k, state, t, reference, thrust, quaternion, rotor_speed, plant_vector, measured
+    ) -> dict[str, Any]:
         info = {
             "state": state[k],
             "t": float(t[k]),
@@ -219,6 +222,8 @@ class VecEnv(_SB3VecEnv):
         }
         if self._rotor_speed:
             info["rotor_speed"] = rotor_speed[k]
+        if measured is not None:
+            info["measurement"] = measured[k]
         return info
 
     def close(self) -> None:

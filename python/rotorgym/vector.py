@@ -10,7 +10,8 @@ it, and returns its reset observation with reward 0.
 ``thrust`` (N, 4), ``quaternion`` (N, 4; ``[w, x, y, z]``, body FRD -> world NED),
 ``plant_vector`` (N, 17; each env's episode plant in the order of
 ``rotorgym.PLANT_PARAMETERS``), ``rotor_speed`` (N, 4; rad/s, where the airframe's thrust
-coefficient is known) and ``reward_terms`` (a dict of (N,) arrays, step only). Each env
+coefficient is known), ``measurement`` (N, 12; the noisy states the observations come from,
+with sensor noise on) and ``reward_terms`` (a dict of (N,) arrays, step only). Each env
 draws its own plant under ``randomize=``; ``reset(options={"plant": {...}})`` fixes values
 for every env's episode.
 
@@ -113,26 +114,40 @@ class QuadrotorVectorEnv(VectorEnv):
             if options.get("initial_state") is not None:
                 initial = np.ascontiguousarray(options["initial_state"], dtype=np.float64)
             plant = _plant_option(options)
-        obs, state, t, reference, thrust, quaternion, rotor_speed, plant_vector = self._native.reset(
+        obs, state, t, reference, thrust, quaternion, rotor_speed, plant_vector, measurement = self._native.reset(
             seeds, initial, plant
         )
         info = {"state": state, "t": t, "reference": reference, "thrust": thrust}
-        return obs, self._extras(info, quaternion, rotor_speed, plant_vector)
+        return obs, self._extras(info, quaternion, rotor_speed, plant_vector, measurement)
 
-    def _extras(self, info: dict[str, Any], quaternion, rotor_speed, plant_vector) -> dict[str, Any]:
+    def _extras(self, info: dict[str, Any], quaternion, rotor_speed, plant_vector, measurement) -> dict[str, Any]:
         info["quaternion"] = quaternion
         info["plant_vector"] = plant_vector
         if self._rotor_speed:
             info["rotor_speed"] = rotor_speed
+        if measurement is not None:
+            info["measurement"] = measurement
         return info
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         a = np.asarray(actions, dtype=np.float32)
         if a.shape != (self.num_envs, 4):
             raise ValueError(f"actions must have shape ({self.num_envs}, 4), got {a.shape}")
-        (obs, reward, terminated, truncated, state, t, reference, thrust, terms, quaternion, rotor_speed, plant) = (
-            self._native.step(a)
-        )
+        (
+            obs,
+            reward,
+            terminated,
+            truncated,
+            state,
+            t,
+            reference,
+            thrust,
+            terms,
+            quaternion,
+            rotor_speed,
+            plant,
+            measurement,
+        ) = self._native.step(a)
         info = {
             "state": state,
             "t": t,
@@ -140,7 +155,7 @@ class QuadrotorVectorEnv(VectorEnv):
             "thrust": thrust,
             "reward_terms": {name: terms[:, k] for k, name in enumerate(_TERMS)},
         }
-        return obs, reward, terminated, truncated, self._extras(info, quaternion, rotor_speed, plant)
+        return obs, reward, terminated, truncated, self._extras(info, quaternion, rotor_speed, plant, measurement)
 
     def render(self) -> None:
         """Nothing to do: with ``render_mode="rerun"`` every step is logged as it is taken."""

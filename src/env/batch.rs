@@ -62,6 +62,9 @@ pub struct BatchOutput<'a> {
     /// Each environment's episode plant, `num_envs × N_PLANT` in the order of
     /// [`PLANT_VECTOR_NAMES`].
     pub plant: &'a mut [f32],
+    /// Measured (noisy) states, `num_envs × 12`, or empty when they are not wanted (an
+    /// environment without sensor noise measures its true state).
+    pub measurement: &'a mut [f64],
 }
 
 /// Owned output buffers for [`BatchEnv`] (for Rust callers; Python passes numpy arrays).
@@ -91,6 +94,8 @@ pub struct BatchBuffers {
     pub rotor_speed: Vec<f64>,
     /// Episode plants, `num_envs × N_PLANT`.
     pub plant: Vec<f32>,
+    /// Measured states, `num_envs × 12`.
+    pub measurement: Vec<f64>,
 }
 
 impl BatchBuffers {
@@ -109,6 +114,7 @@ impl BatchBuffers {
             quaternion: vec![0.0; n * 4],
             rotor_speed: vec![0.0; n * 4],
             plant: vec![0.0; n * N_PLANT],
+            measurement: vec![0.0; n * 12],
         }
     }
 
@@ -127,6 +133,7 @@ impl BatchBuffers {
             quaternion: &mut self.quaternion,
             rotor_speed: &mut self.rotor_speed,
             plant: &mut self.plant,
+            measurement: &mut self.measurement,
         }
     }
 }
@@ -145,6 +152,8 @@ struct ChunkOutput<'a> {
     quaternion: &'a mut [f64],
     rotor_speed: &'a mut [f64],
     plant: &'a mut [f32],
+    /// Empty when measurements are not wanted.
+    measurement: &'a mut [f64],
 }
 
 impl ChunkOutput<'_> {
@@ -160,6 +169,9 @@ impl ChunkOutput<'_> {
         self.plant[i * N_PLANT..(i + 1) * N_PLANT].copy_from_slice(plant);
         self.observation[i * OBS_DIM..(i + 1) * OBS_DIM].copy_from_slice(&snap.observation);
         self.state[i * 12..(i + 1) * 12].copy_from_slice(snap.state.as_slice());
+        if !self.measurement.is_empty() {
+            self.measurement[i * 12..(i + 1) * 12].copy_from_slice(snap.measurement.as_slice());
+        }
         self.t[i] = snap.t;
         self.reference[i * 3..(i + 1) * 3].copy_from_slice(snap.reference.as_slice());
         self.thrust[i * 4..(i + 1) * 4].copy_from_slice(snap.thrust.as_slice());
@@ -404,6 +416,16 @@ impl BatchEnv {
         self.num_envs
     }
 
+    /// The episode of every environment, in batch order (references, times, plants).
+    pub fn episodes(&self) -> impl Iterator<Item = &Episode> {
+        self.chunks.iter().flat_map(|c| c.episodes.iter())
+    }
+
+    /// Whether observations come from a noisy measurement (sensor noise on or randomized).
+    pub fn has_measurement(&self) -> bool {
+        self.chunks[0].episodes[0].config().has_measurement()
+    }
+
     /// Number of worlds (parallel chunks).
     pub fn num_chunks(&self) -> usize {
         self.chunks.len()
@@ -441,7 +463,8 @@ impl BatchEnv {
         let k = envs.len();
         let sized = out.observation.len() == k * OBS_DIM
             && out.state.len() == k * 12
-            && out.plant.len() == k * N_PLANT;
+            && out.plant.len() == k * N_PLANT
+            && (out.measurement.is_empty() || out.measurement.len() == k * 12);
         if !sized {
             return Err(Error::InvalidParameter(format!(
                 "reset_envs output buffers must hold {k} environments"
@@ -460,6 +483,7 @@ impl BatchEnv {
             quaternion: out.quaternion,
             rotor_speed: out.rotor_speed,
             plant: out.plant,
+            measurement: out.measurement,
         };
         for (row, (&env, &seed)) in envs.iter().zip(seeds).enumerate() {
             let (c, local) = self.locate(env);
@@ -492,7 +516,8 @@ impl BatchEnv {
             && out.reward_terms.len() == n * N_TERMS
             && out.quaternion.len() == n * 4
             && out.rotor_speed.len() == n * 4
-            && out.plant.len() == n * N_PLANT;
+            && out.plant.len() == n * N_PLANT
+            && (out.measurement.is_empty() || out.measurement.len() == n * 12);
         if ok {
             Ok(())
         } else {
@@ -516,6 +541,15 @@ impl BatchEnv {
         let mut quaternion = split(out.quaternion, &sizes, 4).into_iter();
         let mut rotor_speed = split(out.rotor_speed, &sizes, 4).into_iter();
         let mut plant = split(out.plant, &sizes, N_PLANT).into_iter();
+        let mut measurement = if out.measurement.is_empty() {
+            sizes
+                .iter()
+                .map(|_| &mut [][..])
+                .collect::<Vec<_>>()
+                .into_iter()
+        } else {
+            split(out.measurement, &sizes, 12).into_iter()
+        };
         (0..sizes.len())
             .map(|_| ChunkOutput {
                 observation: obs.next().expect("sized"),
@@ -530,6 +564,7 @@ impl BatchEnv {
                 quaternion: quaternion.next().expect("sized"),
                 rotor_speed: rotor_speed.next().expect("sized"),
                 plant: plant.next().expect("sized"),
+                measurement: measurement.next().expect("sized"),
             })
             .collect()
     }

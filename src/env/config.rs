@@ -149,6 +149,11 @@ impl EnvConfig {
         (self.sensor_noise > 0.0).then(|| SensorNoise::scaled(self.sensor_noise))
     }
 
+    /// Whether observations come from a noisy measurement (sensor noise on or randomized).
+    pub fn has_measurement(&self) -> bool {
+        self.sensor_noise > 0.0 || self.randomization.names().contains(&"sensor_noise")
+    }
+
     /// The nominal plant: what every episode flies without randomization.
     pub fn nominal_plant(&self) -> Plant {
         Plant {

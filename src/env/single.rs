@@ -146,8 +146,7 @@ impl Env {
 
     /// Whether an episode can have a noisy measurement (sensor noise on or randomized).
     pub fn has_measurement(&self) -> bool {
-        let c = self.episode.config();
-        c.sensor_noise > 0.0 || c.randomization.names().contains(&"sensor_noise")
+        self.episode.config().has_measurement()
     }
 
     /// The episode driver (reference, time, configuration).

@@ -14,7 +14,7 @@ use crate::model::state::state_from_slice;
 /// N quadrotor environments stepped together in Rust.
 #[pyclass(module = "rotorgym._native")]
 pub struct NativeBatchEnv {
-    inner: BatchEnv,
+    pub(super) inner: BatchEnv,
 }
 
 /// Fresh output arrays of one batch call.
@@ -31,10 +31,12 @@ struct Arrays<'py> {
     quaternion: Bound<'py, PyArray2<f64>>,
     rotor_speed: Bound<'py, PyArray2<f64>>,
     plant: Bound<'py, PyArray2<f32>>,
+    /// Measured states, only where sensor noise is on.
+    measurement: Option<Bound<'py, PyArray2<f64>>>,
 }
 
 impl<'py> Arrays<'py> {
-    fn new(py: Python<'py>, n: usize) -> Self {
+    fn new(py: Python<'py>, n: usize, with_measurement: bool) -> Self {
         // SAFETY: the arrays are left uninitialized (a large batch would otherwise spend a
         // memset on every step); every batch step and reset writes every element of every
         // row before the arrays reach Python, and on an error they are dropped unread.
@@ -52,6 +54,7 @@ impl<'py> Arrays<'py> {
                 quaternion: PyArray2::new(py, [n, 4], false),
                 rotor_speed: PyArray2::new(py, [n, 4], false),
                 plant: PyArray2::new(py, [n, N_PLANT], false),
+                measurement: with_measurement.then(|| PyArray2::new(py, [n, 12], false)),
             }
         }
     }
@@ -74,6 +77,7 @@ impl<'py> Arrays<'py> {
         let mut quaternion = self.quaternion.readwrite();
         let mut rotor_speed = self.rotor_speed.readwrite();
         let mut plant = self.plant.readwrite();
+        let mut measurement = self.measurement.as_ref().map(|m| m.readwrite());
         let mut out = BatchOutput {
             observation: obs.as_slice_mut()?,
             reward: reward.as_slice_mut()?,
@@ -87,6 +91,10 @@ impl<'py> Arrays<'py> {
             quaternion: quaternion.as_slice_mut()?,
             rotor_speed: rotor_speed.as_slice_mut()?,
             plant: plant.as_slice_mut()?,
+            measurement: match measurement.as_mut() {
+                Some(m) => m.as_slice_mut()?,
+                None => &mut [],
+            },
         };
         py.detach(|| f(&mut out)).map_err(to_py_err)
     }
@@ -114,6 +122,10 @@ impl<'py> Arrays<'py> {
             self.rotor_speed.into_any(),
             self.plant.into_any(),
         ]);
+        items.push(match self.measurement {
+            Some(m) => m.into_any(),
+            None => py.None().into_bound(py),
+        });
         PyTuple::new(py, items)
     }
 }
@@ -136,7 +148,7 @@ impl NativeBatchEnv {
     }
 
     /// Resets every environment; returns (obs, state, t, reference, thrust, quaternion,
-    /// rotor_speed, plant). `plant` fixes plant values for every environment's episode.
+    /// rotor_speed, plant, measurement); measurement is None without sensor noise. `plant` fixes plant values for every environment's episode.
     #[pyo3(signature = (seeds, initial_states=None, plant=None))]
     fn reset<'py>(
         &mut self,
@@ -166,7 +178,7 @@ impl NativeBatchEnv {
                     .collect::<PyResult<Vec<_>>>()?
             }
         };
-        let arrays = Arrays::new(py, n);
+        let arrays = Arrays::new(py, n, self.inner.has_measurement());
         let inner = &mut self.inner;
         arrays.fill(py, |out| {
             inner.reset_with_plant(&seeds, &starts, &fixed, out)
@@ -185,14 +197,15 @@ impl NativeBatchEnv {
         seeds: Option<Vec<Option<u64>>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let seeds = seeds.unwrap_or_else(|| vec![None; envs.len()]);
-        let arrays = Arrays::new(py, envs.len());
+        let arrays = Arrays::new(py, envs.len(), self.inner.has_measurement());
         let inner = &mut self.inner;
         arrays.fill(py, |out| inner.reset_envs(&envs, &seeds, out))?;
         arrays.into_tuple(py, false)
     }
 
     /// Steps every environment; returns (obs, reward, terminated, truncated, state, t,
-    /// reference, thrust, reward_terms, quaternion, rotor_speed, plant).
+    /// reference, thrust, reward_terms, quaternion, rotor_speed, plant, measurement);
+    /// measurement is None without sensor noise.
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -213,7 +226,7 @@ impl NativeBatchEnv {
                 &owned[..]
             }
         };
-        let arrays = Arrays::new(py, n);
+        let arrays = Arrays::new(py, n, self.inner.has_measurement());
         let inner = &mut self.inner;
         arrays.fill(py, |out| inner.step(slice, out))?;
         arrays.into_tuple(py, true)

@@ -1,4 +1,4 @@
-//! Experts, rollouts and the Riccati solvers.
+//! Experts and the Riccati solvers.
 
 use nalgebra::DMatrix;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, ToPyArray};
@@ -6,7 +6,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::env::NativeEnv;
-use super::{config_for, overrides_from_dict, to_py_err};
+use super::{overrides_from_dict, to_py_err};
 use crate::control::ControllerOptions;
 use crate::model::{State, Thrust};
 
@@ -59,7 +59,7 @@ pub fn lqr<'py>(
 
 /// A 12-vector of any values (NaN, inf, |θ| ≥ π/2 included): the controllers fall back on
 /// what they cannot act on. Only a wrong length is refused.
-fn any_state(values: &PyReadonlyArray1<'_, f64>) -> PyResult<State> {
+pub(super) fn any_state(values: &PyReadonlyArray1<'_, f64>) -> PyResult<State> {
     let v = values.as_array();
     if v.len() != 12 {
         return Err(pyo3::exceptions::PyValueError::new_err(format!(
@@ -71,7 +71,7 @@ fn any_state(values: &PyReadonlyArray1<'_, f64>) -> PyResult<State> {
 }
 
 /// Four rotor thrusts, N.
-fn thrust_from(values: &PyReadonlyArray1<'_, f64>) -> PyResult<Thrust> {
+pub(super) fn thrust_from(values: &PyReadonlyArray1<'_, f64>) -> PyResult<Thrust> {
     let v = values.as_array();
     if v.len() != 4 {
         return Err(pyo3::exceptions::PyValueError::new_err(format!(
@@ -82,7 +82,7 @@ fn thrust_from(values: &PyReadonlyArray1<'_, f64>) -> PyResult<Thrust> {
     Ok(Thrust::from_iterator(v.iter().copied()))
 }
 
-fn options(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<ControllerOptions> {
+pub(super) fn options(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<ControllerOptions> {
     ControllerOptions::from_overrides(&overrides_from_dict(kwargs)?).map_err(to_py_err)
 }
 
@@ -221,53 +221,4 @@ impl NativeExpert {
     fn fallback_count(&self) -> usize {
         self.controller().diagnostics().fallback_count
     }
-}
-
-/// Flies a whole episode of `scenario` with expert `controller` inside Rust. Returns a
-/// dict of numpy arrays (t, state, reference, thrust, reward, solve_time) and the
-/// outcome (terminated, termination, fallbacks, final_state).
-#[pyfunction]
-#[pyo3(signature = (scenario, controller, seed=0, rrd=None, env_kwargs=None, controller_kwargs=None))]
-pub fn rollout<'py>(
-    py: Python<'py>,
-    scenario: &str,
-    controller: &str,
-    seed: u64,
-    rrd: Option<std::path::PathBuf>,
-    env_kwargs: Option<&Bound<'py, PyDict>>,
-    controller_kwargs: Option<&Bound<'py, PyDict>>,
-) -> PyResult<Bound<'py, PyDict>> {
-    let config = config_for(scenario, env_kwargs)?;
-    let options = options(controller_kwargs)?;
-    let data = py
-        .detach(|| -> crate::Result<_> {
-            let mut expert = crate::rollout::make_expert(controller, &config, &options)?;
-            let mut recorder = super::recorder_for(rrd.as_deref())?;
-            crate::rollout::rollout(&config, expert.as_mut(), seed, recorder.as_mut())
-        })
-        .map_err(to_py_err)?;
-    let n = data.t.len();
-    let flat =
-        |rows: &dyn Fn(usize) -> Vec<f64>, width: usize| -> PyResult<Bound<'py, PyArray2<f64>>> {
-            let v: Vec<Vec<f64>> = (0..n).map(rows).collect();
-            if n == 0 {
-                return Ok(PyArray2::zeros(py, [0, width], false));
-            }
-            Ok(PyArray2::from_vec2(py, &v)?)
-        };
-    let out = PyDict::new(py);
-    out.set_item("t", data.t.to_pyarray(py))?;
-    out.set_item("state", flat(&|k| data.state[k].as_slice().to_vec(), 12)?)?;
-    out.set_item(
-        "reference",
-        flat(&|k| data.reference[k].as_slice().to_vec(), 3)?,
-    )?;
-    out.set_item("thrust", flat(&|k| data.thrust[k].as_slice().to_vec(), 4)?)?;
-    out.set_item("reward", data.reward.to_pyarray(py))?;
-    out.set_item("solve_time", data.solve_time.to_pyarray(py))?;
-    out.set_item("final_state", data.final_state.as_slice().to_pyarray(py))?;
-    out.set_item("terminated", data.terminated)?;
-    out.set_item("termination", data.termination)?;
-    out.set_item("fallbacks", data.fallbacks)?;
-    Ok(out)
 }

@@ -11,9 +11,11 @@ use crate::error::Error;
 use crate::model::state::state_from_slice;
 
 mod batch;
+mod batch_expert;
 mod control;
 mod env;
 mod render;
+mod rollouts;
 
 /// Converts a core error into the Python exception a user expects.
 pub(crate) fn to_py_err(err: Error) -> PyErr {
@@ -152,10 +154,12 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::NativeEnv>()?;
     m.add_class::<batch::NativeBatchEnv>()?;
     m.add_class::<control::NativeExpert>()?;
+    m.add_class::<batch_expert::NativeBatchExpert>()?;
     m.add_class::<render::NativeRenderer>()?;
     m.add_function(wrap_pyfunction!(control::dare, m)?)?;
     m.add_function(wrap_pyfunction!(control::lqr, m)?)?;
-    m.add_function(wrap_pyfunction!(control::rollout, m)?)?;
+    m.add_function(wrap_pyfunction!(rollouts::rollout, m)?)?;
+    m.add_function(wrap_pyfunction!(rollouts::rollout_batch, m)?)?;
     m.add("CONTROLLERS", crate::control::CONTROLLER_NAMES.to_vec())?;
     m.add(
         "CONTROLLER_OPTIONS",

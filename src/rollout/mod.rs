@@ -1,0 +1,143 @@
+//! Experts acting in environments: whole expert episodes inside Rust (an environment, a
+//! controller and a recorder), one at a time or many in parallel, and experts that label
+//! the states of a single environment or of a whole batch.
+
+mod batch;
+mod policy;
+
+pub use batch::{rollout_many, BatchActions, BatchExpert, BatchStates, RolloutJob};
+pub use policy::{make_expert, ExpertActions, ExpertPolicy};
+
+use nalgebra::Vector3;
+
+use crate::control::{Controller, ControllerOptions};
+use crate::env::recording::reference_path;
+use crate::env::{thrust_to_action, Env, EnvConfig};
+use crate::error::{Error, Result};
+use crate::flight::ActionMode;
+use crate::log::{EpisodeMeta, Frame, NullRecorder, Recorder};
+use crate::model::{State, Thrust};
+
+/// Per-step arrays of one rollout. Row k holds the state at t_k = k Ts, the reference
+/// there, the thrust the controller applied from it, the reward of that step and the
+/// controller's solve time.
+#[derive(Clone, Debug, Default)]
+pub struct RolloutData {
+    /// Times t_k, s.
+    pub t: Vec<f64>,
+    /// True states at t_k.
+    pub state: Vec<State>,
+    /// Reference positions at t_k, NED, m.
+    pub reference: Vec<Vector3<f64>>,
+    /// Applied rotor thrusts from t_k, N.
+    pub thrust: Vec<Thrust>,
+    /// Rewards of the steps from t_k.
+    pub reward: Vec<f64>,
+    /// Controller solve times, s.
+    pub solve_time: Vec<f64>,
+    /// The state after the last step.
+    pub final_state: State,
+    /// Whether the episode terminated early (crash, volume, tracking loss).
+    pub terminated: bool,
+    /// Why, if it did.
+    pub termination: Option<&'static str>,
+    /// Number of steps where the controller fell back to its safe law.
+    pub fallbacks: usize,
+}
+
+impl RolloutData {
+    /// RMS position error per axis (m), over every sample.
+    pub fn rms(&self) -> [f64; 3] {
+        let n = self.t.len().max(1) as f64;
+        let mut sum = [0.0; 3];
+        for (s, r) in self.state.iter().zip(&self.reference) {
+            for (k, acc) in sum.iter_mut().enumerate() {
+                *acc += (s[k] - r[k]).powi(2);
+            }
+        }
+        sum.map(|v| (v / n).sqrt())
+    }
+}
+
+/// Flies one episode of `config` with `controller` from the task's own start (seeded by
+/// `seed`), recording every step.
+pub fn rollout(
+    config: &EnvConfig,
+    controller: &mut dyn Controller,
+    seed: u64,
+    recorder: &mut dyn Recorder,
+) -> Result<RolloutData> {
+    let mut env = Env::new(config.clone(), seed)?;
+    let mut snap = env.reset(Some(seed), None);
+    controller.reset();
+    let steps = env.episode().max_steps() as usize;
+    let path = reference_path(env.episode());
+    recorder.begin(&EpisodeMeta {
+        scenario: env.episode().reference().name(),
+        controller: controller.name(),
+        seed,
+        params: &config.params,
+        reference_path: &path,
+    });
+    let mut data = RolloutData::default();
+    // The default plant in motor mode takes the planned thrusts exactly; other modes, a
+    // delay or a randomized plant go through the environment's action path.
+    let direct = config.action.mode == ActionMode::Motor
+        && config.action_delay == 0
+        && config.randomization.is_empty();
+    let actions = ExpertActions::new(config);
+    for step in 0..steps {
+        let thrust = controller.act(&snap.measurement, snap.t, env.episode().reference());
+        if thrust.iter().any(|f| !f.is_finite()) {
+            return Err(Error::Numerical(format!(
+                "controller {} produced a non-finite thrust at t = {} s",
+                controller.name(),
+                snap.t
+            )));
+        }
+        let diag = controller.diagnostics();
+        let (next, report) = if direct {
+            env.step_thrust(&thrust_to_action(&thrust, config.params.f_max), thrust)
+        } else {
+            env.step(&actions.action(&thrust, &snap.measurement))?
+        };
+        recorder.record(&Frame {
+            step: step as u64,
+            t: snap.t,
+            state: &snap.state,
+            reference: &snap.reference,
+            thrust: &next.thrust,
+            reward: report.reward,
+            solve_time: Some(diag.last_solve_time),
+        });
+        data.t.push(snap.t);
+        data.state.push(snap.state);
+        data.reference.push(snap.reference);
+        data.thrust.push(next.thrust);
+        data.reward.push(report.reward);
+        data.solve_time.push(diag.last_solve_time);
+        // What the rotors really did is the controller's previous input.
+        controller.observe(&next.thrust);
+        snap = next;
+        if report.terminated {
+            data.terminated = true;
+            data.termination = report.cause.map(|c| c.as_str());
+            break;
+        }
+    }
+    data.final_state = snap.state;
+    data.fallbacks = controller.diagnostics().fallback_count;
+    recorder.finish()?;
+    Ok(data)
+}
+
+/// [`rollout`] with the expert built by name and no recording.
+pub fn rollout_expert(
+    config: &EnvConfig,
+    name: &str,
+    options: &ControllerOptions,
+    seed: u64,
+) -> Result<RolloutData> {
+    let mut controller = make_expert(name, config, options)?;
+    rollout(config, controller.as_mut(), seed, &mut NullRecorder)
+}
