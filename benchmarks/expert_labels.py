@@ -1,9 +1,11 @@
 """Expert labels per second: the batched experts (Rust, all cores) against single experts.
 
-For every expert and batch size N, a native vector env of N ``Track-v0`` envs flies the
-expert's own actions from reset and the time spent inside the expert's calls is counted.
-The baseline, measured in the same run, is N single experts on N single envs called one by
-one from Python (the only way before batched experts), at N = 64.
+For every expert, scenario and batch size N, a native vector env of N ``Track-v0`` envs
+flies the expert's own actions from reset; after ``WARMUP`` untimed steps the time spent
+inside the expert's calls over the next ``STEPS`` steps is counted, so every N labels the
+same stretch of its episodes (N = 1 repeats it over ``SINGLE_EPISODES`` seeds). The
+baseline, measured in the same run on the same stretch, is 64 single experts on 64 single
+envs called one by one from Python (the only way before batched experts).
 
     python benchmarks/expert_labels.py                       # random references, N = 1, 64, 1024
     python benchmarks/expert_labels.py --scenarios random smooth helix lines spiral
@@ -19,43 +21,54 @@ import platform
 import time
 
 import gymnasium as gym
-import numpy as np
-
 import rotorgym
 
-#: Control steps timed per (expert, scenario, N): enough labels for a stable mean, few enough
-#: that N = 1024 NMPC stays within a minute.
-STEPS = {1: 400, 64: 60, 1024: 12}
+#: Untimed steps from reset, then timed steps (0.2 s and 0.3 s of flight at Ts = 10 ms).
+WARMUP, STEPS = 20, 30
+#: Episodes (seeds) the N = 1 figure is averaged over.
+SINGLE_EPISODES = 16
 
 
-def batched(name: str, scenario: str, n: int, steps: int, seed: int = 0) -> dict:
+def batched(name: str, scenario: str, n: int, seed: int = 0) -> tuple[int, float]:
+    """(labels, seconds inside the batched expert) over the timed stretch."""
     venv = gym.make_vec("rotorgym/Track-v0", n, vectorization_mode="vector_entry_point", scenario=scenario)
     expert = rotorgym.experts.make(name, venv)
     obs, info = venv.reset(seed=seed)
     spent = 0.0
-    for _ in range(steps):
+    for k in range(WARMUP + STEPS):
         t0 = time.perf_counter()
         actions = expert(obs, info)
-        spent += time.perf_counter() - t0
+        if k >= WARMUP:
+            spent += time.perf_counter() - t0
         obs, _, _, _, info = venv.step(actions)
     venv.close()
-    return {"labels": n * steps, "seconds": spent, "labels_per_s": n * steps / spent}
+    return n * STEPS, spent
 
 
-def singles(name: str, scenario: str, n: int, steps: int, seed: int = 0) -> dict:
+def singles(name: str, scenario: str, n: int, seed: int = 0) -> tuple[int, float]:
+    """(labels, seconds inside n single experts called from Python) over the same stretch."""
     envs = [gym.make("rotorgym/Track-v0", scenario=scenario) for _ in range(n)]
     experts = [rotorgym.experts.make(name, env) for env in envs]
     infos = [env.reset(seed=seed + i)[1] for i, env in enumerate(envs)]
     spent = 0.0
-    for _ in range(steps):
+    for k in range(WARMUP + STEPS):
         t0 = time.perf_counter()
         actions = [e(None, info) for e, info in zip(experts, infos)]
-        spent += time.perf_counter() - t0
+        if k >= WARMUP:
+            spent += time.perf_counter() - t0
         for i, (env, a) in enumerate(zip(envs, actions)):
             _, _, term, trunc, infos[i] = env.step(a)
             if term or trunc:
                 infos[i] = env.reset()[1]
-    return {"labels": n * steps, "seconds": spent, "labels_per_s": n * steps / spent}
+    return n * STEPS, spent
+
+
+def labels_per_second(name: str, scenario: str, n: int) -> float:
+    if n == 1:
+        runs = [batched(name, scenario, 1, seed) for seed in range(SINGLE_EPISODES)]
+        return sum(r[0] for r in runs) / sum(r[1] for r in runs)
+    labels, seconds = batched(name, scenario, n)
+    return labels / seconds
 
 
 def main() -> None:
@@ -69,15 +82,28 @@ def main() -> None:
     print(f"{'expert':8} {'scenario':8} {'N':>5} {'labels/s':>10} {'x singles':>9}")
     for scenario in args.scenarios:
         for name in args.experts:
-            base = singles(name, scenario, 64, STEPS[64])
+            labels, seconds = singles(name, scenario, 64)
+            base = labels / seconds
             for n in args.sizes:
-                r = batched(name, scenario, n, STEPS.get(n, max(12, 12 * 1024 // n)))
-                r.update(expert=name, scenario=scenario, num_envs=n, ratio=r["labels_per_s"] / base["labels_per_s"])
-                r["singles_labels_per_s"] = base["labels_per_s"]
-                rows.append(r)
-                print(f"{name:8} {scenario:8} {n:5d} {r['labels_per_s']:10.0f} {r['ratio']:9.2f}", flush=True)
+                rate = labels_per_second(name, scenario, n)
+                rows.append(
+                    {
+                        "expert": name,
+                        "scenario": scenario,
+                        "num_envs": n,
+                        "labels_per_s": rate,
+                        "singles_labels_per_s": base,
+                        "ratio": rate / base,
+                    }
+                )
+                print(f"{name:8} {scenario:8} {n:5d} {rate:10.0f} {rate / base:9.2f}", flush=True)
     if args.json:
-        meta = {"machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores", "steps": STEPS}
+        meta = {
+            "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores",
+            "warmup_steps": WARMUP,
+            "timed_steps": STEPS,
+            "single_episodes": SINGLE_EPISODES,
+        }
         with open(args.json, "w") as f:
             json.dump({"meta": meta, "rows": rows}, f, indent=1)
 

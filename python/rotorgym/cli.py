@@ -167,6 +167,7 @@ def dataset(
     expert_options: dict[str, Any],
     data_format: str,
     progress: bool,
+    num_envs: int = 1,
 ) -> None:
     from . import datasets
 
@@ -183,6 +184,7 @@ def dataset(
         progress=progress,
         data_path=data_path,
         data_format=data_format,
+        num_envs=num_envs,
     )
     wall = time.perf_counter() - start
     meta = ds.storage.metadata
@@ -225,6 +227,9 @@ def main(argv: list[str] | None = None) -> int:
                    help='expert keywords as a JSON object, e.g. \'{"horizon": 30}\'')
     d.add_argument("--format", dest="data_format", default="arrow", choices=("arrow", "parquet"),
                    help="Minari storage format (default arrow)")
+    d.add_argument("--num-envs", type=int, default=1,
+                   help="episodes flown at a time in the native vector env, labelled by the batched expert "
+                        "on every core (same episodes, same floats; default 1)")
     d.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     for p in (t, f):
         p.add_argument("--action-mode", choices=ACTION_MODES, default=None,
@@ -236,7 +241,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "dataset":
         try:
             dataset(args.expert, args.scenario, args.episodes, args.out, args.dataset_id, args.seed,
-                    args.env_kwargs, args.expert_options, args.data_format, args.progress)
+                    args.env_kwargs, args.expert_options, args.data_format, args.progress, args.num_envs)
         except (ImportError, ValueError, TypeError, RuntimeError) as e:
             print(f"error: {e}", file=sys.stderr)
             return 2

@@ -252,6 +252,34 @@ def _policy_name(policy: Callable[..., Any]) -> str:
     return f"{module}.{name}" if module else str(name)
 
 
+def _fields(observations, actions, rewards, terminations, truncations, rows, applied, plant, record_plant, dagger):
+    """An episode's Minari buffer fields from its per-step lists (``rows`` are the infos)."""
+    infos: dict[str, Any] = {
+        "state": np.stack([r["state"] for r in rows]),
+        # Scalars go in as lists: Minari 0.5.3's arrow storage cannot read back 1-D arrays.
+        "t": [float(r["t"]) for r in rows],
+        "reference": np.stack([r["reference"] for r in rows]),
+        "thrust": np.stack([r["thrust"] for r in rows]),
+        "quaternion": np.stack([r["quaternion"] for r in rows]),
+        "reward_terms": np.array([[r["reward_terms"][k] for k in _REWARD_TERMS] for r in rows], dtype=np.float64),
+    }
+    for key in ("rotor_speed", "measurement"):
+        if key in rows[0]:
+            infos[key] = np.stack([r[key] for r in rows])
+    if record_plant:
+        infos["plant_vector"] = np.tile(plant, (len(rows), 1))
+    if dagger:
+        infos["applied_action"] = np.stack(applied)
+    return {
+        "observations": np.stack(observations),
+        "actions": np.stack(actions),
+        "rewards": rewards,
+        "terminations": terminations,
+        "truncations": truncations,
+        "infos": infos,
+    }
+
+
 def _episode(
     env: gym.Env,
     expert: Any,
@@ -287,33 +315,96 @@ def _episode(
         if terminated or truncated:
             cause = info.get("termination")
             break
-
-    infos: dict[str, Any] = {
-        "state": np.stack([r["state"] for r in rows]),
-        # Scalars go in as lists: Minari 0.5.3's arrow storage cannot read back 1-D arrays.
-        "t": [float(r["t"]) for r in rows],
-        "reference": np.stack([r["reference"] for r in rows]),
-        "thrust": np.stack([r["thrust"] for r in rows]),
-        "quaternion": np.stack([r["quaternion"] for r in rows]),
-        "reward_terms": np.array([[r["reward_terms"][k] for k in _REWARD_TERMS] for r in rows], dtype=np.float64),
-    }
-    for key in ("rotor_speed", "measurement"):
-        if key in rows[0]:
-            infos[key] = np.stack([r[key] for r in rows])
-    if record_plant:
-        infos["plant_vector"] = np.tile(plant, (len(rows), 1))
-    if dagger_policy is not None:
-        infos["applied_action"] = np.stack(applied)
-    fields = {
-        "observations": np.stack(observations),
-        "actions": np.stack(actions),
-        "rewards": rewards,
-        "terminations": terminations,
-        "truncations": truncations,
-        "infos": infos,
-    }
+    fields = _fields(
+        observations, actions, rewards, terminations, truncations, rows, applied, plant, record_plant,
+        dagger_policy is not None,
+    )
     fallbacks = int(getattr(expert, "diagnostics", {}).get("fallback_count", 0))
     return fields, float(np.sum(rewards)), cause, fallbacks
+
+
+def _info_rows(info: dict[str, Any], envs) -> dict[int, dict[str, Any]]:
+    """Env i's row of a vector env's info (or of a native reset's rows), laid out as a
+    single env's info."""
+    rows = {}
+    terms = info.get("reward_terms")
+    for k, i in enumerate(envs):
+        row = {key: info[key][k] for key in ("state", "t", "reference", "thrust", "quaternion", "plant_vector")}
+        row["reward_terms"] = (
+            dict.fromkeys(_REWARD_TERMS, 0.0) if terms is None else {n: float(terms[n][k]) for n in _REWARD_TERMS}
+        )
+        for key in ("rotor_speed", "measurement"):
+            if key in info:
+                row[key] = info[key][k]
+        rows[i] = row
+    return rows
+
+
+def _batched_episodes(
+    venv: Any,
+    expert: Any,
+    seed: int,
+    episodes: int,
+    dagger_policy: Callable[[np.ndarray], Any] | None,
+    record_plant: bool,
+) -> Iterator[tuple[int, dict[str, Any], float, str | None, int]]:
+    """Episodes ``0 .. episodes - 1`` flown ``venv.num_envs`` at a time in the native vector
+    env with the batched ``expert``; episode k resets with ``seed + k`` whichever env flies
+    it, so each equals the single env's episode of that seed. Yields (k, fields, return,
+    termination cause, fallbacks) in episode order."""
+    n = venv.num_envs
+    native = venv._native
+    obs, info = venv.reset(seed=[seed + i for i in range(n)])
+    episode_of = list(range(n))
+    next_episode = n
+    nan_action = np.full(4, np.nan, dtype=np.float32)
+    rows = _info_rows(info, range(n))
+    open_ = {i: ([obs[i]], [], [], [], [], [rows[i]], [nan_action]) for i in range(n)}
+    finished: dict[int, tuple] = {}
+    next_out = 0
+    while open_:
+        labels = expert(obs, info)
+        acts = labels if dagger_policy is None else np.asarray(dagger_policy(obs), dtype=np.float32).reshape(n, 4)
+        obs, reward, terminated, truncated, info = venv.step(acts)
+        rows = _info_rows(info, range(n))
+        ended = []
+        for i, buf in open_.items():
+            o, a, r, te, tr, rw, ap = buf
+            o.append(obs[i])
+            a.append(np.array(labels[i], dtype=np.float32))
+            r.append(float(reward[i]))
+            te.append(bool(terminated[i]))
+            tr.append(bool(truncated[i]))
+            rw.append(rows[i])
+            ap.append(np.array(acts[i], dtype=np.float32))
+            if terminated[i] or truncated[i]:
+                ended.append(i)
+        fallback_counts = expert.diagnostics["fallback_count"]
+        for i in ended:
+            o, a, r, te, tr, rw, ap = open_.pop(i)
+            fields = _fields(o, a, r, te, tr, rw, ap, rw[0]["plant_vector"], record_plant, dagger_policy is not None)
+            cause = "terminated" if te[-1] else None
+            finished[episode_of[i]] = (fields, float(np.sum(r)), cause, int(fallback_counts[i]))
+        restart = ended[: max(0, episodes - next_episode)]
+        if restart:
+            seeds = [seed + next_episode + k for k in range(len(restart))]
+            reset = native.reset_envs(restart, seeds)
+            names = ("state", "t", "reference", "thrust", "quaternion", "rotor_speed", "plant_vector", "measurement")
+            fresh = {"obs": reset[0], **{k: v for k, v in zip(names, reset[1:]) if v is not None}}
+            # The vector env's arrays get the restarted envs' rows, as its autoreset would.
+            for key, value in fresh.items():
+                target = obs if key == "obs" else info.get(key)
+                if target is not None:
+                    target[restart] = value
+            new_rows = _info_rows({k: v for k, v in fresh.items() if k in info}, restart)
+            for k, i in enumerate(restart):
+                episode_of[i] = next_episode + k
+                open_[i] = ([fresh["obs"][k]], [], [], [], [], [new_rows[i]], [nan_action])
+            next_episode += len(restart)
+        while next_out in finished:
+            fields, ret, cause, fallbacks = finished.pop(next_out)
+            yield next_out, fields, ret, cause, fallbacks
+            next_out += 1
 
 
 def _mean_return(env: gym.Env, episodes: int, seed: int, act: Callable[[np.ndarray, dict], Any], reset=None) -> float:
@@ -342,6 +433,7 @@ def write(
     progress: bool = True,
     data_path: str | os.PathLike[str] | None = None,
     *,
+    num_envs: int = 1,
     score_episodes: int = 5,
     data_format: str = "arrow",
     author: str | None = None,
@@ -370,6 +462,12 @@ def write(
             ``infos["applied_action"]``; the expert is told the applied thrust through
             ``expert.observe(info["thrust"])`` where it has that method.
         progress: show a progress bar (tqdm if installed, else a counter on stderr).
+        num_envs: fly this many episodes at a time in the native vector env with the batched
+            expert (labels computed in Rust on every core). Episode k still resets with
+            ``seed + k``, so the dataset holds the same floats as with ``num_envs=1``; only the
+            episodes' ``termination`` metadata is the plain ``"terminated"`` (the vector env
+            does not report the cause). A ``dagger_policy`` then maps the (N, 34)
+            observations to (N, 4) actions.
         data_path: write under this directory, as Minari's ``MINARI_DATASETS_PATH`` would
             (the dataset lands in ``data_path/<dataset_id>``; load it with :func:`load` or
             ``MINARI_DATASETS_PATH=data_path``). ``None`` uses Minari's default root.
@@ -405,6 +503,8 @@ def write(
         raise ValueError(f"score_episodes must be a positive integer, got {score_episodes!r}")
     if data_format not in DATA_FORMATS:
         raise ValueError(f"data_format must be one of {list(DATA_FORMATS)}, got {data_format!r}")
+    if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+        raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
     if dagger_policy is not None and not callable(dagger_policy):
         raise TypeError("dagger_policy must be a callable obs -> action")
     episodes, seed, score_episodes = int(episodes), int(seed), int(score_episodes)
@@ -425,6 +525,10 @@ def write(
 
     env = gym.make(env_id, **kwargs)
     random_env = gym.make(env_id, **kwargs)
+    batch_envs = min(int(num_envs), episodes)
+    venv = (
+        gym.make_vec(env_id, batch_envs, vectorization_mode="vector_entry_point", **kwargs) if batch_envs > 1 else None
+    )
     try:
         expert_obj = _experts.make(expert, env, **options)
         record_plant = bool(kwargs.get("randomize"))
@@ -485,9 +589,15 @@ def write(
             bar = _Progress(episodes, f"{dataset_id}", progress)
             returns: list[float] = []
             total_steps = 0
+            if venv is not None:
+                batch_expert = _experts.make(expert, venv, **options)
+                source = _batched_episodes(venv, batch_expert, seed, episodes, dagger_policy, record_plant)
+            else:
+                source = (
+                    (k, *_episode(env, expert_obj, seed + k, dagger_policy, record_plant)) for k in range(episodes)
+                )
             try:
-                for k in range(episodes):
-                    fields, ret, cause, fallbacks = _episode(env, expert_obj, seed + k, dagger_policy, record_plant)
+                for k, fields, ret, cause, fallbacks in source:
                     buffer = EpisodeBuffer(id=k, seed=seed + k, **fields)
                     storage.update_episodes([buffer])
                     storage.update_episode_metadata(
@@ -559,3 +669,5 @@ def write(
     finally:
         env.close()
         random_env.close()
+        if venv is not None:
+            venv.close()

@@ -221,7 +221,7 @@ def test_cli_writes_a_loadable_dataset(tmp_path):
     run = subprocess.run(
         [sys.executable, "-m", "rotorgym", "dataset", "--expert", "sdre", "--scenario", "hover", "--episodes", "2",
          "--seed", "7", "--out", str(tmp_path / "out"), "--env-kwargs", json.dumps(kwargs), "--format", "parquet",
-         "--no-progress"],
+         "--num-envs", "2", "--no-progress"],
         capture_output=True, text=True, env=env, check=True,
     )
     lines = run.stdout.strip().splitlines()
@@ -249,3 +249,29 @@ def test_cli_writes_a_loadable_dataset(tmp_path):
     run = subprocess.run([sys.executable, "-m", "rotorgym", "dataset", "--out", "rotorgym/lines-v1", "--episodes", "1"],
                          capture_output=True, text=True, env=env)
     assert run.returncode == 2 and "already exists" in run.stderr
+
+
+def wobble_batch(obs: np.ndarray) -> np.ndarray:
+    """:func:`wobble` for the (N, 34) observations of a vector env."""
+    return np.stack([wobble(o) for o in obs])
+
+
+def test_batched_writing_equals_single_env_writing(root):
+    """Five episodes flown three at a time by the batched expert (so two envs restart on
+    seeds 3 + 3 and 3 + 4 mid-run) hold the floats of the episodes flown one by one."""
+    ds = datasets.write("rotorgym/batched-v0", expert="sdre", scenario="random", episodes=5, seed=SEED,
+                        env_kwargs=ENV_KWARGS, progress=False, data_path=root, num_envs=3)
+    direct = fly("rotorgym/Track-v0", {"scenario": "random", **ENV_KWARGS}, "sdre", SEED, 5)
+    assert_episodes_equal(ds, direct, INFO_KEYS)
+    seeds = [m["seed"] for m in ds.storage.get_episode_metadata(range(5))]
+    assert seeds == [SEED + k for k in range(5)]
+
+
+def test_batched_dagger_labels_the_states_the_policy_visits(root):
+    ds = datasets.write("rotorgym/batched-dagger-v0", expert="sdre", scenario="random", episodes=3, seed=5,
+                        dagger_policy=wobble_batch, progress=False, data_path=root, num_envs=2)
+    direct = fly("rotorgym/Track-v0", {"scenario": "random"}, "sdre", 5, 3, dagger=wobble)
+    keys = {"state", "t", "reference", "thrust", "quaternion", "reward_terms", "applied_action"}
+    assert_episodes_equal(ds, direct, keys)
+    with pytest.raises(ValueError, match="num_envs"):
+        datasets.write("rotorgym/never-v0", expert="sdre", episodes=1, progress=False, data_path=root, num_envs=0)
