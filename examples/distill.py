@@ -7,7 +7,7 @@
 
 The student is an MLP (34 -> 256 -> 256 -> 4, tanh; inputs normalized by the mean and std of
 the aggregated dataset, clipped to 10 std; output clipped to the action box) that regresses
-the teacher's action with MSE (Adam). Training uses ``rotorgym/Track-v0`` with
+the teacher's action with MSE (Adam, written out as in examples/train_fast.py). Training uses ``rotorgym/Track-v0`` with
 ``scenario="random"`` only, in the native vector env; the labels come from the batched
 expert (``rotorgym.experts.make("nmpc", venv)``, computed in Rust on every core), asked
 once per step for every env's current state.
@@ -26,9 +26,9 @@ dataset. The recorded pairs are every (observation, label) of the round except t
 observation of a crashed episode (a state on the ground).
 
 Start states: a fraction ``perturbed_fraction`` of the envs of each round starts off the
-reference's start (the start at rest at (0, 0, -1) moved by up to 0.5 m, 1 m/s body velocity,
-0.3 rad, 1 rad/s, each scaled by a per-env U(0, 1); as ``perturbed_starts`` in
-examples/train_fast.py), the others at rest on it. The references stay random ones; the
+reference's start (the start at rest at (0, 0, -1) moved by up to 0.1 m, 0.1 rad, 1 m/s body
+velocity and 0.5 rad/s, each scaled by a per-env U(0, 1); see ``START_BOUND``), the others
+at rest on it. The references stay random ones; the
 perturbed starts stand in for the thesis scenarios' harder starts (``lines`` asks for
 0.8 m/s at t = 0), which no random reference flown from rest shows.
 
@@ -82,7 +82,7 @@ ACT_DIM = 4
 class Config:
     seed: int = 0
     expert: str = "nmpc"
-    num_envs: int = 128
+    num_envs: int = 64
     #: Steps per round (1000: one random episode).
     steps: int = 1000
     #: DAgger iterations after the behaviour-cloning round.
@@ -98,8 +98,8 @@ class Config:
     lr_end: float = 0.1
     batch_size: int = 1024
     #: Gradient steps after the behaviour-cloning round, and after each DAgger iteration.
-    bc_updates: int = 3000
-    dagger_updates: int = 2000
+    bc_updates: int = 2000
+    dagger_updates: int = 1500
     #: Held-out random references evaluated after every round (and at the end).
     eval_random: int = 20
     eval_random_final: int = 50
@@ -177,13 +177,18 @@ def numpy_policy(student: Student):
 # ----------------------------------------------------------------------------- data
 
 
+#: Half-widths of the start perturbation: position (m), Euler angles (rad), body velocity
+#: (m/s), body rates (rad/s). Position offsets are what the NMPC pays for most (0.5 m made
+#: its first 50 steps ten times slower, and the teacher crashed from some of them); a
+#: velocity error of up to 1 m/s covers the thesis's harder starts (``lines``: 0.8 m/s).
+START_BOUND = np.array([0.1] * 3 + [0.1] * 3 + [1.0] * 3 + [0.5] * 3)
+
+
 def perturbed_starts(rng: np.random.Generator, n: int, scale: float) -> np.ndarray:
     """Start states [x y z phi theta psi u v w p q r]: the start at rest at (0, 0, -1)
-    moved by ``scale`` x a per-env U(0, 1) x a uniform draw within 0.5 m, 0.3 rad, 1 m/s
-    (body velocity) and 1 rad/s (body rates)."""
-    bound = np.array([0.5] * 3 + [0.3] * 3 + [1.0] * 3 + [1.0] * 3)
+    moved by ``scale`` x a per-env U(0, 1) x a uniform draw within ``START_BOUND``."""
     frac = rng.uniform(0.0, 1.0, (n, 1))
-    s = scale * frac * rng.uniform(-1.0, 1.0, (n, 12)) * bound
+    s = scale * frac * rng.uniform(-1.0, 1.0, (n, 12)) * START_BOUND
     s[:, 2] -= 1.0
     return s
 
@@ -256,15 +261,41 @@ def round_starts(cfg: Config, rng: np.random.Generator) -> np.ndarray:
 # ----------------------------------------------------------------------------- training
 
 
-def fit(student: Student, opt: torch.optim.Optimizer, obs: torch.Tensor, label: torch.Tensor, updates: int,
+class Adam:
+    """Adam (the update of ``torch.optim.Adam``), written out as in examples/train_fast.py:
+    constructing a torch optimizer imports torch._dynamo, seconds of a short run."""
+
+    def __init__(self, params, lr: float, eps: float = 1e-8, betas: tuple[float, float] = (0.9, 0.999)) -> None:
+        self.params = [p for p in params]
+        self.lr, self.eps, self.betas, self.t = lr, eps, betas, 0
+        self.m = [torch.zeros_like(p) for p in self.params]
+        self.v = [torch.zeros_like(p) for p in self.params]
+
+    def zero_grad(self) -> None:
+        for p in self.params:
+            p.grad = None
+
+    @torch.no_grad()
+    def step(self) -> None:
+        self.t += 1
+        b1, b2 = self.betas
+        step_size = self.lr / (1.0 - b1**self.t)
+        bc2_sqrt = math.sqrt(1.0 - b2**self.t)
+        for p, m, v in zip(self.params, self.m, self.v):
+            g = p.grad
+            m.lerp_(g, 1.0 - b1)
+            v.mul_(b2).addcmul_(g, g, value=1.0 - b2)
+            p.addcdiv_(m, (v.sqrt() / bc2_sqrt).add_(self.eps), value=-step_size)
+
+
+def fit(student: Student, opt: Adam, obs: torch.Tensor, label: torch.Tensor, updates: int,
         cfg: Config, gen: torch.Generator) -> list[float]:
     """``updates`` Adam steps on minibatches drawn (with a torch Generator) from the dataset;
     returns the MSE of each block of 100 steps (the first block's first step included)."""
     losses, block = [], []
     n = obs.shape[0]
     for k in range(updates):
-        for g in opt.param_groups:
-            g["lr"] = cfg.lr * (1.0 - (1.0 - cfg.lr_end) * k / max(updates - 1, 1))
+        opt.lr = cfg.lr * (1.0 - (1.0 - cfg.lr_end) * k / max(updates - 1, 1))
         idx = torch.randint(n, (min(cfg.batch_size, n),), generator=gen)
         loss = ((student(obs[idx]) - label[idx]) ** 2).mean()
         opt.zero_grad()
@@ -306,7 +337,7 @@ def train(cfg: Config, log=print, evaluate_each_round: bool = True, keep_rounds:
     venv = gym.make_vec(ENV_ID, n, vectorization_mode="vector_entry_point", scenario="random", **cfg.env_kwargs)
     expert = rotorgym.experts.make(cfg.expert, venv)
     student = Student(cfg.hidden, cfg.obs_clip)
-    opt = torch.optim.Adam(student.parameters(), lr=cfg.lr)
+    opt = Adam(student.parameters(), lr=cfg.lr)
     obs_parts: list[np.ndarray] = []
     lab_parts: list[np.ndarray] = []
     rounds: list[Round] = []
@@ -330,7 +361,8 @@ def train(cfg: Config, log=print, evaluate_each_round: bool = True, keep_rounds:
         new_obs, new_lab = torch.from_numpy(obs_parts[-1]), torch.from_numpy(lab_parts[-1])
         # The student's error on the states it (or the mixture) just visited, before it
         # trains on them: DAgger's measure of covariate shift.
-        mse_new_before = dataset_mse(student, new_obs, new_lab) if r > 0 else float("nan")
+        # (In round 0: the untrained student's.)
+        mse_new_before = dataset_mse(student, new_obs, new_lab)
         losses = fit(student, opt, obs_t, lab_t, cfg.bc_updates if r == 0 else cfg.dagger_updates, cfg, gen)
         mse_all = dataset_mse(student, obs_t, lab_t)
         fit_s += time.perf_counter() - tick
@@ -609,6 +641,7 @@ def final_report(res: Result, out: Path | None) -> tuple[dict, dict, dict]:
             "wall_s": res.wall_s,
             "collect_s": res.collect_s,
             "fit_s": res.fit_s,
+            "expert_s": sum(r["expert_s"] for r in res.rows),
             "eval_during_training_s": res.eval_s,
             "samples": res.rows[-1]["samples"],
             "parameters": sum(p.numel() for p in res.student.parameters()),
@@ -647,6 +680,81 @@ def describe_report(rep: dict) -> str:
     return "\n".join(lines)
 
 
+def write_markdown(rep: dict, path: Path, command: str, plot: Path | None) -> None:
+    """The README material: the figures of ``rep``, with the command that made them."""
+    cfg, tr, t, r = rep["config"], rep["training"], rep["timing"], rep["random"]
+    hidden = " -> ".join(str(h) for h in [OBS_DIM, *cfg["hidden"], ACT_DIM])
+    out = [
+        "## Distilling the NMPC into an MLP (behaviour cloning + DAgger)",
+        "",
+        f"`examples/distill.py` trains a {hidden} tanh MLP ({tr['parameters']:,} parameters) to imitate the "
+        f"`{cfg['expert']}` teacher on `rotorgym/Track-v0` with `scenario=\"random\"` only: one behaviour-cloning "
+        f"round (the teacher flies) and {cfg['dagger_iters']} DAgger iterations (each env and step applies the "
+        f"teacher's action with probability {cfg['beta0']}^i, the student's otherwise; the batched expert labels "
+        f"every visited state), {cfg['num_envs']} envs x {cfg['steps']} steps per round, "
+        f"{tr['samples']:,} labelled states in all. Half the envs of each round start off the reference's start "
+        f"(up to 0.1 m, 0.1 rad, 1 m/s, 0.5 rad/s), the only addition to the random references. Evaluated on the "
+        f"thesis scenarios (seed 0) and on {r['episodes']} held-out random references (seeds {r['seeds']}; "
+        f"training seeds start at {TRAIN_SEED:,}); the teacher is flown in the same run "
+        f"(`rotorgym.rollout(scenario, \"{cfg['expert']}\", 0)`, `rotorgym.rollout_batch` for the random ones).",
+        "",
+        "| scenario | student average RMS (cm) | NMPC teacher (cm) | student / teacher | student crashed |",
+        "|---|---:|---:|---:|---|",
+    ]
+    for s in SCENARIOS:
+        d = rep["scenarios"][s]
+        out.append(f"| {s} | {d['student_rms_m'] * 100:.2f} | {d['teacher_rms_m'] * 100:.2f} | {d['ratio']:.2f} | "
+                   f"{'yes' if d['student_crashed'] else 'no'} |")
+    out.append(
+        f"| random, held out ({r['episodes']}) | {r['student_rms_mean_m'] * 100:.2f} (median "
+        f"{r['student_rms_median_m'] * 100:.2f}) | {r['teacher_rms_mean_m'] * 100:.2f} (median "
+        f"{r['teacher_rms_median_m'] * 100:.2f}) | | {r['student_crash_rate'] * 100:.0f} % "
+        f"(teacher {r['teacher_crash_rate'] * 100:.0f} %) |"
+    )
+    out += [
+        "",
+        f"Crash rate on the thesis scenarios: {rep['scenario_crash_rate'] * 100:.0f} %. Held-out random RMS is the "
+        f"mean over the episodes that did not crash; on the {r['both_flew']} references both flew to the end: "
+        f"student {r['student_rms_mean_both_m'] * 100:.2f} cm, teacher {r['teacher_rms_mean_both_m'] * 100:.2f} cm. "
+        f"Student crashed on seeds {r['student_crashed_seeds'] or 'none'}, teacher on {r['teacher_crashed_seeds'] or 'none'}.",
+        "",
+        "| per step | mean | median |",
+        "|---|---:|---:|",
+        f"| student, numpy forward of one observation (Python call) | {t['student_numpy_one_obs_mean_s'] * 1e6:.1f} us | "
+        f"{t['student_numpy_one_obs_median_s'] * 1e6:.1f} us |",
+        f"| student, torch forward of a batch of {t['student_torch_batch']['batch']}, per observation | "
+        f"{t['student_torch_batch']['per_obs_s'] * 1e6:.2f} us | |",
+        f"| NMPC teacher, solve time inside Rust (`rollout(...).solve_time`, 4 thesis scenarios) | "
+        f"{t['teacher_solve_mean_s'] * 1e6:.0f} us | {t['teacher_solve_median_s'] * 1e6:.0f} us |",
+        f"| NMPC teacher, one single-env expert call from Python (smooth) | {t['teacher_python_call_mean_s'] * 1e6:.0f} us | "
+        f"{t['teacher_python_call_median_s'] * 1e6:.0f} us |",
+        "",
+        f"Speed-up of the student's numpy call over the NMPC solve: {t['speedup_mean']:.0f}x on the means, "
+        f"{t['speedup_median']:.0f}x on the medians ({t['speedup_python_call_median']:.0f}x against the teacher's own "
+        f"Python call); batched, {t['speedup_torch_batch_vs_solve_median']:.0f}x against the solve median.",
+        "",
+        f"Training wall time: {tr['wall_s']:.0f} s ({tr['collect_s']:.0f} s flying and labelling, of which "
+        f"{tr.get('expert_s', float('nan')):.0f} s inside the batched expert; {tr['fit_s']:.0f} s fitting; "
+        f"{tr['eval_during_training_s']:.0f} s evaluating between rounds), one torch thread, on a 2-core machine "
+        f"shared with other work (timings are from that machine and vary with its load).",
+        "",
+        "Per round (`docs/distill_rounds.csv`):",
+        "",
+        "| round | beta | samples | teacher-labelled MSE on the new states before fitting | thesis RMS smooth / helix / lines / spiral (cm) | held-out random RMS (cm) |",
+        "|---|---:|---:|---:|---|---:|",
+    ]
+    for row in rep["rounds"]:
+        per = " / ".join(f"{row[f'rms_{s}_m'] * 100:.2f}" for s in SCENARIOS) if "rms_smooth_m" in row else ""
+        rr = f"{row['random_rms_mean_m'] * 100:.2f}" if "random_rms_mean_m" in row else ""
+        out.append(f"| {row['round']} ({row['kind']}) | {row['beta']:.3g} | {row['samples']:,} | {row['mse_new_before']:.2e} | {per} | {rr} |")
+    out += ["", f"Command (`{rep['wall_command_s']:.0f} s` wall for the whole command, evaluation and plot included):", "",
+            "```", command, "```", ""]
+    if plot is not None:
+        out += [f"![student against teacher paths]({plot.name})", ""]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(out))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seed", type=int, default=0)
@@ -663,7 +771,9 @@ def main() -> None:
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--csv", type=Path, default=None)
     parser.add_argument("--plot", type=Path, default=None)
+    parser.add_argument("--md", type=Path, default=None, help="README material (markdown)")
     args = parser.parse_args()
+    command_start = time.perf_counter()
     overrides = dict(QUICK) if args.quick else {}
     for name in ("num_envs", "dagger_iters", "steps", "bc_updates", "dagger_updates", "perturbed_fraction", "beta0"):
         v = getattr(args, name)
@@ -680,6 +790,7 @@ def main() -> None:
     print(f"trained in {res.wall_s:.1f} s; student saved to {args.out}", flush=True)
     rep, student_runs, teacher_runs = final_report(res, args.out)
     print(describe_report(rep))
+    rep["wall_command_s"] = time.perf_counter() - command_start
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(rep, indent=2, default=float) + "\n")
@@ -690,6 +801,12 @@ def main() -> None:
                  f"iterations on random references, {rep['training']['samples']:,} samples, seed {cfg.seed}); "
                  f"reference dashed")
         plot_paths(student_runs, teacher_runs, args.plot, title)
+    if args.md:
+        import shlex
+        import sys
+
+        command = "python " + " ".join(shlex.quote(a) for a in sys.argv)
+        write_markdown(rep, args.md, command, args.plot)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,120 @@
+"""examples/distill.py: the DAgger dataset holds the expert's labels for the states really
+visited, the student's fit and its numpy form, a briefly trained student against a hover
+policy, and determinism.
+
+Needs torch (skipped without it). One tiny run (8 envs, 80 steps per round, behaviour
+cloning and one DAgger iteration) is shared by the tests; the determinism test flies two
+smaller ones of its own.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+import gymnasium as gym  # noqa: E402
+
+import rotorgym  # noqa: E402  (registers the environments)
+
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "distill.py"
+
+
+@pytest.fixture(scope="module")
+def ds():
+    spec = importlib.util.spec_from_file_location("distill", EXAMPLE)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["distill"] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def tiny(ds, **overrides):
+    kw = dict(num_envs=8, steps=80, dagger_iters=1, bc_updates=200, dagger_updates=60, batch_size=256,
+              eval_random=2, eval_random_final=2)
+    return ds.Config(**{**kw, **overrides})
+
+
+@pytest.fixture(scope="module")
+def run(ds):
+    return ds.train(tiny(ds, seed=3), log=lambda s: None, evaluate_each_round=False)
+
+
+def test_dagger_labels_are_the_experts_for_the_states_visited(ds, run):
+    # Replay the DAgger round's envs one by one in single envs with a single expert,
+    # applying the actions the round applied (a mixture of the student's and the
+    # expert's): the observations and the labels must be the round's, bit for bit.
+    rd = run.rounds[1]
+    assert rd.beta == 0.5
+    from_student = ~np.all(rd.applied == rd.label, axis=2)
+    assert 0.3 < from_student.mean() < 0.7, from_student.mean()
+    perturbed = np.abs(rd.initial_state[:, :2]).sum(axis=1) > 0
+    assert perturbed.any() and not perturbed.all()
+    for i in (0, rd.obs.shape[1] - 1):  # a perturbed start and one at rest
+        env = gym.make(ds.ENV_ID, scenario="random")
+        expert = rotorgym.experts.make("nmpc", env)
+        obs, info = env.reset(seed=rd.seed + i, options={"initial_state": rd.initial_state[i]})
+        for t in range(rd.obs.shape[0]):
+            np.testing.assert_array_equal(obs, rd.obs[t, i])
+            np.testing.assert_array_equal(expert(obs, info), rd.label[t, i])
+            obs, _, terminated, truncated, info = env.step(rd.applied[t, i])
+            if terminated or truncated:
+                break
+        env.close()
+    # The dataset is every valid pair of both rounds.
+    assert run.rows[-1]["samples"] == sum(int(r.valid.sum()) for r in run.rounds)
+
+
+def test_student_fit_reduces_the_error(run):
+    bc = run.rows[0]
+    # The untrained student's error on the behaviour-cloning data against the fitted one's.
+    assert bc["mse_dataset"] < 0.5 * bc["mse_new_before"], bc
+    assert bc["loss_last"] < bc["loss_first"], bc
+
+
+def test_numpy_policy_equals_the_torch_student(ds, run):
+    rd = run.rounds[1]
+    obs = rd.obs.reshape(-1, ds.OBS_DIM)
+    # Some observations beyond the normalizer's clip too.
+    obs = np.concatenate([obs, obs[:50] * 40.0]).astype(np.float32)
+    with torch.no_grad():
+        want = run.student(torch.from_numpy(obs)).clamp(-1.0, 1.0).numpy()
+    policy = ds.numpy_policy(run.student)
+    np.testing.assert_allclose(policy(obs), want, atol=2e-5)
+    np.testing.assert_allclose(policy(obs[7]), want[7], atol=2e-5)
+
+
+def test_saved_student_loads_equal(ds, run, tmp_path):
+    path = tmp_path / "student.pt"
+    ds.save_student(run.student, run.cfg, path)
+    back = ds.load_student(path)
+    for k, v in run.student.state_dict().items():
+        assert torch.equal(v, back.state_dict()[k]), k
+
+
+def test_briefly_trained_student_beats_hover_on_a_random_reference(ds, run):
+    cfg = run.cfg
+    # A constant hover thrust: the expert's label at rest at the start of an unperturbed env.
+    hover = run.rounds[0].label[0, -1].copy()
+    hover[:] = hover.mean()
+    student = ds.evaluate_random(ds.numpy_policy(run.student), cfg, 3, max_steps=300)
+    still = ds.evaluate_random(lambda o: np.tile(hover, (o.shape[0], 1)), cfg, 3, max_steps=300)
+    assert student["crash_rate"] == 0.0
+    # Over each episode's rows up to its end or crash (a crash only shortens the hover's).
+    hover_rms = float(np.mean(still["rms"]))
+    assert hover_rms > 0.05, still
+    assert student["rms_mean"] < 0.5 * hover_rms, (student, still)
+
+
+def test_same_seed_same_weights(ds):
+    small = dict(num_envs=4, steps=40, bc_updates=50, dagger_updates=30)
+    runs = [ds.train(tiny(ds, seed=s, **small), log=lambda s: None, evaluate_each_round=False) for s in (1, 1, 2)]
+    a, b, c = (r.student.state_dict() for r in runs)
+    for k in a:
+        assert torch.equal(a[k], b[k]), k
+    assert any(not torch.equal(a[k], c[k]) for k in a)
