@@ -21,12 +21,20 @@
 //! with `update_P`/`update_q`); only if its predicted angles break a limit is the full QP
 //! with the 4N output rows built and solved. Both give the same optimum when the angle
 //! limits are inactive, so this is exact.
+//!
+//! Before clarabel, two exact shortcuts (both on by default): the unconstrained minimizer
+//! −H⁻¹f is returned when it meets every bound, and otherwise the box-constrained QP is
+//! solved by active sets ([`CondensedMpcQp::set_active_set`]), starting from the bounds the
+//! unconstrained minimizer violates and ending only on a point whose KKT conditions it has
+//! checked. clarabel runs only when that does not certify an optimum within its iteration
+//! limits, or when the angle rows are needed.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, SupportedConeT,
 };
-use nalgebra::{DMatrix, DVector, SMatrix, Vector4};
+use nalgebra::linalg::Cholesky;
+use nalgebra::{DMatrix, DVector, Dyn, SMatrix, Vector4};
 
 use crate::error::{Error, Result};
 use crate::model::sdc::{Mat12, Mat12x4};
@@ -41,8 +49,12 @@ pub struct QpSolution {
     pub inputs: Vec<Vector4<f64>>,
     /// Optimal cost J (the full cost including its constant part).
     pub cost: f64,
-    /// Interior-point iterations (summed over both solves if the angle rows were needed).
+    /// clarabel's interior-point iterations (summed over both solves if the angle rows were
+    /// needed); 0 when clarabel did not run.
     pub iterations: u32,
+    /// Active-set iterations (reduced Cholesky solves) of the box-constrained solve; 0 when
+    /// it did not run.
+    pub active_set_iterations: u32,
     /// clarabel's status of the final solve.
     pub status: SolverStatus,
     /// Whether the angle-constrained QP had to be solved.
@@ -64,7 +76,276 @@ pub struct CondensedMpcQp {
     solver: Option<DefaultSolver<f64>>,
     free: Vec<State>,
     shortcut: bool,
-    chol: Option<nalgebra::linalg::Cholesky<f64, nalgebra::Dyn>>,
+    active_set: bool,
+    chol: Option<Cholesky<f64, Dyn>>,
+}
+
+/// Iteration limit of the primal-dual active-set phase of the box-constrained solve.
+const PDAS_MAX_ITER: u32 = 12;
+/// Iteration limit of its projected-Newton phase; beyond it clarabel solves the QP.
+const NEWTON_MAX_ITER: u32 = 40;
+
+/// The box-constrained QP min ½z'Hz + f'z, lb ≤ z ≤ ub of one solve (the thrust bounds
+/// only), solved exactly by active sets: each working set W holds its inputs at given
+/// values and leaves the others free, and the minimizer for W comes either from the
+/// Schur form z = z* + (H⁻¹)_{:,W} λ with (H⁻¹)_{WW} λ = z_W − z*_W (few held inputs; the
+/// columns of H⁻¹ come from the factor of H, each when first needed) or from the reduced
+/// Hessian H_FF z_F = −(f_F + H_FW z_W) (few free ones). z* = −H⁻¹f.
+struct BoxQp<'a> {
+    h: &'a DMatrix<f64>,
+    chol: &'a Cholesky<f64, Dyn>,
+    f: &'a DVector<f64>,
+    z_unc: &'a DVector<f64>,
+    /// Lower and upper input bounds, N.
+    lb: f64,
+    ub: f64,
+    /// Columns of H⁻¹, computed when first needed.
+    hinv_cols: Vec<Option<DVector<f64>>>,
+    /// Stationarity and multiplier-sign tolerance on the gradient g = Hz + f.
+    tol_g: f64,
+}
+
+impl<'a> BoxQp<'a> {
+    fn new(
+        h: &'a DMatrix<f64>,
+        chol: &'a Cholesky<f64, Dyn>,
+        f: &'a DVector<f64>,
+        z_unc: &'a DVector<f64>,
+        spec: &MpcQpSpec,
+    ) -> Self {
+        let (lb, ub) = (spec.lb, spec.ub);
+        // The gradient is compared with the problem's own scale.
+        let scale = f.amax().max(h.amax() * lb.abs().max(ub.abs())).max(1.0);
+        Self {
+            h,
+            chol,
+            f,
+            z_unc,
+            lb,
+            ub,
+            hinv_cols: vec![None; f.len()],
+            tol_g: 1e-10 * scale,
+        }
+    }
+
+    /// The optimum and the iterations spent: the primal-dual active-set iteration first
+    /// (few iterations when it converges, but it may cycle), then the projected Newton
+    /// iteration, which converges; `None` when neither certified a KKT point within its
+    /// limit or a factorization failed.
+    fn solve(&mut self) -> (Option<DVector<f64>>, u32) {
+        let (z, it) = self.primal_dual();
+        if z.is_some() {
+            return (z, it);
+        }
+        let (z, it2) = self.projected_newton();
+        (z, it + it2)
+    }
+
+    /// The minimizer with the inputs `fixed` held at `values` and the inputs `free` free;
+    /// `None` if a factorization fails.
+    fn with_fixed(
+        &mut self,
+        fixed: &[usize],
+        values: &[f64],
+        free: &[usize],
+    ) -> Option<DVector<f64>> {
+        let nz = self.f.len();
+        let q = fixed.len();
+        let mut z;
+        if q == 0 {
+            z = self.z_unc.clone();
+        } else if q <= free.len() {
+            for &i in fixed {
+                if self.hinv_cols[i].is_none() {
+                    let mut e = DVector::zeros(nz);
+                    e[i] = 1.0;
+                    self.hinv_cols[i] = Some(self.chol.solve(&e));
+                }
+            }
+            let cols: Vec<&DVector<f64>> = fixed
+                .iter()
+                .map(|&i| self.hinv_cols[i].as_ref().expect("computed above"))
+                .collect();
+            let s = DMatrix::from_fn(q, q, |a, b| cols[b][fixed[a]]);
+            let rhs = DVector::from_fn(q, |a, _| values[a] - self.z_unc[fixed[a]]);
+            let lambda = s.cholesky()?.solve(&rhs);
+            z = self.z_unc.clone();
+            for (a, col) in cols.iter().enumerate() {
+                z.axpy(lambda[a], col, 1.0);
+            }
+        } else {
+            let nf = free.len();
+            let hff = DMatrix::from_fn(nf, nf, |a, b| self.h[(free[a], free[b])]);
+            let rhs = DVector::from_fn(nf, |a, _| {
+                let i = free[a];
+                -(self.f[i]
+                    + fixed
+                        .iter()
+                        .zip(values)
+                        .map(|(&j, v)| self.h[(i, j)] * v)
+                        .sum::<f64>())
+            });
+            let zf = hff.cholesky()?.solve(&rhs);
+            z = DVector::zeros(nz);
+            for (a, &i) in free.iter().enumerate() {
+                z[i] = zf[a];
+            }
+        }
+        for (&i, v) in fixed.iter().zip(values) {
+            z[i] = *v;
+        }
+        z.iter().all(|v| v.is_finite()).then_some(z)
+    }
+
+    /// The gradient g = Hz + f.
+    fn gradient(&self, z: &DVector<f64>) -> DVector<f64> {
+        self.h * z + self.f
+    }
+
+    /// Whether `z` (within the bounds) meets the KKT conditions with gradient `g`: zero
+    /// gradient on the inputs strictly inside, and on a bound one that pushes onto it.
+    fn is_kkt(&self, z: &DVector<f64>, g: &DVector<f64>) -> bool {
+        z.iter().zip(g.iter()).all(|(&zi, &gi)| {
+            if zi <= self.lb {
+                gi >= -self.tol_g
+            } else if zi >= self.ub {
+                gi <= self.tol_g
+            } else {
+                gi.abs() <= self.tol_g
+            }
+        })
+    }
+
+    /// The primal-dual active-set iteration (Hintermüller, Ito and Kunisch 2002) from the
+    /// bounds z* violates: hold the working set on its bounds, minimize over the rest,
+    /// then move free inputs beyond a bound onto it and release held inputs whose
+    /// multiplier has the wrong sign; a working set that no longer changes is optimal.
+    fn primal_dual(&mut self) -> (Option<DVector<f64>>, u32) {
+        let nz = self.f.len();
+        let (lb, ub) = (self.lb, self.ub);
+        // −1: held on lb, +1: held on ub, 0: free.
+        let mut side: Vec<i8> = self
+            .z_unc
+            .iter()
+            .map(|&v| i8::from(v > ub) - i8::from(v < lb))
+            .collect();
+        let (mut fixed, mut values, mut free) = (Vec::new(), Vec::new(), Vec::new());
+        for it in 1..=PDAS_MAX_ITER {
+            fixed.clear();
+            values.clear();
+            free.clear();
+            for (i, s) in side.iter().enumerate() {
+                match s {
+                    0 => free.push(i),
+                    _ => {
+                        fixed.push(i);
+                        values.push(if *s > 0 { ub } else { lb });
+                    }
+                }
+            }
+            let Some(mut z) = self.with_fixed(&fixed, &values, &free) else {
+                return (None, it);
+            };
+            let tol_z = 1e-9;
+            if free
+                .iter()
+                .all(|&i| z[i] >= lb - tol_z && z[i] <= ub + tol_z)
+            {
+                for v in z.iter_mut() {
+                    *v = v.clamp(lb, ub);
+                }
+                let g = self.gradient(&z);
+                if self.is_kkt(&z, &g) {
+                    return (Some(z), it);
+                }
+            }
+            let g = self.gradient(&z);
+            let mut changed = false;
+            for i in 0..nz {
+                let next = match side[i] {
+                    0 if z[i] > ub + tol_z => 1,
+                    0 if z[i] < lb - tol_z => -1,
+                    1 if g[i] > self.tol_g => 0,
+                    -1 if g[i] < -self.tol_g => 0,
+                    s => s,
+                };
+                changed |= next != side[i];
+                side[i] = next;
+            }
+            if !changed {
+                return (None, it);
+            }
+        }
+        (None, PDAS_MAX_ITER)
+    }
+
+    /// Bertsekas's (1982) projected Newton iteration from z* projected onto the bounds:
+    /// the inputs within ε of a bound that the gradient pushes onto it take a scaled
+    /// gradient step, the others the Newton step of the subproblem that holds the first
+    /// ones, and an Armijo search along the projection arc P[z + α d] keeps the cost
+    /// decreasing; ε is the size of the projected scaled-gradient step, so it shrinks
+    /// near the optimum and the iteration ends on the optimum's active set.
+    fn projected_newton(&mut self) -> (Option<DVector<f64>>, u32) {
+        let nz = self.f.len();
+        let (lb, ub) = (self.lb, self.ub);
+        let phi = |z: &DVector<f64>, g: &DVector<f64>, f: &DVector<f64>| 0.5 * z.dot(&(g + f));
+        let mut z = self.z_unc.map(|v| v.clamp(lb, ub));
+        let mut g = self.gradient(&z);
+        let mut binding = vec![false; nz];
+        let (mut fixed, mut values, mut free) = (Vec::new(), Vec::new(), Vec::new());
+        for it in 1..=NEWTON_MAX_ITER {
+            if self.is_kkt(&z, &g) {
+                return (Some(z), it - 1);
+            }
+            let eps = (0..nz)
+                .map(|i| (z[i] - (z[i] - g[i] / self.h[(i, i)]).clamp(lb, ub)).abs())
+                .fold(0.0, f64::max)
+                .min(0.1 * (ub - lb));
+            fixed.clear();
+            values.clear();
+            free.clear();
+            for i in 0..nz {
+                binding[i] = (z[i] <= lb + eps && g[i] > 0.0) || (z[i] >= ub - eps && g[i] < 0.0);
+                if binding[i] {
+                    fixed.push(i);
+                    values.push(z[i]);
+                } else {
+                    free.push(i);
+                }
+            }
+            let Some(target) = self.with_fixed(&fixed, &values, &free) else {
+                return (None, it);
+            };
+            let d = DVector::from_fn(nz, |i, _| {
+                if binding[i] {
+                    -g[i] / self.h[(i, i)]
+                } else {
+                    target[i] - z[i]
+                }
+            });
+            let descent: f64 = free.iter().map(|&i| -g[i] * d[i]).sum();
+            let phi0 = phi(&z, &g, self.f);
+            let mut alpha = 1.0;
+            let mut accepted = false;
+            for _ in 0..40 {
+                let zn = DVector::from_fn(nz, |i, _| (z[i] + alpha * d[i]).clamp(lb, ub));
+                let gn = self.gradient(&zn);
+                let model =
+                    alpha * descent + fixed.iter().map(|&i| g[i] * (z[i] - zn[i])).sum::<f64>();
+                if phi0 - phi(&zn, &gn, self.f) >= 1e-4 * model {
+                    z = zn;
+                    g = gn;
+                    accepted = true;
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            if !accepted {
+                return (None, it);
+            }
+        }
+        (None, NEWTON_MAX_ITER)
+    }
 }
 
 fn settings(max_iter: u32, tol: f64) -> DefaultSettings<f64> {
@@ -151,6 +432,7 @@ impl CondensedMpcQp {
             solver: None,
             free: vec![State::zeros(); n + 1],
             shortcut: true,
+            active_set: true,
             chol: None,
         })
     }
@@ -170,6 +452,20 @@ impl CondensedMpcQp {
     /// solves every step.
     pub fn set_shortcut(&mut self, on: bool) {
         self.shortcut = on;
+    }
+
+    /// Enables (default) or disables the active-set solve of the box-constrained QP, used
+    /// with the shortcut on when the unconstrained minimizer breaks a thrust bound (see
+    /// [`BoxQp`]): a primal-dual active-set iteration started from the bounds that the
+    /// unconstrained minimizer violates, and if that cycles a projected Newton iteration.
+    /// Either returns only a point that meets the KKT conditions (bounds exactly, zero
+    /// gradient on the free inputs and a gradient that pushes each held input onto its
+    /// bound, both to 1e-10 of the problem's scale), which for the strictly convex QP is
+    /// its unique optimum. Without a certified point within their iteration limits
+    /// ([`PDAS_MAX_ITER`], [`NEWTON_MAX_ITER`]) clarabel solves the QP, as it does every
+    /// such QP when this is disabled (the behaviour before the active-set solve).
+    pub fn set_active_set(&mut self, on: bool) {
+        self.active_set = on;
     }
 
     /// Prediction horizon N.
@@ -337,9 +633,25 @@ impl CondensedMpcQp {
                 "MPC QP: the linear term is not finite (state or reference too large)".into(),
             ));
         }
+        let mut active_set_iterations = 0;
         if self.shortcut {
-            if let Some(z) = self.unconstrained_optimum(x0, &f) {
-                return Ok(self.solution(z.as_slice(), &f, c, 0, SolverStatus::Solved, false));
+            if let Some(z) = self.unconstrained_optimum(&f) {
+                let z = if self.within_bounds(&z) {
+                    Some(z)
+                } else if self.active_set {
+                    let chol = self.chol.as_ref().expect("factor built above");
+                    let (z, it) = BoxQp::new(&self.h, chol, &f, &z, &self.spec).solve();
+                    active_set_iterations = it;
+                    z
+                } else {
+                    None
+                };
+                if let Some(z) = z.filter(|z| !self.angles_violated(x0, z.as_slice())) {
+                    let mut sol =
+                        self.solution(z.as_slice(), &f, c, 0, SolverStatus::Solved, false);
+                    sol.active_set_iterations = active_set_iterations;
+                    return Ok(sol);
+                }
             }
         }
         let q: Vec<f64> = f.iter().map(|v| 2.0 * v).collect();
@@ -367,23 +679,26 @@ impl CondensedMpcQp {
             // A failed solve can leave clarabel's internal state off; start afresh.
             self.solver = None;
         }
-        Ok(self.solution(&z, &f, c, iterations, status, used_angle_rows))
+        let mut sol = self.solution(&z, &f, c, iterations, status, used_angle_rows);
+        sol.active_set_iterations = active_set_iterations;
+        Ok(sol)
     }
 
-    /// The unconstrained minimizer −H⁻¹f when it meets every thrust bound and every angle
-    /// bound (then it is the constrained optimum, and clarabel is not needed); `None`
-    /// otherwise, or when H has no Cholesky factor.
-    fn unconstrained_optimum(&mut self, x0: &State, f: &DVector<f64>) -> Option<DVector<f64>> {
+    /// The unconstrained minimizer −H⁻¹f; `None` when H has no Cholesky factor or the
+    /// minimizer is not finite.
+    fn unconstrained_optimum(&mut self, f: &DVector<f64>) -> Option<DVector<f64>> {
         if self.chol.is_none() {
             self.chol = self.h.clone().cholesky();
         }
         let z = -self.chol.as_ref()?.solve(f);
+        z.iter().all(|v| v.is_finite()).then_some(z)
+    }
+
+    /// Whether `z` meets every thrust bound to 1e-12 N.
+    fn within_bounds(&self, z: &DVector<f64>) -> bool {
         let tol = 1e-12;
-        let inside = z
-            .iter()
-            .all(|v| *v >= self.spec.lb - tol && *v <= self.spec.ub + tol);
-        (inside && z.iter().all(|v| v.is_finite()) && !self.angles_violated(x0, z.as_slice()))
-            .then_some(z)
+        z.iter()
+            .all(|v| *v >= self.spec.lb - tol && *v <= self.spec.ub + tol)
     }
 
     /// Builds the clarabel solver on first use (or after a failed solve): P = 2H (upper
@@ -464,6 +779,7 @@ impl CondensedMpcQp {
             inputs,
             cost,
             iterations,
+            active_set_iterations: 0,
             status,
             used_angle_rows,
         }
@@ -650,12 +966,17 @@ mod tests {
         sol
     }
 
+    /// The solve paths (shortcut, active set): the default, clarabel for every
+    /// constrained QP, clarabel for every QP.
+    const PATHS: [(bool, bool); 3] = [(true, true), (true, false), (false, false)];
+
     #[test]
     fn reproduces_the_reference_qp() {
         let fx = mpc_fixture();
         let mut qp = fixture_qp(&fx);
-        for shortcut in [true, false] {
+        for (shortcut, active_set) in PATHS {
             qp.set_shortcut(shortcut);
+            qp.set_active_set(active_set);
             for case in ["step1", "step3"] {
                 check_case(&fx, &mut qp, case, 1e-6);
             }
@@ -684,8 +1005,9 @@ mod tests {
     }
 
     /// The moving reference: the free response A^k x0, the u_prev term of the first move
-    /// and per-state weights. With 80 of 100 bounds active clarabel must run even with the
-    /// shortcut on; without active bounds the shortcut −H⁻¹f is the optimum.
+    /// and per-state weights. With 80 of 100 bounds active a constrained solve must run
+    /// (the active-set one when on, else clarabel); without active bounds the shortcut
+    /// −H⁻¹f is the optimum.
     #[test]
     fn reproduces_the_moving_reference_qp() {
         let fx = mpc_moving_fixture();
@@ -695,10 +1017,15 @@ mod tests {
         let active = on_bounds(&spec, &fixture_inputs(&qp_case(&fx, "moving")));
         assert_eq!(active.iter().filter(|a| **a).count(), 80);
         let mut qp = fixture_qp(&fx);
-        for shortcut in [true, false] {
+        for (shortcut, active_set) in PATHS {
             qp.set_shortcut(shortcut);
+            qp.set_active_set(active_set);
             let sol = check_case(&fx, &mut qp, "moving", 1e-6);
-            assert!(sol.iterations > 0, "bounds active: clarabel must run");
+            if active_set {
+                assert!(sol.active_set_iterations > 0 && sol.iterations == 0);
+            } else {
+                assert!(sol.iterations > 0, "bounds active: clarabel must run");
+            }
             // Every bound active in the reference is active here (two more inputs end
             // within 1e-6 N of a bound, as in the reference's OSQP solution).
             let ours = on_bounds(&spec, &sol.inputs);

@@ -254,6 +254,7 @@ impl SparseMpcQp {
             inputs,
             cost: solver.solution.obj_val + c,
             iterations: solver.solution.iterations,
+            active_set_iterations: 0,
             status: solver.solution.status,
             used_angle_rows: true,
         })
