@@ -80,10 +80,12 @@ pub struct CondensedMpcQp {
     chol: Option<Cholesky<f64, Dyn>>,
 }
 
-/// Iteration limit of the primal-dual active-set phase of the box-constrained solve.
-const PDAS_MAX_ITER: u32 = 12;
-/// Iteration limit of its projected-Newton phase; beyond it clarabel solves the QP.
-const NEWTON_MAX_ITER: u32 = 40;
+/// Iteration limit of the active-set solve of the box-constrained QP; beyond it clarabel
+/// solves the QP.
+const PIVOT_MAX_ITER: u32 = 200;
+/// Block pivots in a row that may fail to lower the number of infeasible inputs before the
+/// active-set solve moves one input at a time.
+const BLOCK_TRIALS: u32 = 6;
 
 /// The box-constrained QP min ½z'Hz + f'z, lb ≤ z ≤ ub of one solve (the thrust bounds
 /// only), solved exactly by active sets: each working set W holds its inputs at given
@@ -101,11 +103,13 @@ struct BoxQp<'a> {
     ub: f64,
     /// Columns of H⁻¹, computed when first needed.
     hinv_cols: Vec<Option<DVector<f64>>>,
-    /// Stationarity and multiplier-sign tolerance on the gradient g = Hz + f.
+    /// Stationarity and multiplier-sign tolerance on the gradient g = Hz + f (units of f).
     tol_g: f64,
 }
 
 impl<'a> BoxQp<'a> {
+    /// The problem with Hessian `h`, its factor `chol`, linear term `f` and unconstrained
+    /// minimizer `z_unc` = −H⁻¹f, on the thrust bounds of `spec`.
     fn new(
         h: &'a DMatrix<f64>,
         chol: &'a Cholesky<f64, Dyn>,
@@ -126,19 +130,6 @@ impl<'a> BoxQp<'a> {
             hinv_cols: vec![None; f.len()],
             tol_g: 1e-10 * scale,
         }
-    }
-
-    /// The optimum and the iterations spent: the primal-dual active-set iteration first
-    /// (few iterations when it converges, but it may cycle), then the projected Newton
-    /// iteration, which converges; `None` when neither certified a KKT point within its
-    /// limit or a factorization failed.
-    fn solve(&mut self) -> (Option<DVector<f64>>, u32) {
-        let (z, it) = self.primal_dual();
-        if z.is_some() {
-            return (z, it);
-        }
-        let (z, it2) = self.projected_newton();
-        (z, it + it2)
     }
 
     /// The minimizer with the inputs `fixed` held at `values` and the inputs `free` free;
@@ -215,14 +206,21 @@ impl<'a> BoxQp<'a> {
             }
         })
     }
-
-    /// The primal-dual active-set iteration (Hintermüller, Ito and Kunisch 2002) from the
-    /// bounds z* violates: hold the working set on its bounds, minimize over the rest,
-    /// then move free inputs beyond a bound onto it and release held inputs whose
-    /// multiplier has the wrong sign; a working set that no longer changes is optimal.
-    fn primal_dual(&mut self) -> (Option<DVector<f64>>, u32) {
+    /// Block principal pivoting (Júdice and Pires 1994, for the box-constrained linear
+    /// complementarity problem of the KKT conditions), from the bounds z* violates: hold
+    /// the working set on its bounds, minimize over the rest, then move every infeasible
+    /// input (free beyond a bound, or held with a gradient pulling it off its bound) to
+    /// the other side, which is the primal-dual active-set iteration (Hintermüller, Ito
+    /// and Kunisch 2002) and converges in a few steps here. Block moves can cycle; when
+    /// [`BLOCK_TRIALS`] of them in a row have not lowered the least number of infeasible
+    /// inputs so far, only the infeasible input of least index is moved (Murty's rule,
+    /// finite for the positive definite H) until that number falls. Returns the optimum
+    /// once no input is infeasible and the KKT check passes, and the iterations spent;
+    /// `None` after [`PIVOT_MAX_ITER`] iterations or when a factorization fails.
+    fn solve(&mut self) -> (Option<DVector<f64>>, u32) {
         let nz = self.f.len();
         let (lb, ub) = (self.lb, self.ub);
+        let tol_z = 1e-9;
         // −1: held on lb, +1: held on ub, 0: free.
         let mut side: Vec<i8> = self
             .z_unc
@@ -230,7 +228,10 @@ impl<'a> BoxQp<'a> {
             .map(|&v| i8::from(v > ub) - i8::from(v < lb))
             .collect();
         let (mut fixed, mut values, mut free) = (Vec::new(), Vec::new(), Vec::new());
-        for it in 1..=PDAS_MAX_ITER {
+        let mut least_infeasible = usize::MAX;
+        let mut trials = BLOCK_TRIALS;
+        let mut moves = Vec::with_capacity(nz);
+        for it in 1..=PIVOT_MAX_ITER {
             fixed.clear();
             values.clear();
             free.clear();
@@ -246,21 +247,8 @@ impl<'a> BoxQp<'a> {
             let Some(mut z) = self.with_fixed(&fixed, &values, &free) else {
                 return (None, it);
             };
-            let tol_z = 1e-9;
-            if free
-                .iter()
-                .all(|&i| z[i] >= lb - tol_z && z[i] <= ub + tol_z)
-            {
-                for v in z.iter_mut() {
-                    *v = v.clamp(lb, ub);
-                }
-                let g = self.gradient(&z);
-                if self.is_kkt(&z, &g) {
-                    return (Some(z), it);
-                }
-            }
             let g = self.gradient(&z);
-            let mut changed = false;
+            moves.clear();
             for i in 0..nz {
                 let next = match side[i] {
                     0 if z[i] > ub + tol_z => 1,
@@ -269,82 +257,29 @@ impl<'a> BoxQp<'a> {
                     -1 if g[i] < -self.tol_g => 0,
                     s => s,
                 };
-                changed |= next != side[i];
+                if next != side[i] {
+                    moves.push((i, next));
+                }
+            }
+            if moves.is_empty() {
+                for v in z.iter_mut() {
+                    *v = v.clamp(lb, ub);
+                }
+                let g = self.gradient(&z);
+                return (self.is_kkt(&z, &g).then_some(z), it);
+            }
+            if moves.len() < least_infeasible {
+                least_infeasible = moves.len();
+                trials = BLOCK_TRIALS;
+            } else {
+                trials = trials.saturating_sub(1);
+            }
+            let count = if trials > 0 { moves.len() } else { 1 };
+            for &(i, next) in &moves[..count] {
                 side[i] = next;
             }
-            if !changed {
-                return (None, it);
-            }
         }
-        (None, PDAS_MAX_ITER)
-    }
-
-    /// Bertsekas's (1982) projected Newton iteration from z* projected onto the bounds:
-    /// the inputs within ε of a bound that the gradient pushes onto it take a scaled
-    /// gradient step, the others the Newton step of the subproblem that holds the first
-    /// ones, and an Armijo search along the projection arc P[z + α d] keeps the cost
-    /// decreasing; ε is the size of the projected scaled-gradient step, so it shrinks
-    /// near the optimum and the iteration ends on the optimum's active set.
-    fn projected_newton(&mut self) -> (Option<DVector<f64>>, u32) {
-        let nz = self.f.len();
-        let (lb, ub) = (self.lb, self.ub);
-        let phi = |z: &DVector<f64>, g: &DVector<f64>, f: &DVector<f64>| 0.5 * z.dot(&(g + f));
-        let mut z = self.z_unc.map(|v| v.clamp(lb, ub));
-        let mut g = self.gradient(&z);
-        let mut binding = vec![false; nz];
-        let (mut fixed, mut values, mut free) = (Vec::new(), Vec::new(), Vec::new());
-        for it in 1..=NEWTON_MAX_ITER {
-            if self.is_kkt(&z, &g) {
-                return (Some(z), it - 1);
-            }
-            let eps = (0..nz)
-                .map(|i| (z[i] - (z[i] - g[i] / self.h[(i, i)]).clamp(lb, ub)).abs())
-                .fold(0.0, f64::max)
-                .min(0.1 * (ub - lb));
-            fixed.clear();
-            values.clear();
-            free.clear();
-            for i in 0..nz {
-                binding[i] = (z[i] <= lb + eps && g[i] > 0.0) || (z[i] >= ub - eps && g[i] < 0.0);
-                if binding[i] {
-                    fixed.push(i);
-                    values.push(z[i]);
-                } else {
-                    free.push(i);
-                }
-            }
-            let Some(target) = self.with_fixed(&fixed, &values, &free) else {
-                return (None, it);
-            };
-            let d = DVector::from_fn(nz, |i, _| {
-                if binding[i] {
-                    -g[i] / self.h[(i, i)]
-                } else {
-                    target[i] - z[i]
-                }
-            });
-            let descent: f64 = free.iter().map(|&i| -g[i] * d[i]).sum();
-            let phi0 = phi(&z, &g, self.f);
-            let mut alpha = 1.0;
-            let mut accepted = false;
-            for _ in 0..40 {
-                let zn = DVector::from_fn(nz, |i, _| (z[i] + alpha * d[i]).clamp(lb, ub));
-                let gn = self.gradient(&zn);
-                let model =
-                    alpha * descent + fixed.iter().map(|&i| g[i] * (z[i] - zn[i])).sum::<f64>();
-                if phi0 - phi(&zn, &gn, self.f) >= 1e-4 * model {
-                    z = zn;
-                    g = gn;
-                    accepted = true;
-                    break;
-                }
-                alpha *= 0.5;
-            }
-            if !accepted {
-                return (None, it);
-            }
-        }
-        (None, NEWTON_MAX_ITER)
+        (None, PIVOT_MAX_ITER)
     }
 }
 
@@ -455,15 +390,14 @@ impl CondensedMpcQp {
     }
 
     /// Enables (default) or disables the active-set solve of the box-constrained QP, used
-    /// with the shortcut on when the unconstrained minimizer breaks a thrust bound (see
-    /// [`BoxQp`]): a primal-dual active-set iteration started from the bounds that the
-    /// unconstrained minimizer violates, and if that cycles a projected Newton iteration.
-    /// Either returns only a point that meets the KKT conditions (bounds exactly, zero
-    /// gradient on the free inputs and a gradient that pushes each held input onto its
-    /// bound, both to 1e-10 of the problem's scale), which for the strictly convex QP is
-    /// its unique optimum. Without a certified point within their iteration limits
-    /// ([`PDAS_MAX_ITER`], [`NEWTON_MAX_ITER`]) clarabel solves the QP, as it does every
-    /// such QP when this is disabled (the behaviour before the active-set solve).
+    /// with the shortcut on when the unconstrained minimizer breaks a thrust bound: block
+    /// principal pivoting on the KKT conditions from the bounds the unconstrained minimizer
+    /// violates (see [`BoxQp`]). It returns only a point that meets the KKT conditions
+    /// (bounds exactly, zero gradient on the free inputs and a gradient that pushes each
+    /// held input onto its bound, both to 1e-10 of the problem's scale), which for the
+    /// strictly convex QP is its unique optimum. Without one within [`PIVOT_MAX_ITER`]
+    /// iterations clarabel solves the QP, as it does every such QP when this is disabled
+    /// (the behaviour before the active-set solve).
     pub fn set_active_set(&mut self, on: bool) {
         self.active_set = on;
     }
@@ -1048,6 +982,120 @@ mod tests {
                 c.u0[i]
             );
         }
+    }
+
+    /// The QPs of NMPC steps on `random` references whose unconstrained minimizer breaks a
+    /// thrust bound (two episodes, flown by the NMPC in the environment): the active-set
+    /// solve certifies each without clarabel, its point meets the KKT conditions (checked
+    /// here from H and f directly), its cost is no higher than that of clarabel's solution
+    /// of the same QP at tolerance 1e-12 and lower by at most 1e-10 of it, and its inputs
+    /// equal clarabel's to 1e-4 N. (clarabel converges onto the active-set point as its
+    /// tolerance tightens: its inputs differ by up to 5.9e-3, 5.8e-4 and 5.9e-6 N and its
+    /// cost is higher by up to 2.8e-8, 1.6e-10 and 2.0e-12 of it at tolerances 1e-8 (the
+    /// controllers'), 1e-10 and 1e-12.)
+    #[test]
+    fn active_set_matches_clarabel_on_constrained_nmpc_qps() {
+        use crate::control::mpc_core::{build_qp, fill_refs};
+        use crate::control::{in_domain, unwrap_angles, zoh, ControlFrame, Controller};
+        use crate::control::{ControllerOptions, SdcNmpc};
+        use crate::env::{thrust_to_action, Env, EnvConfig, Task};
+        use crate::model::sdc::sdc_matrices;
+        use crate::scenario::ScenarioName;
+
+        let config = EnvConfig::new(Task::Track(ScenarioName::Random));
+        let params = config.params.clone();
+        let cfg = ControllerOptions::default()
+            .resolve("nmpc", "random")
+            .unwrap();
+        let hover = Vector4::repeat(params.hover_thrust());
+        let (mut checked, mut worst_dz, mut worst_dj) = (0, 0.0_f64, 0.0_f64);
+        for seed in 0..2 {
+            let mut env = Env::new(config.clone(), seed).unwrap();
+            let mut snap = env.reset(Some(seed), None);
+            let mut nmpc = SdcNmpc::new(&params, &cfg).unwrap();
+            let mut qp = build_qp(&params, &cfg).unwrap();
+            let mut clarabel = build_qp(&params, &cfg).unwrap();
+            clarabel.set_active_set(false);
+            clarabel.set_tolerance(1e-12);
+            let mut refs = Vec::new();
+            let mut u_prev = Vector4::zeros();
+            for _ in 0..env.episode().max_steps() {
+                let scenario = env.episode().reference();
+                let frame = ControlFrame::new(&snap.measurement, 0.0, cfg.max_yaw_error);
+                let x = frame.state(&snap.measurement);
+                if in_domain(&x, cfg.pitch_guard) {
+                    let (a, b) = sdc_matrices(&params, &x);
+                    let (ad, bd) = zoh(
+                        &DMatrix::from_fn(12, 12, |i, j| a[(i, j)]),
+                        &DMatrix::from_fn(12, 4, |i, j| b[(i, j)]),
+                        params.dt,
+                    )
+                    .unwrap();
+                    let (ad, bd) = (to_mat12(&ad), to_mat12x4(&bd));
+                    qp.set_model(&ad, &bd);
+                    fill_refs(&params, scenario, snap.t, &frame, &mut refs, cfg.horizon);
+                    let x0 = unwrap_angles(&x, &frame.reference(&params, scenario, snap.t));
+                    let sol = qp.solve(&x0, &u_prev, &refs).unwrap();
+                    if sol.active_set_iterations > 0 {
+                        assert_eq!(sol.iterations, 0, "certified without clarabel");
+                        assert_eq!(sol.status, SolverStatus::Solved);
+                        clarabel.set_model(&ad, &bd);
+                        let cl = clarabel.solve(&x0, &u_prev, &refs).unwrap();
+                        assert_eq!(cl.status, SolverStatus::Solved);
+                        let z = DVector::from_iterator(
+                            4 * cfg.control_horizon,
+                            sol.inputs.iter().flat_map(|u| u.iter().copied()),
+                        );
+                        let zc = DVector::from_iterator(
+                            4 * cfg.control_horizon,
+                            cl.inputs.iter().flat_map(|u| u.iter().copied()),
+                        );
+                        // KKT of min z'Hz + 2f'z over the box: g = Hz + f.
+                        let (f, _) = qp.linear_term(&x0, &u_prev, &refs);
+                        let h = qp.hessian();
+                        let g = h * &z + &f;
+                        let (lb, ub) =
+                            (-params.hover_thrust(), params.f_max - params.hover_thrust());
+                        let tol = 1e-9 * f.amax().max(h.amax() * lb.abs().max(ub));
+                        for i in 0..z.len() {
+                            assert!(z[i] >= lb && z[i] <= ub, "bound {i}: {}", z[i]);
+                            let ok = if z[i] == lb {
+                                g[i] >= -tol
+                            } else if z[i] == ub {
+                                g[i] <= tol
+                            } else {
+                                g[i].abs() <= tol
+                            };
+                            assert!(ok, "KKT {i}: z {} g {} tol {tol}", z[i], g[i]);
+                        }
+                        let dj = (cl.cost - sol.cost) / cl.cost.abs();
+                        assert!(
+                            dj > -1e-12 && dj < 1e-10,
+                            "cost {} vs {}",
+                            sol.cost,
+                            cl.cost
+                        );
+                        let dz = (&z - &zc).amax();
+                        assert!(dz < 1e-4, "inputs differ by {dz} N");
+                        worst_dz = worst_dz.max(dz);
+                        worst_dj = worst_dj.max(dj);
+                        checked += 1;
+                    }
+                }
+                let thrust = nmpc.act(&snap.measurement, snap.t, scenario);
+                let (next, report) = env.step(&thrust_to_action(&thrust, params.f_max)).unwrap();
+                nmpc.observe(&next.thrust);
+                u_prev = next.thrust - hover;
+                snap = next;
+                if report.terminated {
+                    break;
+                }
+            }
+        }
+        println!(
+            "{checked} constrained QPs, max |z − z_clarabel| {worst_dz:e} N, max ΔJ/J {worst_dj:e}"
+        );
+        assert!(checked >= 50, "only {checked} constrained QPs");
     }
 
     #[test]
