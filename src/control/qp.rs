@@ -13,7 +13,9 @@
 //!
 //! The Hessian H = Σ_k Γ_k' Q Γ_k + R̄ exploits the block-Toeplitz structure: for
 //! i ≤ j < M−1, H_ij = Σ_{m=0}^{N−1−j} G_{m+j−i}' Q G_m, which costs O(N M) 4×4 products
-//! instead of the O(N M²) of a dense Γ'QΓ.
+//! instead of the O(N M²) of a dense Γ'QΓ. The held column H_{i,M−1} and the linear term f
+//! come from backward adjoint recursions (Λ_l = Q S_{l−M} + A' Λ_{l+1}, λ_l = Q e_l +
+//! A' λ_{l+1}, then B' Λ, B' λ), O(N) 12×12 products instead of O(N M) 4×12 ones.
 //!
 //! Constraints: lb ≤ u_i ≤ ub on every input (the held ones equal u_{M−1}), and
 //! |φ_k| ≤ φ_max, |θ_k| ≤ θ_max on every predicted state. The angle rows are added lazily:
@@ -296,6 +298,11 @@ fn settings(max_iter: u32, tol: f64) -> DefaultSettings<f64> {
     }
 }
 
+/// diag(q) x for a diagonal weight `q`.
+fn qd_times(q: &SMatrix<f64, 12, 1>, x: &Mat12x4) -> Mat12x4 {
+    Mat12x4::from_fn(|r, c| q[r] * x[(r, c)])
+}
+
 /// Upper triangle of a dense symmetric matrix in CSC order.
 fn upper_csc(h: &DMatrix<f64>, scale: f64) -> CscMatrix<f64> {
     let n = h.nrows();
@@ -468,14 +475,19 @@ impl CondensedMpcQp {
                 put(h, i, j, &blk);
             }
         }
-        // Held column j = M−1.
+        // Held column j = M−1: H_{i,M−1} = Σ_{k=M}^{N} G_{k−1−i}' Q S_{k−M} = B' Λ_{i+1}
+        // with the adjoint Λ_l = [l ≥ M] Q S_{l−M} + A' Λ_{l+1}, Λ_{N+1} = 0.
         let j = m - 1;
-        for i in 0..j {
-            let mut acc = Mat4::zeros();
-            for k in m..=n {
-                acc += gq[k - 1 - i] * self.s[k - m];
+        let at = self.a.transpose();
+        let mut lambda = Mat12x4::zeros();
+        for l in (1..=n).rev() {
+            lambda = at * lambda;
+            if l >= m {
+                lambda += qd_times(&qd, &self.s[l - m]);
             }
-            put(h, i, j, &acc);
+            if l <= j {
+                put(h, l - 1, j, &(b.transpose() * lambda));
+            }
         }
         let mut acc = Mat4::zeros();
         for k in m..=n {
@@ -520,24 +532,30 @@ impl CondensedMpcQp {
                 c += self.spec.q[s] * e[s] * e[s];
             }
         }
+        // f_i = Σ_{k>i} G_{k−1−i}' Q e_k = B' λ_{i+1} (i < M−1) and f_{M−1} = Σ_{k≥M} S_{k−M}' Q e_k
+        // = B' Σ_{l≥M} λ_l, with the adjoint λ_l = Q e_l + A' λ_{l+1}, λ_{N+1} = 0.
         let mut f = DVector::zeros(4 * m);
-        for k in 1..=n {
-            let mut qe = self.free[k];
+        let at = self.a.transpose();
+        let mut lambda = State::zeros();
+        let mut held = State::zeros();
+        for l in (1..=n).rev() {
+            let mut qe = self.free[l];
             for s in 0..12 {
                 qe[s] *= self.spec.q[s];
             }
-            for i in 0..(m - 1).min(k) {
-                let v = self.g[k - 1 - i].transpose() * qe;
+            lambda = qe + at * lambda;
+            if l >= m {
+                held += lambda;
+            } else {
+                let v = self.b.transpose() * lambda;
                 for rr in 0..4 {
-                    f[4 * i + rr] += v[rr];
+                    f[4 * (l - 1) + rr] = v[rr];
                 }
             }
-            if k >= m {
-                let v = self.s[k - m].transpose() * qe;
-                for rr in 0..4 {
-                    f[4 * (m - 1) + rr] += v[rr];
-                }
-            }
+        }
+        let v = self.b.transpose() * held;
+        for rr in 0..4 {
+            f[4 * (m - 1) + rr] = v[rr];
         }
         for rr in 0..4 {
             f[rr] -= self.spec.r[rr] * u_prev[rr];
@@ -705,7 +723,7 @@ impl CondensedMpcQp {
         used_angle_rows: bool,
     ) -> QpSolution {
         let zv = DVector::from_column_slice(z);
-        let cost = (zv.transpose() * &self.h * &zv)[(0, 0)] + 2.0 * f.dot(&zv) + c;
+        let cost = zv.dot(&(&self.h * &zv)) + 2.0 * f.dot(&zv) + c;
         let inputs = (0..self.spec.m)
             .map(|i| Vector4::new(z[4 * i], z[4 * i + 1], z[4 * i + 2], z[4 * i + 3]))
             .collect();
