@@ -1,15 +1,17 @@
-//! Per-step cost of the MPC QP on Track `random` references, before and after the
-//! active-set solve of the box-constrained QP (see `rotorgym::control::qp`).
+//! Per-step cost of the MPC QP on Track `random` references, with the active-set solve of
+//! the box-constrained QP (see `rotorgym::control::qp`) off and on.
 //!
 //! For each controller (`nmpc`, `mpc`) and seed, the expert flies one `random` episode in
 //! the environment; at every step the QP of that step (the controller's frame, horizon
 //! references, model and previous input) is built and solved twice, back to back and in
-//! alternating order: by a QP with the active-set solve off (clarabel for every QP whose
-//! unconstrained minimizer breaks a bound, the behaviour before) and by one with it on.
-//! Printed per controller: the mean / median / p99 per-step cost in ms (model update and
-//! solve) of both, their ratio, the fraction of steps on each path, and the largest
-//! difference of the first inputs u_0 (N) and of the costs. The expert's own `act` time
-//! (the default path, `nmpc`, `mpc` and `blended`) is printed too.
+//! alternating order: by a QP with the active-set solve off ("old": clarabel solves every
+//! QP whose unconstrained minimizer breaks a bound, as before the active-set solve; the
+//! code is otherwise the same) and by one with it on ("new", the default). Printed per
+//! controller: the mean / median / p99 per-step cost in ms (model update and solve) of
+//! both, their ratio, the fraction of steps on each path (unconstrained minimizer, active
+//! set, clarabel), and the largest difference of the first inputs u_0 (N) and of the
+//! costs between the two. The expert's own `act` time (the default path; `nmpc`, `mpc`
+//! and `blended`) is printed too.
 //!
 //! Usage: `cargo run --release --example qp_cost [seeds]` (default 4 seeds, 0..seeds).
 

@@ -208,6 +208,7 @@ impl<'a> BoxQp<'a> {
             }
         })
     }
+
     /// Block principal pivoting (Júdice and Pires 1994, for the box-constrained linear
     /// complementarity problem of the KKT conditions), from the bounds z* violates: hold
     /// the working set on its bounds, minimize over the rest, then move every infeasible
