@@ -13,7 +13,9 @@
 //!
 //! The Hessian H = Σ_k Γ_k' Q Γ_k + R̄ exploits the block-Toeplitz structure: for
 //! i ≤ j < M−1, H_ij = Σ_{m=0}^{N−1−j} G_{m+j−i}' Q G_m, which costs O(N M) 4×4 products
-//! instead of the O(N M²) of a dense Γ'QΓ.
+//! instead of the O(N M²) of a dense Γ'QΓ. The held column H_{i,M−1} and the linear term f
+//! come from backward adjoint recursions (Λ_l = Q S_{l−M} + A' Λ_{l+1}, λ_l = Q e_l +
+//! A' λ_{l+1}, then B' Λ, B' λ), O(N) 12×12 products instead of O(N M) 4×12 ones.
 //!
 //! Constraints: lb ≤ u_i ≤ ub on every input (the held ones equal u_{M−1}), and
 //! |φ_k| ≤ φ_max, |θ_k| ≤ θ_max on every predicted state. The angle rows are added lazily:
@@ -21,12 +23,20 @@
 //! with `update_P`/`update_q`); only if its predicted angles break a limit is the full QP
 //! with the 4N output rows built and solved. Both give the same optimum when the angle
 //! limits are inactive, so this is exact.
+//!
+//! Before clarabel, two exact shortcuts (both on by default): the unconstrained minimizer
+//! −H⁻¹f is returned when it meets every bound, and otherwise the box-constrained QP is
+//! solved by active sets ([`CondensedMpcQp::set_active_set`]), starting from the bounds the
+//! unconstrained minimizer violates and ending only on a point whose KKT conditions it has
+//! checked. clarabel runs only when that does not certify an optimum within its iteration
+//! limits, or when the angle rows are needed.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, SupportedConeT,
 };
-use nalgebra::{DMatrix, DVector, SMatrix, Vector4};
+use nalgebra::linalg::Cholesky;
+use nalgebra::{DMatrix, DVector, Dyn, SMatrix, Vector4};
 
 use crate::error::{Error, Result};
 use crate::model::sdc::{Mat12, Mat12x4};
@@ -41,8 +51,12 @@ pub struct QpSolution {
     pub inputs: Vec<Vector4<f64>>,
     /// Optimal cost J (the full cost including its constant part).
     pub cost: f64,
-    /// Interior-point iterations (summed over both solves if the angle rows were needed).
+    /// clarabel's interior-point iterations (summed over both solves if the angle rows were
+    /// needed); 0 when clarabel did not run.
     pub iterations: u32,
+    /// Active-set iterations (reduced Cholesky solves) of the box-constrained solve; 0 when
+    /// it did not run.
+    pub active_set_iterations: u32,
     /// clarabel's status of the final solve.
     pub status: SolverStatus,
     /// Whether the angle-constrained QP had to be solved.
@@ -64,7 +78,212 @@ pub struct CondensedMpcQp {
     solver: Option<DefaultSolver<f64>>,
     free: Vec<State>,
     shortcut: bool,
-    chol: Option<nalgebra::linalg::Cholesky<f64, nalgebra::Dyn>>,
+    active_set: bool,
+    chol: Option<Cholesky<f64, Dyn>>,
+}
+
+/// Iteration limit of the active-set solve of the box-constrained QP; beyond it clarabel
+/// solves the QP.
+const PIVOT_MAX_ITER: u32 = 200;
+/// Block pivots in a row that may fail to lower the number of infeasible inputs before the
+/// active-set solve moves one input at a time.
+const BLOCK_TRIALS: u32 = 6;
+
+/// The box-constrained QP min ½z'Hz + f'z, lb ≤ z ≤ ub of one solve (the thrust bounds
+/// only), solved exactly by active sets: each working set W holds its inputs at given
+/// values and leaves the others free, and the minimizer for W comes either from the
+/// Schur form z = z* + (H⁻¹)_{:,W} λ with (H⁻¹)_{WW} λ = z_W − z*_W (few held inputs; the
+/// columns of H⁻¹ come from the factor of H, each when first needed) or from the reduced
+/// Hessian H_FF z_F = −(f_F + H_FW z_W) (few free ones). z* = −H⁻¹f.
+struct BoxQp<'a> {
+    h: &'a DMatrix<f64>,
+    chol: &'a Cholesky<f64, Dyn>,
+    f: &'a DVector<f64>,
+    z_unc: &'a DVector<f64>,
+    /// Lower and upper input bounds, N.
+    lb: f64,
+    ub: f64,
+    /// Columns of H⁻¹, computed when first needed.
+    hinv_cols: Vec<Option<DVector<f64>>>,
+    /// Stationarity and multiplier-sign tolerance on the gradient g = Hz + f (units of f).
+    tol_g: f64,
+}
+
+impl<'a> BoxQp<'a> {
+    /// The problem with Hessian `h`, its factor `chol`, linear term `f` and unconstrained
+    /// minimizer `z_unc` = −H⁻¹f, on the thrust bounds of `spec`.
+    fn new(
+        h: &'a DMatrix<f64>,
+        chol: &'a Cholesky<f64, Dyn>,
+        f: &'a DVector<f64>,
+        z_unc: &'a DVector<f64>,
+        spec: &MpcQpSpec,
+    ) -> Self {
+        let (lb, ub) = (spec.lb, spec.ub);
+        // The gradient is compared with the problem's own scale.
+        let scale = f.amax().max(h.amax() * lb.abs().max(ub.abs())).max(1.0);
+        Self {
+            h,
+            chol,
+            f,
+            z_unc,
+            lb,
+            ub,
+            hinv_cols: vec![None; f.len()],
+            tol_g: 1e-10 * scale,
+        }
+    }
+
+    /// The minimizer with the inputs `fixed` held at `values` and the inputs `free` free;
+    /// `None` if a factorization fails.
+    fn with_fixed(
+        &mut self,
+        fixed: &[usize],
+        values: &[f64],
+        free: &[usize],
+    ) -> Option<DVector<f64>> {
+        let nz = self.f.len();
+        let q = fixed.len();
+        let mut z;
+        if q == 0 {
+            z = self.z_unc.clone();
+        } else if q <= free.len() {
+            for &i in fixed {
+                if self.hinv_cols[i].is_none() {
+                    let mut e = DVector::zeros(nz);
+                    e[i] = 1.0;
+                    self.hinv_cols[i] = Some(self.chol.solve(&e));
+                }
+            }
+            let cols: Vec<&DVector<f64>> = fixed
+                .iter()
+                .map(|&i| self.hinv_cols[i].as_ref().expect("computed above"))
+                .collect();
+            let s = DMatrix::from_fn(q, q, |a, b| cols[b][fixed[a]]);
+            let rhs = DVector::from_fn(q, |a, _| values[a] - self.z_unc[fixed[a]]);
+            let lambda = s.cholesky()?.solve(&rhs);
+            z = self.z_unc.clone();
+            for (a, col) in cols.iter().enumerate() {
+                z.axpy(lambda[a], col, 1.0);
+            }
+        } else {
+            let nf = free.len();
+            let hff = DMatrix::from_fn(nf, nf, |a, b| self.h[(free[a], free[b])]);
+            let rhs = DVector::from_fn(nf, |a, _| {
+                let i = free[a];
+                -(self.f[i]
+                    + fixed
+                        .iter()
+                        .zip(values)
+                        .map(|(&j, v)| self.h[(i, j)] * v)
+                        .sum::<f64>())
+            });
+            let zf = hff.cholesky()?.solve(&rhs);
+            z = DVector::zeros(nz);
+            for (a, &i) in free.iter().enumerate() {
+                z[i] = zf[a];
+            }
+        }
+        for (&i, v) in fixed.iter().zip(values) {
+            z[i] = *v;
+        }
+        z.iter().all(|v| v.is_finite()).then_some(z)
+    }
+
+    /// The gradient g = Hz + f.
+    fn gradient(&self, z: &DVector<f64>) -> DVector<f64> {
+        self.h * z + self.f
+    }
+
+    /// Whether `z` (within the bounds) meets the KKT conditions with gradient `g`: zero
+    /// gradient on the inputs strictly inside, and on a bound one that pushes onto it.
+    fn is_kkt(&self, z: &DVector<f64>, g: &DVector<f64>) -> bool {
+        z.iter().zip(g.iter()).all(|(&zi, &gi)| {
+            if zi <= self.lb {
+                gi >= -self.tol_g
+            } else if zi >= self.ub {
+                gi <= self.tol_g
+            } else {
+                gi.abs() <= self.tol_g
+            }
+        })
+    }
+
+    /// Block principal pivoting (Júdice and Pires 1994, for the box-constrained linear
+    /// complementarity problem of the KKT conditions), from the bounds z* violates: hold
+    /// the working set on its bounds, minimize over the rest, then move every infeasible
+    /// input (free beyond a bound, or held with a gradient pulling it off its bound) to
+    /// the other side, which is the primal-dual active-set iteration (Hintermüller, Ito
+    /// and Kunisch 2002) and converges in a few steps here. Block moves can cycle; when
+    /// [`BLOCK_TRIALS`] of them in a row have not lowered the least number of infeasible
+    /// inputs so far, only the infeasible input of least index is moved (Murty's rule,
+    /// finite for the positive definite H) until that number falls. Returns the optimum
+    /// once no input is infeasible and the KKT check passes, and the iterations spent;
+    /// `None` after [`PIVOT_MAX_ITER`] iterations or when a factorization fails.
+    fn solve(&mut self) -> (Option<DVector<f64>>, u32) {
+        let nz = self.f.len();
+        let (lb, ub) = (self.lb, self.ub);
+        let tol_z = 1e-9;
+        // −1: held on lb, +1: held on ub, 0: free.
+        let mut side: Vec<i8> = self
+            .z_unc
+            .iter()
+            .map(|&v| i8::from(v > ub) - i8::from(v < lb))
+            .collect();
+        let (mut fixed, mut values, mut free) = (Vec::new(), Vec::new(), Vec::new());
+        let mut least_infeasible = usize::MAX;
+        let mut trials = BLOCK_TRIALS;
+        let mut moves = Vec::with_capacity(nz);
+        for it in 1..=PIVOT_MAX_ITER {
+            fixed.clear();
+            values.clear();
+            free.clear();
+            for (i, s) in side.iter().enumerate() {
+                match s {
+                    0 => free.push(i),
+                    _ => {
+                        fixed.push(i);
+                        values.push(if *s > 0 { ub } else { lb });
+                    }
+                }
+            }
+            let Some(mut z) = self.with_fixed(&fixed, &values, &free) else {
+                return (None, it);
+            };
+            let g = self.gradient(&z);
+            moves.clear();
+            for i in 0..nz {
+                let next = match side[i] {
+                    0 if z[i] > ub + tol_z => 1,
+                    0 if z[i] < lb - tol_z => -1,
+                    1 if g[i] > self.tol_g => 0,
+                    -1 if g[i] < -self.tol_g => 0,
+                    s => s,
+                };
+                if next != side[i] {
+                    moves.push((i, next));
+                }
+            }
+            if moves.is_empty() {
+                for v in z.iter_mut() {
+                    *v = v.clamp(lb, ub);
+                }
+                let g = self.gradient(&z);
+                return (self.is_kkt(&z, &g).then_some(z), it);
+            }
+            if moves.len() < least_infeasible {
+                least_infeasible = moves.len();
+                trials = BLOCK_TRIALS;
+            } else {
+                trials = trials.saturating_sub(1);
+            }
+            let count = if trials > 0 { moves.len() } else { 1 };
+            for &(i, next) in &moves[..count] {
+                side[i] = next;
+            }
+        }
+        (None, PIVOT_MAX_ITER)
+    }
 }
 
 fn settings(max_iter: u32, tol: f64) -> DefaultSettings<f64> {
@@ -78,6 +297,11 @@ fn settings(max_iter: u32, tol: f64) -> DefaultSettings<f64> {
         tol_feas: tol,
         ..DefaultSettings::default()
     }
+}
+
+/// diag(q) x for a diagonal weight `q`.
+fn qd_times(q: &SMatrix<f64, 12, 1>, x: &Mat12x4) -> Mat12x4 {
+    Mat12x4::from_fn(|r, c| q[r] * x[(r, c)])
 }
 
 /// Upper triangle of a dense symmetric matrix in CSC order.
@@ -151,6 +375,7 @@ impl CondensedMpcQp {
             solver: None,
             free: vec![State::zeros(); n + 1],
             shortcut: true,
+            active_set: true,
             chol: None,
         })
     }
@@ -170,6 +395,19 @@ impl CondensedMpcQp {
     /// solves every step.
     pub fn set_shortcut(&mut self, on: bool) {
         self.shortcut = on;
+    }
+
+    /// Enables (default) or disables the active-set solve of the box-constrained QP, used
+    /// with the shortcut on when the unconstrained minimizer breaks a thrust bound: block
+    /// principal pivoting on the KKT conditions from the bounds the unconstrained minimizer
+    /// violates (see [`BoxQp`]). It returns only a point that meets the KKT conditions
+    /// (bounds exactly, zero gradient on the free inputs and a gradient that pushes each
+    /// held input onto its bound, both to 1e-10 of the problem's scale), which for the
+    /// strictly convex QP is its unique optimum. Without one within [`PIVOT_MAX_ITER`]
+    /// iterations clarabel solves the QP, as it does every such QP when this is disabled
+    /// (the behaviour before the active-set solve).
+    pub fn set_active_set(&mut self, on: bool) {
+        self.active_set = on;
     }
 
     /// Prediction horizon N.
@@ -238,14 +476,19 @@ impl CondensedMpcQp {
                 put(h, i, j, &blk);
             }
         }
-        // Held column j = M−1.
+        // Held column j = M−1: H_{i,M−1} = Σ_{k=M}^{N} G_{k−1−i}' Q S_{k−M} = B' Λ_{i+1}
+        // with the adjoint Λ_l = [l ≥ M] Q S_{l−M} + A' Λ_{l+1}, Λ_{N+1} = 0.
         let j = m - 1;
-        for i in 0..j {
-            let mut acc = Mat4::zeros();
-            for k in m..=n {
-                acc += gq[k - 1 - i] * self.s[k - m];
+        let at = self.a.transpose();
+        let mut lambda = Mat12x4::zeros();
+        for l in (1..=n).rev() {
+            lambda = at * lambda;
+            if l >= m {
+                lambda += qd_times(&qd, &self.s[l - m]);
             }
-            put(h, i, j, &acc);
+            if l <= j {
+                put(h, l - 1, j, &(b.transpose() * lambda));
+            }
         }
         let mut acc = Mat4::zeros();
         for k in m..=n {
@@ -290,24 +533,30 @@ impl CondensedMpcQp {
                 c += self.spec.q[s] * e[s] * e[s];
             }
         }
+        // f_i = Σ_{k>i} G_{k−1−i}' Q e_k = B' λ_{i+1} (i < M−1) and f_{M−1} = Σ_{k≥M} S_{k−M}' Q e_k
+        // = B' Σ_{l≥M} λ_l, with the adjoint λ_l = Q e_l + A' λ_{l+1}, λ_{N+1} = 0.
         let mut f = DVector::zeros(4 * m);
-        for k in 1..=n {
-            let mut qe = self.free[k];
+        let at = self.a.transpose();
+        let mut lambda = State::zeros();
+        let mut held = State::zeros();
+        for l in (1..=n).rev() {
+            let mut qe = self.free[l];
             for s in 0..12 {
                 qe[s] *= self.spec.q[s];
             }
-            for i in 0..(m - 1).min(k) {
-                let v = self.g[k - 1 - i].transpose() * qe;
+            lambda = qe + at * lambda;
+            if l >= m {
+                held += lambda;
+            } else {
+                let v = self.b.transpose() * lambda;
                 for rr in 0..4 {
-                    f[4 * i + rr] += v[rr];
+                    f[4 * (l - 1) + rr] = v[rr];
                 }
             }
-            if k >= m {
-                let v = self.s[k - m].transpose() * qe;
-                for rr in 0..4 {
-                    f[4 * (m - 1) + rr] += v[rr];
-                }
-            }
+        }
+        let v = self.b.transpose() * held;
+        for rr in 0..4 {
+            f[4 * (m - 1) + rr] = v[rr];
         }
         for rr in 0..4 {
             f[rr] -= self.spec.r[rr] * u_prev[rr];
@@ -337,9 +586,25 @@ impl CondensedMpcQp {
                 "MPC QP: the linear term is not finite (state or reference too large)".into(),
             ));
         }
+        let mut active_set_iterations = 0;
         if self.shortcut {
-            if let Some(z) = self.unconstrained_optimum(x0, &f) {
-                return Ok(self.solution(z.as_slice(), &f, c, 0, SolverStatus::Solved, false));
+            if let Some(z) = self.unconstrained_optimum(&f) {
+                let z = if self.within_bounds(&z) {
+                    Some(z)
+                } else if self.active_set {
+                    let chol = self.chol.as_ref().expect("factor built above");
+                    let (z, it) = BoxQp::new(&self.h, chol, &f, &z, &self.spec).solve();
+                    active_set_iterations = it;
+                    z
+                } else {
+                    None
+                };
+                if let Some(z) = z.filter(|z| !self.angles_violated(x0, z.as_slice())) {
+                    let mut sol =
+                        self.solution(z.as_slice(), &f, c, 0, SolverStatus::Solved, false);
+                    sol.active_set_iterations = active_set_iterations;
+                    return Ok(sol);
+                }
             }
         }
         let q: Vec<f64> = f.iter().map(|v| 2.0 * v).collect();
@@ -367,23 +632,26 @@ impl CondensedMpcQp {
             // A failed solve can leave clarabel's internal state off; start afresh.
             self.solver = None;
         }
-        Ok(self.solution(&z, &f, c, iterations, status, used_angle_rows))
+        let mut sol = self.solution(&z, &f, c, iterations, status, used_angle_rows);
+        sol.active_set_iterations = active_set_iterations;
+        Ok(sol)
     }
 
-    /// The unconstrained minimizer −H⁻¹f when it meets every thrust bound and every angle
-    /// bound (then it is the constrained optimum, and clarabel is not needed); `None`
-    /// otherwise, or when H has no Cholesky factor.
-    fn unconstrained_optimum(&mut self, x0: &State, f: &DVector<f64>) -> Option<DVector<f64>> {
+    /// The unconstrained minimizer −H⁻¹f; `None` when H has no Cholesky factor or the
+    /// minimizer is not finite.
+    fn unconstrained_optimum(&mut self, f: &DVector<f64>) -> Option<DVector<f64>> {
         if self.chol.is_none() {
             self.chol = self.h.clone().cholesky();
         }
         let z = -self.chol.as_ref()?.solve(f);
+        z.iter().all(|v| v.is_finite()).then_some(z)
+    }
+
+    /// Whether `z` meets every thrust bound to 1e-12 N.
+    fn within_bounds(&self, z: &DVector<f64>) -> bool {
         let tol = 1e-12;
-        let inside = z
-            .iter()
-            .all(|v| *v >= self.spec.lb - tol && *v <= self.spec.ub + tol);
-        (inside && z.iter().all(|v| v.is_finite()) && !self.angles_violated(x0, z.as_slice()))
-            .then_some(z)
+        z.iter()
+            .all(|v| *v >= self.spec.lb - tol && *v <= self.spec.ub + tol)
     }
 
     /// Builds the clarabel solver on first use (or after a failed solve): P = 2H (upper
@@ -456,7 +724,7 @@ impl CondensedMpcQp {
         used_angle_rows: bool,
     ) -> QpSolution {
         let zv = DVector::from_column_slice(z);
-        let cost = (zv.transpose() * &self.h * &zv)[(0, 0)] + 2.0 * f.dot(&zv) + c;
+        let cost = zv.dot(&(&self.h * &zv)) + 2.0 * f.dot(&zv) + c;
         let inputs = (0..self.spec.m)
             .map(|i| Vector4::new(z[4 * i], z[4 * i + 1], z[4 * i + 2], z[4 * i + 3]))
             .collect();
@@ -464,6 +732,7 @@ impl CondensedMpcQp {
             inputs,
             cost,
             iterations,
+            active_set_iterations: 0,
             status,
             used_angle_rows,
         }
@@ -650,12 +919,17 @@ mod tests {
         sol
     }
 
+    /// The solve paths (shortcut, active set): the default, clarabel for every
+    /// constrained QP, clarabel for every QP.
+    const PATHS: [(bool, bool); 3] = [(true, true), (true, false), (false, false)];
+
     #[test]
     fn reproduces_the_reference_qp() {
         let fx = mpc_fixture();
         let mut qp = fixture_qp(&fx);
-        for shortcut in [true, false] {
+        for (shortcut, active_set) in PATHS {
             qp.set_shortcut(shortcut);
+            qp.set_active_set(active_set);
             for case in ["step1", "step3"] {
                 check_case(&fx, &mut qp, case, 1e-6);
             }
@@ -684,8 +958,9 @@ mod tests {
     }
 
     /// The moving reference: the free response A^k x0, the u_prev term of the first move
-    /// and per-state weights. With 80 of 100 bounds active clarabel must run even with the
-    /// shortcut on; without active bounds the shortcut −H⁻¹f is the optimum.
+    /// and per-state weights. With 80 of 100 bounds active a constrained solve must run
+    /// (the active-set one when on, else clarabel); without active bounds the shortcut
+    /// −H⁻¹f is the optimum.
     #[test]
     fn reproduces_the_moving_reference_qp() {
         let fx = mpc_moving_fixture();
@@ -695,10 +970,15 @@ mod tests {
         let active = on_bounds(&spec, &fixture_inputs(&qp_case(&fx, "moving")));
         assert_eq!(active.iter().filter(|a| **a).count(), 80);
         let mut qp = fixture_qp(&fx);
-        for shortcut in [true, false] {
+        for (shortcut, active_set) in PATHS {
             qp.set_shortcut(shortcut);
+            qp.set_active_set(active_set);
             let sol = check_case(&fx, &mut qp, "moving", 1e-6);
-            assert!(sol.iterations > 0, "bounds active: clarabel must run");
+            if active_set {
+                assert!(sol.active_set_iterations > 0 && sol.iterations == 0);
+            } else {
+                assert!(sol.iterations > 0, "bounds active: clarabel must run");
+            }
             // Every bound active in the reference is active here (two more inputs end
             // within 1e-6 N of a bound, as in the reference's OSQP solution).
             let ours = on_bounds(&spec, &sol.inputs);
@@ -721,6 +1001,120 @@ mod tests {
                 c.u0[i]
             );
         }
+    }
+
+    /// The QPs of NMPC steps on `random` references whose unconstrained minimizer breaks a
+    /// thrust bound (two episodes, flown by the NMPC in the environment): the active-set
+    /// solve certifies each without clarabel, its point meets the KKT conditions (checked
+    /// here from H and f directly), its cost is no higher than that of clarabel's solution
+    /// of the same QP at tolerance 1e-12 and lower by at most 1e-10 of it, and its inputs
+    /// equal clarabel's to 1e-4 N. (clarabel converges onto the active-set point as its
+    /// tolerance tightens: its inputs differ by up to 5.9e-3, 5.8e-4 and 5.9e-6 N and its
+    /// cost is higher by up to 2.8e-8, 1.6e-10 and 2.0e-12 of it at tolerances 1e-8 (the
+    /// controllers'), 1e-10 and 1e-12.)
+    #[test]
+    fn active_set_matches_clarabel_on_constrained_nmpc_qps() {
+        use crate::control::mpc_core::{build_qp, fill_refs};
+        use crate::control::{in_domain, unwrap_angles, zoh, ControlFrame, Controller};
+        use crate::control::{ControllerOptions, SdcNmpc};
+        use crate::env::{thrust_to_action, Env, EnvConfig, Task};
+        use crate::model::sdc::sdc_matrices;
+        use crate::scenario::ScenarioName;
+
+        let config = EnvConfig::new(Task::Track(ScenarioName::Random));
+        let params = config.params.clone();
+        let cfg = ControllerOptions::default()
+            .resolve("nmpc", "random")
+            .unwrap();
+        let hover = Vector4::repeat(params.hover_thrust());
+        let (mut checked, mut worst_dz, mut worst_dj) = (0, 0.0_f64, 0.0_f64);
+        for seed in 0..2 {
+            let mut env = Env::new(config.clone(), seed).unwrap();
+            let mut snap = env.reset(Some(seed), None);
+            let mut nmpc = SdcNmpc::new(&params, &cfg).unwrap();
+            let mut qp = build_qp(&params, &cfg).unwrap();
+            let mut clarabel = build_qp(&params, &cfg).unwrap();
+            clarabel.set_active_set(false);
+            clarabel.set_tolerance(1e-12);
+            let mut refs = Vec::new();
+            let mut u_prev = Vector4::zeros();
+            for _ in 0..env.episode().max_steps() {
+                let scenario = env.episode().reference();
+                let frame = ControlFrame::new(&snap.measurement, 0.0, cfg.max_yaw_error);
+                let x = frame.state(&snap.measurement);
+                if in_domain(&x, cfg.pitch_guard) {
+                    let (a, b) = sdc_matrices(&params, &x);
+                    let (ad, bd) = zoh(
+                        &DMatrix::from_fn(12, 12, |i, j| a[(i, j)]),
+                        &DMatrix::from_fn(12, 4, |i, j| b[(i, j)]),
+                        params.dt,
+                    )
+                    .unwrap();
+                    let (ad, bd) = (to_mat12(&ad), to_mat12x4(&bd));
+                    qp.set_model(&ad, &bd);
+                    fill_refs(&params, scenario, snap.t, &frame, &mut refs, cfg.horizon);
+                    let x0 = unwrap_angles(&x, &frame.reference(&params, scenario, snap.t));
+                    let sol = qp.solve(&x0, &u_prev, &refs).unwrap();
+                    if sol.active_set_iterations > 0 {
+                        assert_eq!(sol.iterations, 0, "certified without clarabel");
+                        assert_eq!(sol.status, SolverStatus::Solved);
+                        clarabel.set_model(&ad, &bd);
+                        let cl = clarabel.solve(&x0, &u_prev, &refs).unwrap();
+                        assert_eq!(cl.status, SolverStatus::Solved);
+                        let z = DVector::from_iterator(
+                            4 * cfg.control_horizon,
+                            sol.inputs.iter().flat_map(|u| u.iter().copied()),
+                        );
+                        let zc = DVector::from_iterator(
+                            4 * cfg.control_horizon,
+                            cl.inputs.iter().flat_map(|u| u.iter().copied()),
+                        );
+                        // KKT of min z'Hz + 2f'z over the box: g = Hz + f.
+                        let (f, _) = qp.linear_term(&x0, &u_prev, &refs);
+                        let h = qp.hessian();
+                        let g = h * &z + &f;
+                        let (lb, ub) =
+                            (-params.hover_thrust(), params.f_max - params.hover_thrust());
+                        let tol = 1e-9 * f.amax().max(h.amax() * lb.abs().max(ub));
+                        for i in 0..z.len() {
+                            assert!(z[i] >= lb && z[i] <= ub, "bound {i}: {}", z[i]);
+                            let ok = if z[i] == lb {
+                                g[i] >= -tol
+                            } else if z[i] == ub {
+                                g[i] <= tol
+                            } else {
+                                g[i].abs() <= tol
+                            };
+                            assert!(ok, "KKT {i}: z {} g {} tol {tol}", z[i], g[i]);
+                        }
+                        let dj = (cl.cost - sol.cost) / cl.cost.abs();
+                        assert!(
+                            dj > -1e-12 && dj < 1e-10,
+                            "cost {} vs {}",
+                            sol.cost,
+                            cl.cost
+                        );
+                        let dz = (&z - &zc).amax();
+                        assert!(dz < 1e-4, "inputs differ by {dz} N");
+                        worst_dz = worst_dz.max(dz);
+                        worst_dj = worst_dj.max(dj);
+                        checked += 1;
+                    }
+                }
+                let thrust = nmpc.act(&snap.measurement, snap.t, scenario);
+                let (next, report) = env.step(&thrust_to_action(&thrust, params.f_max)).unwrap();
+                nmpc.observe(&next.thrust);
+                u_prev = next.thrust - hover;
+                snap = next;
+                if report.terminated {
+                    break;
+                }
+            }
+        }
+        println!(
+            "{checked} constrained QPs, max |z − z_clarabel| {worst_dz:e} N, max ΔJ/J {worst_dj:e}"
+        );
+        assert!(checked >= 50, "only {checked} constrained QPs");
     }
 
     #[test]
