@@ -5,13 +5,14 @@
 //! the environment; at every step the QP of that step (the controller's frame, horizon
 //! references, model and previous input) is built and solved twice, back to back and in
 //! alternating order: by a QP with the active-set solve off ("old": clarabel solves every
-//! QP whose unconstrained minimizer breaks a bound, as before the active-set solve; the
-//! code is otherwise the same) and by one with it on ("new", the default). Printed per
+//! QP whose unconstrained minimizer breaks a bound, the controllers' default
+//! `qp_solver="clarabel"`; the code is otherwise the same) and by one with it on ("new",
+//! `qp_solver="active_set"`). Printed per
 //! controller: the mean / median / p99 per-step cost in ms (model update and solve) of
 //! both, their ratio, the fraction of steps on each path (unconstrained minimizer, active
 //! set, clarabel), and the largest difference of the first inputs u_0 (N) and of the
-//! costs between the two. The expert's own `act` time (the default path; `nmpc`, `mpc`
-//! and `blended`) is printed too.
+//! costs between the two. The expert's own `act` time with `qp_solver="active_set"`
+//! (`nmpc`, `mpc` and `blended`) is printed too.
 //!
 //! Usage: `cargo run --release --example qp_cost [seeds]` (default 4 seeds, 0..seeds).
 
@@ -20,7 +21,7 @@ use std::time::Instant;
 use nalgebra::Vector4;
 use rotorgym::control::qp::{CondensedMpcQp, MpcQpSpec, QpSolution};
 use rotorgym::control::{
-    in_domain, make_controller, unwrap_angles, zoh, ControlFrame, ControllerOptions,
+    in_domain, make_controller, unwrap_angles, zoh, ControlFrame, ControllerOptions, QpSolver,
 };
 use rotorgym::env::{thrust_to_action, Env, EnvConfig, Task};
 use rotorgym::model::sdc::{hover_linearization, sdc_matrices, Mat12, Mat12x4};
@@ -171,8 +172,12 @@ fn main() {
         for seed in 0..seeds {
             let mut env = Env::new(config.clone(), seed).unwrap();
             let mut snap = env.reset(Some(seed), None);
-            let mut ctrl =
-                make_controller(name, "random", &params, &ControllerOptions::default()).unwrap();
+            // The expert as users make it with `qp_solver="active_set"`.
+            let options = ControllerOptions {
+                qp_solver: Some(QpSolver::ActiveSet),
+                ..ControllerOptions::default()
+            };
+            let mut ctrl = make_controller(name, "random", &params, &options).unwrap();
             ctrl.reset();
             let mut replicas = (name != "blended").then(|| {
                 (

@@ -7,7 +7,9 @@
 Names: ``mpc`` (linear MPC, ch. 3), ``sdre`` (ch. 4), ``nmpc`` (SDC-based nonlinear MPC,
 ch. 5), ``blended`` (alpha NMPC + (1 - alpha) SDRE, ch. 6). Keyword overrides: ``q``, ``r``,
 ``q_diag`` (12), ``r_diag`` (4), ``horizon``, ``control_horizon``, ``alpha``, ``max_iter``,
-``clarabel_every_step``, ``max_roll``, ``max_pitch``, ``max_yaw_error`` (rad, default 0.3: the
+``clarabel_every_step``, ``qp_solver`` (``"clarabel"``, the default, or ``"active_set"``: the
+exact active-set solve of the box-constrained QP, certified by its KKT conditions, about 4x
+cheaper for the NMPC on random references), ``max_roll``, ``max_pitch``, ``max_yaw_error`` (rad, default 0.3: the
 largest yaw error the controllers act on; they plan in the quadrotor's heading frame, so any
 initial yaw is recovered), ``pitch_guard`` (rad, default 1.3: from this |theta| on the
 fallback law acts). With sensor noise in the environment the expert sees only

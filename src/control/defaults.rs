@@ -73,6 +73,8 @@ pub struct ControllerOptions {
     /// Call clarabel at every step even when the unconstrained optimum is feasible
     /// (default false; see [`super::qp::CondensedMpcQp::set_shortcut`]).
     pub clarabel_every_step: Option<bool>,
+    /// Solver of the MPCs' constrained QPs (default [`QpSolver::Clarabel`]).
+    pub qp_solver: Option<QpSolver>,
     /// Roll limit on predicted states, rad (default π).
     pub max_roll: Option<f64>,
     /// Pitch limit on predicted states, rad (default π/2).
@@ -83,6 +85,33 @@ pub struct ControllerOptions {
     /// |θ| (rad, in (0, π/2)) from which the controllers hand over to their fallback law
     /// (default [`super::DEFAULT_PITCH_GUARD`]).
     pub pitch_guard: Option<f64>,
+}
+
+/// Solver of the MPCs' QPs when the unconstrained optimum breaks a thrust bound.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum QpSolver {
+    /// clarabel's interior-point method (`qp_solver="clarabel"`, the default).
+    #[default]
+    Clarabel,
+    /// The exact active-set solve of the box-constrained QP, certified by its KKT
+    /// conditions, with clarabel where it does not certify an optimum
+    /// (`qp_solver="active_set"`; see [`super::qp::CondensedMpcQp::set_active_set`]).
+    /// The same optimum (to clarabel's tolerance), about 4× cheaper on average for the NMPC.
+    ActiveSet,
+}
+
+impl QpSolver {
+    /// Keyword names, in the order of the variants.
+    pub const NAMES: [&'static str; 2] = ["clarabel", "active_set"];
+
+    /// The solver named `name` (one of [`QpSolver::NAMES`]).
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "clarabel" => Ok(Self::Clarabel),
+            "active_set" => Ok(Self::ActiveSet),
+            _ => Err(crate::keywords::unknown("QP solver", name, &Self::NAMES)),
+        }
+    }
 }
 
 /// Fully resolved configuration of one controller.
@@ -102,6 +131,8 @@ pub struct ControllerConfig {
     pub max_iter: u32,
     /// Call clarabel at every step.
     pub clarabel_every_step: bool,
+    /// Solver of the constrained QPs.
+    pub qp_solver: QpSolver,
     /// Roll limit, rad.
     pub max_roll: f64,
     /// Pitch limit, rad.
@@ -226,6 +257,7 @@ impl ControllerOptions {
             alpha: self.alpha.unwrap_or(default_alpha(scenario)),
             max_iter: self.max_iter.unwrap_or(100),
             clarabel_every_step: self.clarabel_every_step.unwrap_or(false),
+            qp_solver: self.qp_solver.unwrap_or_default(),
             max_roll: self.max_roll.unwrap_or(std::f64::consts::PI),
             max_pitch: self.max_pitch.unwrap_or(std::f64::consts::FRAC_PI_2),
             max_yaw_error: self.max_yaw_error.unwrap_or(super::DEFAULT_MAX_YAW_ERROR),
@@ -291,7 +323,7 @@ pub fn thesis_weights(controller: &str, scenario: &str) -> Option<(f64, f64)> {
 }
 
 /// Keyword names accepted by [`ControllerOptions::apply`].
-pub const CONTROLLER_KEYWORDS: [&str; 13] = [
+pub const CONTROLLER_KEYWORDS: [&str; 14] = [
     "q",
     "r",
     "q_diag",
@@ -301,6 +333,7 @@ pub const CONTROLLER_KEYWORDS: [&str; 13] = [
     "alpha",
     "max_iter",
     "clarabel_every_step",
+    "qp_solver",
     "max_roll",
     "max_pitch",
     "max_yaw_error",
@@ -328,6 +361,7 @@ impl ControllerOptions {
                 self.max_iter = Some(v as u32);
             }
             "clarabel_every_step" => self.clarabel_every_step = Some(value.boolean(key)?),
+            "qp_solver" => self.qp_solver = Some(QpSolver::parse(value.text(key)?)?),
             "max_roll" => self.max_roll = Some(value.number(key)?),
             "max_pitch" => self.max_pitch = Some(value.number(key)?),
             "max_yaw_error" => self.max_yaw_error = Some(value.number(key)?),

@@ -37,7 +37,7 @@ use nalgebra::{DMatrix, SMatrix};
 pub use blended::Blended;
 pub use closed_loop::{simulate, ClosedLoopResult};
 pub use controller::{Controller, Diagnostics, SolveStatus, SolveTimes, SOLVE_TIME_CAPACITY};
-pub use defaults::{default_weights, ControllerOptions, Weights, CONTROLLER_KEYWORDS};
+pub use defaults::{default_weights, ControllerOptions, QpSolver, Weights, CONTROLLER_KEYWORDS};
 pub use discretize::{expm, zoh};
 pub use factory::{make_controller, CONTROLLER_NAMES};
 pub use fallback::{in_domain, saturate, LqrFallback, DEFAULT_PITCH_GUARD};

@@ -120,6 +120,7 @@ pub(crate) fn build_qp(params: &QuadParams, cfg: &ControllerConfig) -> Result<Co
         max_iter: cfg.max_iter,
     })?;
     qp.set_shortcut(!cfg.clarabel_every_step);
+    qp.set_active_set(cfg.qp_solver == super::defaults::QpSolver::ActiveSet);
     Ok(qp)
 }
 

@@ -24,12 +24,14 @@
 //! with the 4N output rows built and solved. Both give the same optimum when the angle
 //! limits are inactive, so this is exact.
 //!
-//! Before clarabel, two exact shortcuts (both on by default): the unconstrained minimizer
-//! −H⁻¹f is returned when it meets every bound, and otherwise the box-constrained QP is
-//! solved by active sets ([`CondensedMpcQp::set_active_set`]), starting from the bounds the
-//! unconstrained minimizer violates and ending only on a point whose KKT conditions it has
-//! checked. clarabel runs only when that does not certify an optimum within its iteration
-//! limits, or when the angle rows are needed.
+//! Before clarabel, two exact shortcuts: the unconstrained minimizer −H⁻¹f is returned when
+//! it meets every bound (on by default), and, when enabled
+//! ([`CondensedMpcQp::set_active_set`], the controllers' `qp_solver="active_set"`), the
+//! box-constrained QP is solved by active sets, starting from the bounds the unconstrained
+//! minimizer violates and ending only on a point whose KKT conditions it has checked.
+//! Otherwise clarabel solves every QP whose unconstrained minimizer breaks a bound; it also
+//! runs when the active-set solve does not certify an optimum within its iteration limit,
+//! and when the angle rows are needed.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -375,7 +377,7 @@ impl CondensedMpcQp {
             solver: None,
             free: vec![State::zeros(); n + 1],
             shortcut: true,
-            active_set: true,
+            active_set: false,
             chol: None,
         })
     }
@@ -397,15 +399,14 @@ impl CondensedMpcQp {
         self.shortcut = on;
     }
 
-    /// Enables (default) or disables the active-set solve of the box-constrained QP, used
+    /// Enables or disables (default) the active-set solve of the box-constrained QP, used
     /// with the shortcut on when the unconstrained minimizer breaks a thrust bound: block
     /// principal pivoting on the KKT conditions from the bounds the unconstrained minimizer
     /// violates (see [`BoxQp`]). It returns only a point that meets the KKT conditions
     /// (bounds exactly, zero gradient on the free inputs and a gradient that pushes each
     /// held input onto its bound, both to 1e-10 of the problem's scale), which for the
     /// strictly convex QP is its unique optimum. Without one within [`PIVOT_MAX_ITER`]
-    /// iterations clarabel solves the QP, as it does every such QP when this is disabled
-    /// (the behaviour before the active-set solve).
+    /// iterations clarabel solves the QP, as it does every such QP when this is disabled.
     pub fn set_active_set(&mut self, on: bool) {
         self.active_set = on;
     }
@@ -1033,6 +1034,7 @@ mod tests {
             let mut snap = env.reset(Some(seed), None);
             let mut nmpc = SdcNmpc::new(&params, &cfg).unwrap();
             let mut qp = build_qp(&params, &cfg).unwrap();
+            qp.set_active_set(true);
             let mut clarabel = build_qp(&params, &cfg).unwrap();
             clarabel.set_active_set(false);
             clarabel.set_tolerance(1e-12);

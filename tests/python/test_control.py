@@ -146,3 +146,15 @@ def test_tracking_scores_far_above_crashing_or_drifting(scenario):
     assert tracked > 2 * drifted > 0
     assert drifted > crashed
     assert crashed < 0
+
+
+def test_active_set_qp_solver_flies_the_clarabel_optimum():
+    """qp_solver="active_set" solves the same QPs (to clarabel's tolerance): the same tracking."""
+    for name in ("mpc", "nmpc"):
+        base = rotorgym.rollout("lines", name, 0)
+        fast = rotorgym.rollout("lines", name, 0, controller_options={"qp_solver": "active_set"})
+        assert not fast.terminated and fast.fallbacks == 0
+        assert abs(fast.average_rms - base.average_rms) <= 1e-3 * base.average_rms, name
+        assert np.max(np.abs(fast.thrust - base.thrust)) < 0.05, name
+    with pytest.raises(ValueError, match="QP solver"):
+        rotorgym.rollout("lines", "nmpc", 0, controller_options={"qp_solver": "osqp"})
