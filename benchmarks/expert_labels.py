@@ -1,15 +1,15 @@
 """Expert labels per second: the batched experts (Rust, all cores) against single experts.
 
 For every expert, scenario and batch size N, a native vector env of N ``Track-v0`` envs
-flies the expert's own actions from reset; after ``WARMUP`` untimed steps the time spent
-inside the expert's calls over the next ``STEPS`` steps is counted, so every N labels the
+flies the expert's own actions from reset and the time spent inside the expert's calls over
+the first ``STEPS`` steps (after ``WARMUP`` untimed ones) is counted, so every N labels the
 same stretch of its episodes (N = 1 repeats it over ``SINGLE_EPISODES`` seeds). The
 baseline, measured in the same run on the same stretch, is 64 single experts on 64 single
 envs called one by one from Python (the only way before batched experts).
 
     python benchmarks/expert_labels.py                       # random references, N = 1, 64, 1024
     python benchmarks/expert_labels.py --scenarios random smooth helix lines spiral
-    python benchmarks/expert_labels.py --json docs/expert_labels.json
+    python benchmarks/expert_labels.py --qp-solver active_set --json docs/expert_labels_active_set.json
 """
 
 from __future__ import annotations
@@ -23,16 +23,17 @@ import time
 import gymnasium as gym
 import rotorgym
 
-#: Untimed steps from reset, then timed steps (0.2 s and 0.3 s of flight at Ts = 10 ms).
-WARMUP, STEPS = 20, 30
+#: Untimed steps from reset, then timed steps: the first second of every episode (Ts = 10 ms),
+#: its start transient included.
+WARMUP, STEPS = 0, 100
 #: Episodes (seeds) the N = 1 figure is averaged over.
 SINGLE_EPISODES = 16
 
 
-def batched(name: str, scenario: str, n: int, seed: int = 0) -> tuple[int, float]:
+def batched(name: str, scenario: str, n: int, seed: int = 0, **options) -> tuple[int, float]:
     """(labels, seconds inside the batched expert) over the timed stretch."""
     venv = gym.make_vec("rotorgym/Track-v0", n, vectorization_mode="vector_entry_point", scenario=scenario)
-    expert = rotorgym.experts.make(name, venv)
+    expert = rotorgym.experts.make(name, venv, **options)
     obs, info = venv.reset(seed=seed)
     spent = 0.0
     for k in range(WARMUP + STEPS):
@@ -45,10 +46,10 @@ def batched(name: str, scenario: str, n: int, seed: int = 0) -> tuple[int, float
     return n * STEPS, spent
 
 
-def singles(name: str, scenario: str, n: int, seed: int = 0) -> tuple[int, float]:
+def singles(name: str, scenario: str, n: int, seed: int = 0, **options) -> tuple[int, float]:
     """(labels, seconds inside n single experts called from Python) over the same stretch."""
     envs = [gym.make("rotorgym/Track-v0", scenario=scenario) for _ in range(n)]
-    experts = [rotorgym.experts.make(name, env) for env in envs]
+    experts = [rotorgym.experts.make(name, env, **options) for env in envs]
     infos = [env.reset(seed=seed + i)[1] for i, env in enumerate(envs)]
     spent = 0.0
     for k in range(WARMUP + STEPS):
@@ -63,11 +64,11 @@ def singles(name: str, scenario: str, n: int, seed: int = 0) -> tuple[int, float
     return n * STEPS, spent
 
 
-def labels_per_second(name: str, scenario: str, n: int) -> float:
+def labels_per_second(name: str, scenario: str, n: int, **options) -> float:
     if n == 1:
-        runs = [batched(name, scenario, 1, seed) for seed in range(SINGLE_EPISODES)]
+        runs = [batched(name, scenario, 1, seed, **options) for seed in range(SINGLE_EPISODES)]
         return sum(r[0] for r in runs) / sum(r[1] for r in runs)
-    labels, seconds = batched(name, scenario, n)
+    labels, seconds = batched(name, scenario, n, **options)
     return labels / seconds
 
 
@@ -76,20 +77,24 @@ def main() -> None:
     parser.add_argument("--experts", nargs="+", default=list(rotorgym.experts.NAMES))
     parser.add_argument("--scenarios", nargs="+", default=["random"])
     parser.add_argument("--sizes", nargs="+", type=int, default=[1, 64, 1024])
+    parser.add_argument("--qp-solver", choices=["clarabel", "active_set"], default="clarabel",
+                        help="the MPCs' QP solver (expert option qp_solver; SDRE has none)")
     parser.add_argument("--json", help="write the results here")
     args = parser.parse_args()
     rows = []
     print(f"{'expert':8} {'scenario':8} {'N':>5} {'labels/s':>10} {'x singles':>9}")
     for scenario in args.scenarios:
         for name in args.experts:
-            labels, seconds = singles(name, scenario, 64)
+            options = {} if name == "sdre" else {"qp_solver": args.qp_solver}
+            labels, seconds = singles(name, scenario, 64, **options)
             base = labels / seconds
             for n in args.sizes:
-                rate = labels_per_second(name, scenario, n)
+                rate = labels_per_second(name, scenario, n, **options)
                 rows.append(
                     {
                         "expert": name,
                         "scenario": scenario,
+                        "qp_solver": options.get("qp_solver"),
                         "num_envs": n,
                         "labels_per_s": rate,
                         "singles_labels_per_s": base,
