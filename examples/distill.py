@@ -57,6 +57,7 @@ import argparse
 import csv
 import json
 import math
+import sys
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -67,6 +68,11 @@ import torch
 from torch import nn
 
 import rotorgym
+
+# The written-out Adam of examples/train_fast.py (a torch optimizer would import
+# torch._dynamo, seconds of a short run).
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from train_fast import Adam  # noqa: E402
 
 SCENARIOS = ("smooth", "helix", "lines", "spiral")
 ENV_ID = "rotorgym/Track-v0"
@@ -261,33 +267,6 @@ def round_starts(cfg: Config, rng: np.random.Generator) -> np.ndarray:
 # ----------------------------------------------------------------------------- training
 
 
-class Adam:
-    """Adam (the update of ``torch.optim.Adam``), written out as in examples/train_fast.py:
-    constructing a torch optimizer imports torch._dynamo, seconds of a short run."""
-
-    def __init__(self, params, lr: float, eps: float = 1e-8, betas: tuple[float, float] = (0.9, 0.999)) -> None:
-        self.params = [p for p in params]
-        self.lr, self.eps, self.betas, self.t = lr, eps, betas, 0
-        self.m = [torch.zeros_like(p) for p in self.params]
-        self.v = [torch.zeros_like(p) for p in self.params]
-
-    def zero_grad(self) -> None:
-        for p in self.params:
-            p.grad = None
-
-    @torch.no_grad()
-    def step(self) -> None:
-        self.t += 1
-        b1, b2 = self.betas
-        step_size = self.lr / (1.0 - b1**self.t)
-        bc2_sqrt = math.sqrt(1.0 - b2**self.t)
-        for p, m, v in zip(self.params, self.m, self.v):
-            g = p.grad
-            m.lerp_(g, 1.0 - b1)
-            v.mul_(b2).addcmul_(g, g, value=1.0 - b2)
-            p.addcdiv_(m, (v.sqrt() / bc2_sqrt).add_(self.eps), value=-step_size)
-
-
 def fit(student: Student, opt: Adam, obs: torch.Tensor, label: torch.Tensor, updates: int,
         cfg: Config, gen: torch.Generator) -> list[float]:
     """``updates`` Adam steps on minibatches drawn (with a torch Generator) from the dataset;
@@ -337,7 +316,7 @@ def train(cfg: Config, log=print, evaluate_each_round: bool = True, keep_rounds:
     venv = gym.make_vec(ENV_ID, n, vectorization_mode="vector_entry_point", scenario="random", **cfg.env_kwargs)
     expert = rotorgym.experts.make(cfg.expert, venv)
     student = Student(cfg.hidden, cfg.obs_clip)
-    opt = Adam(student.parameters(), lr=cfg.lr)
+    opt = Adam(student.parameters(), lr=cfg.lr, eps=1e-8)
     obs_parts: list[np.ndarray] = []
     lab_parts: list[np.ndarray] = []
     rounds: list[Round] = []
