@@ -127,7 +127,9 @@ impl SolveTimes {
 pub struct Diagnostics {
     /// Wall time of the last `act` (model build + solve), s.
     pub last_solve_time: f64,
-    /// Iterations of the last solve (interior-point or doubling steps).
+    /// Iterations of the last solve: clarabel's interior-point iterations plus the
+    /// active-set iterations of the box-constrained solve (0 when the unconstrained
+    /// optimum was feasible, or for the SDRE).
     pub iterations: u32,
     /// Status of the last solve.
     pub status: SolveStatus,

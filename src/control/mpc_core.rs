@@ -167,7 +167,7 @@ fn mpc_step(
         match qp.solve(&x0, u_prev, refs) {
             Ok(sol) => {
                 status = SolveStatus::from_clarabel(sol.status);
-                iterations = sol.iterations;
+                iterations = sol.iterations + sol.active_set_iterations;
                 let u0 = sol.inputs[0];
                 if status.is_ok() && u0.iter().all(|v| v.is_finite()) {
                     thrust = Some(saturate(&(Thrust::repeat(fh) + u0), params));

@@ -158,3 +158,19 @@ def test_active_set_qp_solver_flies_the_clarabel_optimum():
         assert np.max(np.abs(fast.thrust - base.thrust)) < 0.05, name
     with pytest.raises(ValueError, match="QP solver"):
         rotorgym.rollout("lines", "nmpc", 0, controller_options={"qp_solver": "osqp"})
+
+
+@pytest.mark.parametrize("solver", ["clarabel", "active_set"])
+def test_constrained_solves_report_their_iterations(solver):
+    """A 2 m climb saturates the thrust bounds: the QP is solved by the chosen solver, and
+    the diagnostics count its iterations (0 only where the unconstrained optimum is feasible)."""
+    env = gym.make("rotorgym/Track-v0", scenario="lines")
+    expert = rotorgym.experts.make("nmpc", env, qp_solver=solver)
+    obs, info = env.reset(seed=0)
+    state = np.array(info["state"], dtype=np.float64)
+    state[2] += 2.0  # 2 m below the reference (NED)
+    action = expert(obs, {**info, "state": state})
+    diag = expert.diagnostics
+    assert np.all(np.isfinite(action)) and not diag["last_was_fallback"]
+    assert diag["iterations"] > 0
+    assert np.any(np.abs(action) >= 1.0 - 1e-6)  # a rotor at a bound
