@@ -1,11 +1,13 @@
-//! Per-controller `act` time at a representative mid-flight state, and the DARE on the
-//! hover model. `cargo bench --bench controllers`.
+//! Per-controller `act` time at a representative mid-flight state, the DARE on the hover
+//! model, and the forward pass of a 34-256-256-4 tanh MLP policy (the distilled student's
+//! size) on one observation, in the same run. `cargo bench --bench controllers`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rand::SeedableRng;
 use rotorgym::control::{dare, make_controller, reference_state, zoh, ControllerOptions};
 use rotorgym::model::sdc::hover_linearization;
 use rotorgym::model::{idx, QuadParams, State};
+use rotorgym::policy::{Activation, DenseLayer, MlpPolicy};
 
 fn bench(c: &mut Criterion) {
     let params = QuadParams::default();
@@ -39,6 +41,36 @@ fn bench(c: &mut Criterion) {
     c.bench_function("dare/hover", |bch| {
         bch.iter(|| std::hint::black_box(dare(&ad_bd.0, &ad_bd.1, &q, &r).unwrap()))
     });
+    let student = student_sized_mlp();
+    let mut scratch = student.scratch();
+    let obs: Vec<f32> = (0..34).map(|i| (i as f32 * 0.37).sin()).collect();
+    let mut action = [0.0f32; 4];
+    c.bench_function("mlp/34-256-256-4", |bch| {
+        bch.iter(|| {
+            student
+                .act_into(std::hint::black_box(&obs), &mut scratch, &mut action)
+                .unwrap();
+            std::hint::black_box(action)
+        })
+    });
+}
+
+/// A 34-256-256-4 tanh MLP with weights of the size an orthogonal initialization gives
+/// (the cost does not depend on their values).
+fn student_sized_mlp() -> MlpPolicy {
+    let sizes = [34usize, 256, 256, 4];
+    let layers = sizes
+        .windows(2)
+        .map(|w| {
+            let scale = 1.0 / (w[0] as f32).sqrt();
+            let weights = (0..w[0] * w[1])
+                .map(|k| ((k as f32 * 0.618).fract() - 0.5) * 2.0 * scale)
+                .collect();
+            DenseLayer::new(w[0], w[1], weights, vec![0.0; w[1]]).unwrap()
+        })
+        .collect();
+    let box_ = Some((vec![-1.0; 4], vec![1.0; 4]));
+    MlpPolicy::new(layers, Activation::Tanh, None, box_).unwrap()
 }
 
 criterion_group!(benches, bench);

@@ -2,8 +2,9 @@
 
     python benchmarks/distill_inference.py --student distill_student.pt --json docs/distill_inference_quiet.json
 
-The student (saved by ``examples/distill.py --out``) runs as its numpy form on one
-observation and as a torch batch of 1024; the teacher's solve times come from
+The student (saved by ``examples/distill.py --out``) runs as ``rotorgym.policies.MlpPolicy``
+(the MLP in Rust) and as its numpy form on one observation, and as an ``MlpPolicy`` batch
+and a torch batch of 1024; the teacher's solve times come from
 ``rotorgym.rollout`` on the four thesis scenarios (clarabel, seed 0). Three repetitions.
 Needs torch (the trainers' venv).
 """
@@ -37,17 +38,21 @@ def main() -> None:
     spec.loader.exec_module(distill)
     torch.set_num_threads(1)
     student = distill.load_student(args.student)
-    policy = distill.numpy_policy(student)
+    policy = distill.native_policy(student)
+    numpy_policy = distill.numpy_policy(student)
     obs, _ = gym.make("rotorgym/Track-v0", scenario="smooth").reset(seed=0)
     out: dict = {"repetitions": []}
     for _ in range(3):
-        one = distill.time_numpy_forward(policy, obs)
+        one = distill.time_one_obs(policy, obs)
+        numpy_one = distill.time_one_obs(numpy_policy, obs)
         solves = np.concatenate(
             [rotorgym.rollout(s, "nmpc", 0).solve_time for s in ("smooth", "helix", "lines", "spiral")]
         )
         row = {
             "student_mean_us": 1e6 * one["mean_s"],
             "student_median_us": 1e6 * one["median_s"],
+            "student_numpy_mean_us": 1e6 * numpy_one["mean_s"],
+            "student_numpy_median_us": 1e6 * numpy_one["median_s"],
             "nmpc_mean_us": 1e6 * float(solves.mean()),
             "nmpc_median_us": 1e6 * float(np.median(solves)),
         }
@@ -55,9 +60,12 @@ def main() -> None:
         print(
             f"student {row['student_mean_us']:.1f} / {row['student_median_us']:.1f} us, NMPC "
             f"{row['nmpc_mean_us']:.0f} / {row['nmpc_median_us']:.0f} us (mean / median): "
-            f"{row['nmpc_mean_us'] / row['student_mean_us']:.1f}x / {row['nmpc_median_us'] / row['student_median_us']:.1f}x",
+            f"{row['nmpc_mean_us'] / row['student_mean_us']:.1f}x / {row['nmpc_median_us'] / row['student_median_us']:.1f}x "
+            f"(numpy forward {row['student_numpy_median_us']:.1f} us median)",
             flush=True,
         )
+    out["native_batch_per_obs_us"] = 1e6 * distill.time_native_batch(policy, obs)["per_obs_s"]
+    print(f"MlpPolicy batch of 1024: {out['native_batch_per_obs_us']:.2f} us per observation")
     out["torch_batch_per_obs_us"] = 1e6 * distill.time_torch_batch(student, obs)["per_obs_s"]
     print(f"torch batch of 1024: {out['torch_batch_per_obs_us']:.2f} us per observation")
     if args.json:

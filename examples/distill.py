@@ -32,15 +32,16 @@ at rest on it. The references stay random ones; the
 perturbed starts stand in for the thesis scenarios' harder starts (``lines`` asks for
 0.8 m/s at t = 0), which no random reference flown from rest shows.
 
-Evaluation (the student's numpy forward pass, deterministic): the four thesis scenarios
+Evaluation (the student as ``rotorgym.policies.MlpPolicy``, deterministic): the four thesis scenarios
 (``smooth``, ``helix``, ``lines``, ``spiral``, seed 0) flown to their end, scored by the
 average position RMS of the rows ``rotorgym.rollout`` records (state and reference at the
 start of every step), beside the teacher flown by ``rotorgym.rollout(scenario, "nmpc", 0)``
 in the same run; and held-out random references (seeds 10000 + k, never trained on; the
 training seeds start at 1,000,000), student and teacher on the same seeds.
 
-Timing: the student's inference is a numpy forward for one observation (the input
-normalization folded into the first layer), timed per call; the teacher's is the solve
+Timing: the student's inference is a ``rotorgym.policies.MlpPolicy`` call (the MLP in
+Rust, the input normalization folded into the first layer) for one observation, timed per
+call, beside the same forward in numpy; the teacher's is the solve
 time per step ``rotorgym.rollout`` measures inside Rust, and, like for like with the
 student's Python call, the wall time of one ``rotorgym.experts.make("nmpc", env)`` call per
 step from Python. A batched torch forward over many envs gives a per-env figure too.
@@ -151,10 +152,10 @@ class Student(nn.Module):
         return self.net(z)
 
 
-def numpy_policy(student: Student):
-    """The student as a numpy function of one observation (34,) or a batch (n, 34), output
-    clipped to the action box. The normalization is folded into the first layer (its clip
-    becomes a clip of the raw observation to mean +- clip std)."""
+def folded_layers(student: Student) -> tuple[list[tuple[np.ndarray, np.ndarray]], np.ndarray, np.ndarray]:
+    """The student's layers as float32 (inputs, outputs) weights and biases, with the input
+    normalization folded into the first layer (its clip becomes a clip of the raw
+    observation to mean +- clip std, returned as the box (lo, hi))."""
     with torch.no_grad():
         mean = student.mean.double().numpy()
         std = student.std.double().numpy()
@@ -166,6 +167,13 @@ def numpy_policy(student: Student):
         layers = [(w0f, b0f)] + [(m.weight.numpy().T.copy(), m.bias.numpy().copy()) for m in lins[1:]]
     lo = (mean - student.obs_clip * std).astype(np.float32)
     hi = (mean + student.obs_clip * std).astype(np.float32)
+    return layers, lo, hi
+
+
+def numpy_policy(student: Student):
+    """The student as a numpy function of one observation (34,) or a batch (n, 34), output
+    clipped to the action box."""
+    layers, lo, hi = folded_layers(student)
     last = len(layers) - 1
 
     def act(obs: np.ndarray) -> np.ndarray:
@@ -178,6 +186,13 @@ def numpy_policy(student: Student):
         return np.clip(z, -1.0, 1.0, out=z)
 
     return act
+
+
+def native_policy(student: Student) -> rotorgym.policies.MlpPolicy:
+    """The student as :class:`rotorgym.policies.MlpPolicy`: the same folded layers evaluated
+    in Rust (one observation or a batch, rows in parallel)."""
+    layers, lo, hi = folded_layers(student)
+    return rotorgym.policies.MlpPolicy(layers, "tanh", obs_low=lo, obs_high=hi, action_low=-1.0, action_high=1.0)
 
 
 # ----------------------------------------------------------------------------- data
@@ -324,7 +339,7 @@ def train(cfg: Config, log=print, evaluate_each_round: bool = True, keep_rounds:
     collect_s = fit_s = eval_s = 0.0
     for r in range(cfg.dagger_iters + 1):
         beta = 1.0 if r == 0 else cfg.beta0**r
-        policy = numpy_policy(student)
+        policy = native_policy(student)
         seed = TRAIN_SEED + (1000 * cfg.seed + r) * n
         rd = collect(venv, expert, policy, beta, cfg.steps, seed, round_starts(cfg, rng), rng)
         collect_s += rd.seconds
@@ -363,8 +378,8 @@ def train(cfg: Config, log=print, evaluate_each_round: bool = True, keep_rounds:
         }
         if evaluate_each_round:
             tick = time.perf_counter()
-            ev = evaluate_scenarios(numpy_policy(student), cfg)
-            rnd = evaluate_random(numpy_policy(student), cfg, cfg.eval_random)
+            ev = evaluate_scenarios(native_policy(student), cfg)
+            rnd = evaluate_random(native_policy(student), cfg, cfg.eval_random)
             eval_s += time.perf_counter() - tick
             row.update({f"rms_{s}_m": ev[s]["rms"] for s in SCENARIOS})
             row["scenario_crashes"] = sum(ev[s]["crashed"] for s in SCENARIOS)
@@ -449,8 +464,8 @@ def evaluate_random(policy, cfg: Config, episodes: int, seed: int = EVAL_SEED, m
     }
 
 
-def time_numpy_forward(policy, obs: np.ndarray, calls: int = 20000) -> dict:
-    """Per-call wall time of the numpy forward for one observation (s)."""
+def time_one_obs(policy, obs: np.ndarray, calls: int = 20000) -> dict:
+    """Per-call wall time of ``policy(obs)`` for one observation (s)."""
     for _ in range(1000):
         policy(obs)
     ts = np.empty(calls)
@@ -461,6 +476,18 @@ def time_numpy_forward(policy, obs: np.ndarray, calls: int = 20000) -> dict:
         ts[k] = clock() - t0
     ts *= 1e-9
     return {"mean_s": float(ts.mean()), "median_s": float(np.median(ts))}
+
+
+def time_native_batch(policy: rotorgym.policies.MlpPolicy, obs: np.ndarray, batch: int = 1024, calls: int = 200) -> dict:
+    """Wall time of one native forward over ``batch`` observations (rows on every core), per observation."""
+    x = np.repeat(obs[None], batch, 0)
+    for _ in range(10):
+        policy(x)
+    t0 = time.perf_counter()
+    for _ in range(calls):
+        policy(x)
+    per_call = (time.perf_counter() - t0) / calls
+    return {"batch": batch, "per_call_s": per_call, "per_obs_s": per_call / batch}
 
 
 @torch.no_grad()
@@ -556,7 +583,7 @@ def final_report(res: Result, out: Path | None) -> tuple[dict, dict, dict]:
     """Everything the README needs, measured now: student and teacher on the thesis
     scenarios and on held-out random references, and the timings."""
     cfg = res.cfg
-    policy = numpy_policy(res.student)
+    policy = native_policy(res.student)
     student_runs = evaluate_scenarios(policy, cfg)
     teacher_runs = {}
     solve = []
@@ -572,7 +599,9 @@ def final_report(res: Result, out: Path | None) -> tuple[dict, dict, dict]:
     t_rms, t_crash = tb.average_rms, tb.terminated.astype(bool)
     both = ~rnd["crashed"] & ~t_crash
     obs0 = gym.make(ENV_ID, scenario="smooth").reset(seed=0)[0]
-    np_time = time_numpy_forward(policy, obs0)
+    native_time = time_one_obs(policy, obs0)
+    np_time = time_one_obs(numpy_policy(res.student), obs0)
+    native_batch = time_native_batch(policy, obs0)
     torch_time = time_torch_batch(res.student, obs0)
     expert_call = time_expert_call()
     report = {
@@ -604,17 +633,21 @@ def final_report(res: Result, out: Path | None) -> tuple[dict, dict, dict]:
             "teacher_crashed_seeds": [seeds[k] for k in np.flatnonzero(t_crash)],
         },
         "timing": {
+            "student_native_one_obs_mean_s": native_time["mean_s"],
+            "student_native_one_obs_median_s": native_time["median_s"],
             "student_numpy_one_obs_mean_s": np_time["mean_s"],
             "student_numpy_one_obs_median_s": np_time["median_s"],
+            "student_native_batch": native_batch,
             "student_torch_batch": torch_time,
             "teacher_solve_mean_s": float(solve.mean()),
             "teacher_solve_median_s": float(np.median(solve)),
             "teacher_python_call_mean_s": expert_call["mean_s"],
             "teacher_python_call_median_s": expert_call["median_s"],
-            "speedup_mean": float(solve.mean() / np_time["mean_s"]),
-            "speedup_median": float(np.median(solve) / np_time["median_s"]),
-            "speedup_python_call_median": float(expert_call["median_s"] / np_time["median_s"]),
-            "speedup_torch_batch_vs_solve_median": float(np.median(solve) / torch_time["per_obs_s"]),
+            "speedup_mean": float(solve.mean() / native_time["mean_s"]),
+            "speedup_median": float(np.median(solve) / native_time["median_s"]),
+            "speedup_python_call_median": float(expert_call["median_s"] / native_time["median_s"]),
+            "speedup_numpy_median": float(np.median(solve) / np_time["median_s"]),
+            "speedup_native_batch_vs_solve_median": float(np.median(solve) / native_batch["per_obs_s"]),
         },
         "training": {
             "wall_s": res.wall_s,
@@ -644,15 +677,17 @@ def describe_report(rep: dict) -> str:
                  f"(teacher {r['teacher_rms_median_m'] * 100:.2f}); on the {r['both_flew']} both flew: "
                  f"{r['student_rms_mean_both_m'] * 100:.2f} vs {r['teacher_rms_mean_both_m'] * 100:.2f} cm")
     t = rep["timing"]
-    lines.append(f"student numpy forward (1 obs): mean {t['student_numpy_one_obs_mean_s'] * 1e6:.1f} us, "
-                 f"median {t['student_numpy_one_obs_median_s'] * 1e6:.1f} us; torch batch of "
-                 f"{t['student_torch_batch']['batch']}: {t['student_torch_batch']['per_obs_s'] * 1e6:.2f} us/obs")
+    lines.append(f"student native forward (1 obs): mean {t['student_native_one_obs_mean_s'] * 1e6:.1f} us, "
+                 f"median {t['student_native_one_obs_median_s'] * 1e6:.1f} us; numpy: median "
+                 f"{t['student_numpy_one_obs_median_s'] * 1e6:.1f} us; native batch of "
+                 f"{t['student_native_batch']['batch']}: {t['student_native_batch']['per_obs_s'] * 1e6:.2f} us/obs; torch batch: "
+                 f"{t['student_torch_batch']['per_obs_s'] * 1e6:.2f} us/obs")
     lines.append(f"teacher NMPC solve per step: mean {t['teacher_solve_mean_s'] * 1e6:.0f} us, median "
                  f"{t['teacher_solve_median_s'] * 1e6:.0f} us; Python call: mean {t['teacher_python_call_mean_s'] * 1e6:.0f} us, "
                  f"median {t['teacher_python_call_median_s'] * 1e6:.0f} us")
     lines.append(f"speed-up: {t['speedup_mean']:.0f}x (means), {t['speedup_median']:.0f}x (medians), "
                  f"{t['speedup_python_call_median']:.0f}x (medians, Python call vs Python call), "
-                 f"{t['speedup_torch_batch_vs_solve_median']:.0f}x (torch batch per obs vs solve median)")
+                 f"{t['speedup_native_batch_vs_solve_median']:.0f}x (native batch per obs vs solve median)")
     tr = rep["training"]
     lines.append(f"training wall {tr['wall_s']:.1f} s (collect {tr['collect_s']:.1f} s, fit {tr['fit_s']:.1f} s, "
                  f"evaluation between rounds {tr['eval_during_training_s']:.1f} s), {tr['samples']:,} samples")
@@ -699,8 +734,12 @@ def write_markdown(rep: dict, path: Path, command: str, plot: Path | None) -> No
         "",
         "| per step | mean | median |",
         "|---|---:|---:|",
+        f"| student, `rotorgym.policies.MlpPolicy` on one observation (Python call) | "
+        f"{t['student_native_one_obs_mean_s'] * 1e6:.1f} us | {t['student_native_one_obs_median_s'] * 1e6:.1f} us |",
         f"| student, numpy forward of one observation (Python call) | {t['student_numpy_one_obs_mean_s'] * 1e6:.1f} us | "
         f"{t['student_numpy_one_obs_median_s'] * 1e6:.1f} us |",
+        f"| student, `MlpPolicy` on a batch of {t['student_native_batch']['batch']}, per observation | "
+        f"{t['student_native_batch']['per_obs_s'] * 1e6:.2f} us | |",
         f"| student, torch forward of a batch of {t['student_torch_batch']['batch']}, per observation | "
         f"{t['student_torch_batch']['per_obs_s'] * 1e6:.2f} us | |",
         f"| NMPC teacher, solve time inside Rust (`rollout(...).solve_time`, 4 thesis scenarios) | "
@@ -708,9 +747,10 @@ def write_markdown(rep: dict, path: Path, command: str, plot: Path | None) -> No
         f"| NMPC teacher, one single-env expert call from Python (smooth) | {t['teacher_python_call_mean_s'] * 1e6:.0f} us | "
         f"{t['teacher_python_call_median_s'] * 1e6:.0f} us |",
         "",
-        f"Speed-up of the student's numpy call over the NMPC solve: {t['speedup_mean']:.0f}x on the means, "
+        f"Speed-up of the student's `MlpPolicy` call over the NMPC solve: {t['speedup_mean']:.0f}x on the means, "
         f"{t['speedup_median']:.0f}x on the medians ({t['speedup_python_call_median']:.0f}x against the teacher's own "
-        f"Python call); batched, {t['speedup_torch_batch_vs_solve_median']:.0f}x against the solve median.",
+        f"Python call; the numpy forward: {t['speedup_numpy_median']:.0f}x on the medians); batched, "
+        f"{t['speedup_native_batch_vs_solve_median']:.0f}x against the solve median.",
         "",
         f"Training wall time: {tr['wall_s']:.0f} s ({tr['collect_s']:.0f} s flying and labelling, of which "
         f"{tr.get('expert_s', float('nan')):.0f} s inside the batched expert; {tr['fit_s']:.0f} s fitting; "

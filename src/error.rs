@@ -12,6 +12,9 @@ pub enum Error {
     /// A state vector is malformed (wrong length or non-finite).
     #[error("invalid state: {0}")]
     InvalidState(String),
+    /// An observation handed to a policy is malformed (wrong length, NaN or infinite).
+    #[error("invalid observation: {0}")]
+    InvalidObservation(String),
     /// The scenario name is not one of the known scenarios.
     #[error("unknown scenario {0:?}: expected one of smooth, helix, lines, spiral, random")]
     UnknownScenario(String),

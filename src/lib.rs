@@ -18,6 +18,7 @@ pub mod keywords;
 pub mod log;
 pub mod model;
 pub mod physics;
+pub mod policy;
 pub mod render;
 pub mod rollout;
 pub mod scenario;

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-from . import _native, control, experts
+from . import _native, control, experts, policies
 from .envs import HoverEnv, QuadrotorEnv, TrackEnv
 from .rollouts import Rollout, RolloutBatch, rollout, rollout_batch
 from .vector import HoverVectorEnv, QuadrotorVectorEnv, TrackVectorEnv
@@ -28,6 +28,7 @@ __all__ = [
     "control",
     "datasets",
     "experts",
+    "policies",
     "rollout",
     "rollout_batch",
     "SCENARIOS",

@@ -14,6 +14,7 @@ mod batch;
 mod batch_expert;
 mod control;
 mod env;
+mod policy;
 mod render;
 mod rollouts;
 
@@ -156,6 +157,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::NativeExpert>()?;
     m.add_class::<batch_expert::NativeBatchExpert>()?;
     m.add_class::<render::NativeRenderer>()?;
+    m.add_class::<policy::NativeMlpPolicy>()?;
     m.add_function(wrap_pyfunction!(control::dare, m)?)?;
     m.add_function(wrap_pyfunction!(control::lqr, m)?)?;
     m.add_function(wrap_pyfunction!(rollouts::rollout, m)?)?;

@@ -89,6 +89,18 @@ def test_numpy_policy_equals_the_torch_student(ds, run):
     np.testing.assert_allclose(policy(obs[7]), want[7], atol=2e-5)
 
 
+def test_native_policy_equals_the_torch_student(ds, run):
+    rd = run.rounds[1]
+    obs = rd.obs.reshape(-1, ds.OBS_DIM)
+    obs = np.concatenate([obs, obs[:50] * 40.0]).astype(np.float32)
+    with torch.no_grad():
+        want = run.student(torch.from_numpy(obs)).clamp(-1.0, 1.0).numpy()
+    policy = ds.native_policy(run.student)
+    got = policy(obs)
+    np.testing.assert_allclose(got, want, atol=2e-5)
+    assert policy(obs[7]).tobytes() == got[7].tobytes()
+
+
 def test_saved_student_loads_equal(ds, run, tmp_path):
     path = tmp_path / "student.pt"
     ds.save_student(run.student, run.cfg, path)
@@ -102,7 +114,7 @@ def test_briefly_trained_student_beats_hover_on_a_random_reference(ds, run):
     # A constant hover thrust: the expert's label at rest at the start of an unperturbed env.
     hover = run.rounds[0].label[0, -1].copy()
     hover[:] = hover.mean()
-    student = ds.evaluate_random(ds.numpy_policy(run.student), cfg, 3, max_steps=300)
+    student = ds.evaluate_random(ds.native_policy(run.student), cfg, 3, max_steps=300)
     still = ds.evaluate_random(lambda o: np.tile(hover, (o.shape[0], 1)), cfg, 3, max_steps=300)
     assert student["crash_rate"] == 0.0
     # Over each episode's rows up to its end or crash (a crash only shortens the hover's).
