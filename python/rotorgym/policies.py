@@ -27,6 +27,8 @@ from . import _native
 
 __all__ = ["MlpPolicy"]
 
+_F32 = np.dtype(np.float32)
+
 
 def _box(low, high, dim: int) -> tuple[list[float] | None, list[float] | None]:
     if low is None and high is None:
@@ -62,6 +64,7 @@ class MlpPolicy:
         in_lo, in_hi = _box(obs_low, obs_high, obs_dim)
         out_lo, out_hi = _box(action_low, action_high, act_dim)
         self._native = _native.NativeMlpPolicy(arrays, activation, in_lo, in_hi, out_lo, out_hi)
+        self._act = self._native.act
         self.activation = activation
 
     @property
@@ -77,7 +80,9 @@ class MlpPolicy:
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         """The action (action_dim,) for one observation (obs_dim,), or the actions
         (n, action_dim) for a batch (n, obs_dim); float32."""
-        x = np.ascontiguousarray(obs, np.float32)
+        if obs.__class__ is np.ndarray and obs.dtype is _F32 and obs.ndim == 1:
+            return self._act(obs)  # the environment's own observations: no conversion
+        x = np.asarray(obs, np.float32)
         if x.ndim == 1:
             return self._native.act(x)
         if x.ndim == 2:

@@ -1,5 +1,7 @@
 //! `NativeMlpPolicy`: a dense MLP policy evaluated in Rust (`crate::policy`).
 
+use std::borrow::Cow;
+
 use numpy::{
     PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
 };
@@ -22,6 +24,17 @@ fn bounds(
         _ => Err(PyValueError::new_err(format!(
             "give both {what}_low and {what}_high, or neither"
         ))),
+    }
+}
+
+/// The array's own memory when it is contiguous, else a row-major copy.
+fn contiguous<'a, E>(
+    slice: Result<&'a [f32], E>,
+    copy: impl FnOnce() -> Vec<f32>,
+) -> Cow<'a, [f32]> {
+    match slice {
+        Ok(s) => Cow::Borrowed(s),
+        Err(_) => Cow::Owned(copy()),
     }
 }
 
@@ -71,9 +84,9 @@ impl NativeMlpPolicy {
     ) -> PyResult<Bound<'py, PyArray1<f32>>> {
         let mut action = vec![0.0f32; self.inner.output_dim()];
         let mut scratch = self.inner.scratch();
-        let obs = obs.as_slice()?;
+        let obs = contiguous(obs.as_slice(), || obs.as_array().iter().copied().collect());
         self.inner
-            .act_into(obs, &mut scratch, &mut action)
+            .act_into(&obs, &mut scratch, &mut action)
             .map_err(to_py_err)?;
         Ok(PyArray1::from_vec(py, action))
     }
@@ -93,9 +106,9 @@ impl NativeMlpPolicy {
             )));
         }
         let rows = shape[0];
-        let obs = obs.as_slice()?;
+        let obs = contiguous(obs.as_slice(), || obs.as_array().iter().copied().collect());
         let mut actions = vec![0.0f32; rows * self.inner.output_dim()];
-        py.detach(|| self.inner.act_batch(obs, &mut actions))
+        py.detach(|| self.inner.act_batch(&obs, &mut actions))
             .map_err(to_py_err)?;
         PyArray1::from_vec(py, actions).reshape([rows, self.inner.output_dim()])
     }
