@@ -77,28 +77,21 @@ def test_student_fit_reduces_the_error(run):
     assert bc["loss_last"] < bc["loss_first"], bc
 
 
-def test_numpy_policy_equals_the_torch_student(ds, run):
+@pytest.mark.parametrize("form", ["numpy_policy", "native_policy"])
+def test_policy_forms_equal_the_torch_student(ds, run, form):
     rd = run.rounds[1]
     obs = rd.obs.reshape(-1, ds.OBS_DIM)
     # Some observations beyond the normalizer's clip too.
     obs = np.concatenate([obs, obs[:50] * 40.0]).astype(np.float32)
     with torch.no_grad():
         want = run.student(torch.from_numpy(obs)).clamp(-1.0, 1.0).numpy()
-    policy = ds.numpy_policy(run.student)
-    np.testing.assert_allclose(policy(obs), want, atol=2e-5)
-    np.testing.assert_allclose(policy(obs[7]), want[7], atol=2e-5)
-
-
-def test_native_policy_equals_the_torch_student(ds, run):
-    rd = run.rounds[1]
-    obs = rd.obs.reshape(-1, ds.OBS_DIM)
-    obs = np.concatenate([obs, obs[:50] * 40.0]).astype(np.float32)
-    with torch.no_grad():
-        want = run.student(torch.from_numpy(obs)).clamp(-1.0, 1.0).numpy()
-    policy = ds.native_policy(run.student)
+    policy = getattr(ds, form)(run.student)
     got = policy(obs)
     np.testing.assert_allclose(got, want, atol=2e-5)
-    assert policy(obs[7]).tobytes() == got[7].tobytes()
+    np.testing.assert_allclose(policy(obs[7]), want[7], atol=2e-5)
+    if form == "native_policy":
+        # one observation gives the bits its row of the batch got
+        assert policy(obs[7]).tobytes() == got[7].tobytes()
 
 
 def test_saved_student_loads_equal(ds, run, tmp_path):
