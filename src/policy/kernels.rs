@@ -66,14 +66,81 @@ fn affine_blocked(packed: &[f32], bias: &[f32], x: &[f32], y: &mut [f32]) {
         }
         y[start..].iter_mut().zip(&acc).for_each(|(o, a)| *o = *a);
     }
-    if full < n {
-        let tail = &mut y[full..];
-        tail.copy_from_slice(&bias[full..]);
-        for (&xi, column) in x.iter().zip(packed[full * m..].chunks_exact(n - full)) {
-            for (a, &w) in tail.iter_mut().zip(column) {
-                *a += w * xi;
+    affine_tail(&packed[full * m..], &bias[full..], x, &mut y[full..]);
+}
+
+/// The outputs past the last full block, one by one in input order.
+#[inline(always)]
+fn affine_tail(packed_tail: &[f32], bias_tail: &[f32], x: &[f32], tail: &mut [f32]) {
+    if tail.is_empty() {
+        return;
+    }
+    tail.copy_from_slice(bias_tail);
+    for (&xi, column) in x.iter().zip(packed_tail.chunks_exact(tail.len())) {
+        for (a, &w) in tail.iter_mut().zip(column) {
+            *a += w * xi;
+        }
+    }
+}
+
+/// Observations the batch kernel takes at a time: each weight it loads serves all of them.
+pub(crate) const ROWS: usize = 4;
+/// Outputs per row the batch kernel holds in registers (4 rows × 16 = 8 AVX2 registers,
+/// leaving the others to the weights and inputs: 4 × 32 spills to the stack).
+const SUB: usize = 16;
+
+/// [`affine`] for [`ROWS`] inputs at once: `x` holds them row by row (`ROWS · m` values),
+/// `y` receives theirs (`ROWS · n`, n = `bias.len()`). Each output is the same sum in the
+/// same order as [`affine`]'s for its row, so the results are equal bit for bit; the
+/// weights are read once for all the rows instead of once per row.
+pub(crate) fn affine_rows(packed: &[f32], bias: &[f32], x: &[f32], y: &mut [f32]) {
+    debug_assert_eq!(x.len() % ROWS, 0);
+    debug_assert_eq!(y.len(), ROWS * bias.len());
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            unsafe { affine_rows_avx2(packed, bias, x, y) };
+            return;
+        }
+    }
+    affine_rows_blocked(packed, bias, x, y);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn affine_rows_avx2(packed: &[f32], bias: &[f32], x: &[f32], y: &mut [f32]) {
+    affine_rows_blocked(packed, bias, x, y);
+}
+
+#[inline(always)]
+fn affine_rows_blocked(packed: &[f32], bias: &[f32], x: &[f32], y: &mut [f32]) {
+    let (n, m) = (bias.len(), x.len() / ROWS);
+    let full = n - n % BLOCK;
+    for (block, weights) in packed[..full * m].chunks_exact(BLOCK * m).enumerate() {
+        for part in 0..BLOCK / SUB {
+            let start = block * BLOCK + part * SUB;
+            let mut acc = [[0.0f32; SUB]; ROWS];
+            for row in acc.iter_mut() {
+                row.copy_from_slice(&bias[start..start + SUB]);
+            }
+            for (i, column) in weights.chunks_exact(BLOCK).enumerate() {
+                let w = &column[part * SUB..(part + 1) * SUB];
+                for (r, row) in acc.iter_mut().enumerate() {
+                    let xi = x[r * m + i];
+                    for (a, &wk) in row.iter_mut().zip(w) {
+                        *a += wk * xi;
+                    }
+                }
+            }
+            for (r, row) in acc.iter().enumerate() {
+                y[r * n + start..r * n + start + SUB].copy_from_slice(row);
             }
         }
+    }
+    for r in 0..ROWS {
+        let (xr, yr) = (&x[r * m..(r + 1) * m], &mut y[r * n + full..(r + 1) * n]);
+        affine_tail(&packed[full * m..], &bias[full..], xr, yr);
     }
 }
 
@@ -223,6 +290,17 @@ mod tests {
                 })
                 .collect();
             assert_eq!(y, sequential);
+            // Four rows at once: each row's outputs equal the single-row kernel's.
+            let xs: Vec<f32> = (0..ROWS * inputs)
+                .map(|k| ((k * 13 % 97) as f32 / 97.0 - 0.5) * 3.0)
+                .collect();
+            let mut ys = vec![0.0f32; ROWS * outputs];
+            affine_rows(&packed, &bias, &xs, &mut ys);
+            for r in 0..ROWS {
+                let mut one = vec![0.0f32; outputs];
+                affine(&packed, &bias, &xs[r * inputs..(r + 1) * inputs], &mut one);
+                assert_eq!(&ys[r * outputs..(r + 1) * outputs], &one[..], "row {r}");
+            }
         }
     }
 }

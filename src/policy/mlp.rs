@@ -5,7 +5,7 @@
 
 use rayon::prelude::*;
 
-use super::kernels::{affine, pack, relu_in_place, tanh_in_place};
+use super::kernels::{affine, affine_rows, pack, relu_in_place, tanh_in_place, ROWS};
 use crate::error::{Error, Result};
 
 /// The activation after each hidden layer.
@@ -214,12 +214,18 @@ impl MlpPolicy {
 
     /// Working memory for [`Self::act_into`].
     pub fn scratch(&self) -> MlpScratch {
-        let widest = self
-            .layers
-            .iter()
-            .map(|l| l.inputs.max(l.outputs))
-            .max()
-            .unwrap_or(0);
+        self.scratch_for(1)
+    }
+
+    /// Working memory for `rows` observations at a time.
+    fn scratch_for(&self, rows: usize) -> MlpScratch {
+        let widest = rows
+            * self
+                .layers
+                .iter()
+                .map(|l| l.inputs.max(l.outputs))
+                .max()
+                .unwrap_or(0);
         MlpScratch {
             front: vec![0.0; widest],
             back: vec![0.0; widest],
@@ -281,6 +287,32 @@ impl MlpPolicy {
         self.output.clip_into(&front[..self.output_dim()], action);
     }
 
+    /// Forward pass of [`ROWS`] checked observations (row-major) at once, into their
+    /// actions (row-major); each row's action equals [`Self::forward`]'s bit for bit.
+    fn forward_rows(&self, obs: &[f32], scratch: &mut MlpScratch, actions: &mut [f32]) {
+        let MlpScratch { front, back } = scratch;
+        let (n_in, n_out) = (self.input_dim(), self.output_dim());
+        for (row, clipped) in obs.chunks_exact(n_in).zip(front.chunks_exact_mut(n_in)) {
+            self.input.clip_into(row, clipped);
+        }
+        let last = self.layers.len() - 1;
+        for (k, layer) in self.layers.iter().enumerate() {
+            let x = &front[..ROWS * layer.inputs];
+            let y = &mut back[..ROWS * layer.outputs];
+            affine_rows(&layer.packed, &layer.bias, x, y);
+            if k < last {
+                self.hidden_activation.apply(y);
+            }
+            std::mem::swap(front, back);
+        }
+        for (out, act) in front[..ROWS * n_out]
+            .chunks_exact(n_out)
+            .zip(actions.chunks_exact_mut(n_out))
+        {
+            self.output.clip_into(out, act);
+        }
+    }
+
     /// Actions for a batch of observations (row-major, `rows × input_dim`) into `actions`
     /// (`rows × output_dim`), rows in parallel on every core. Each row's action is the one
     /// [`Self::act_into`] gives for it, bit for bit. Every row is checked before any is
@@ -307,9 +339,17 @@ impl MlpPolicy {
         obs.par_chunks(n_in * ROWS_PER_TASK)
             .zip(actions.par_chunks_mut(n_out * ROWS_PER_TASK))
             .for_each_init(
-                || self.scratch(),
+                || self.scratch_for(ROWS),
                 |scratch, (o, a)| {
-                    for (row, act) in o.chunks_exact(n_in).zip(a.chunks_exact_mut(n_out)) {
+                    let groups = o.chunks_exact(n_in * ROWS);
+                    let (rest_o, rest_a) = (groups.remainder(), a.len() - a.len() % (n_out * ROWS));
+                    for (rows, acts) in groups.zip(a.chunks_exact_mut(n_out * ROWS)) {
+                        self.forward_rows(rows, scratch, acts);
+                    }
+                    for (row, act) in rest_o
+                        .chunks_exact(n_in)
+                        .zip(a[rest_a..].chunks_exact_mut(n_out))
+                    {
                         self.forward(row, scratch, act);
                     }
                 },
@@ -408,7 +448,8 @@ mod tests {
     #[test]
     fn batch_rows_equal_single_calls_bit_for_bit() {
         let (policy, _) = network(Activation::Tanh);
-        let rows = 100;
+        // 103 rows: tasks of 32, groups of 4 rows and 3 left over one by one.
+        let rows = 103;
         let obs: Vec<f32> = (0..rows).flat_map(observation).collect();
         let mut batch = vec![0.0f32; rows * 4];
         policy.act_batch(&obs, &mut batch).unwrap();
