@@ -27,32 +27,43 @@ pub(crate) fn pack(weights: &[f32], inputs: usize, outputs: usize) -> Vec<f32> {
     packed
 }
 
-/// y = b + Σ_i x_i w_i, where w_i is the column of input i, from weights laid out by
-/// [`pack`] (`x.len() · y.len()` values); `bias.len()` must be `y.len()`.
-pub(crate) fn affine(packed: &[f32], bias: &[f32], x: &[f32], y: &mut [f32]) {
-    debug_assert_eq!(packed.len(), x.len() * y.len());
-    debug_assert_eq!(bias.len(), y.len());
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2, checked just above.
-            unsafe { affine_avx2(packed, bias, x, y) };
-            return;
+/// Defines `pub(crate) fn $name(args)`, which runs `$body` (an `#[inline(always)]`
+/// function of the same arguments) compiled for AVX2 where the CPU has it and in the
+/// baseline build elsewhere. The body's arithmetic is the same in both (no fused
+/// multiply-add), and so are its results.
+macro_rules! with_avx2 {
+    ($(#[$doc:meta])* $name:ident => $body:ident($($arg:ident: $ty:ty),*)) => {
+        $(#[$doc])*
+        pub(crate) fn $name($($arg: $ty),*) {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2")]
+                unsafe fn avx2($($arg: $ty),*) {
+                    $body($($arg),*)
+                }
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the CPU supports AVX2, checked just above.
+                    unsafe { avx2($($arg),*) };
+                    return;
+                }
+            }
+            $body($($arg),*)
         }
-    }
-    affine_blocked(packed, bias, x, y);
+    };
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn affine_avx2(packed: &[f32], bias: &[f32], x: &[f32], y: &mut [f32]) {
-    affine_blocked(packed, bias, x, y);
-}
+with_avx2!(
+    /// y = b + Σ_i x_i w_i, where w_i is the column of input i, from weights laid out by
+    /// [`pack`] (`x.len() · y.len()` values); `bias.len()` must be `y.len()`.
+    affine => affine_blocked(packed: &[f32], bias: &[f32], x: &[f32], y: &mut [f32])
+);
 
 /// The affine map in blocks of [`BLOCK`] outputs held in a local array (registers), each
 /// block running over every input; the outputs past the last full block run one by one.
 #[inline(always)]
 fn affine_blocked(packed: &[f32], bias: &[f32], x: &[f32], y: &mut [f32]) {
+    debug_assert_eq!(packed.len(), x.len() * y.len());
+    debug_assert_eq!(bias.len(), y.len());
     let (n, m) = (y.len(), x.len());
     let full = n - n % BLOCK;
     for (block, weights) in packed[..full * m].chunks_exact(BLOCK * m).enumerate() {
@@ -89,32 +100,18 @@ pub(crate) const ROWS: usize = 4;
 /// leaving the others to the weights and inputs: 4 × 32 spills to the stack).
 const SUB: usize = 16;
 
-/// [`affine`] for [`ROWS`] inputs at once: `x` holds them row by row (`ROWS · m` values),
-/// `y` receives theirs (`ROWS · n`, n = `bias.len()`). Each output is the same sum in the
-/// same order as [`affine`]'s for its row, so the results are equal bit for bit; the
-/// weights are read once for all the rows instead of once per row.
-pub(crate) fn affine_rows(packed: &[f32], bias: &[f32], x: &[f32], y: &mut [f32]) {
-    debug_assert_eq!(x.len() % ROWS, 0);
-    debug_assert_eq!(y.len(), ROWS * bias.len());
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2, checked just above.
-            unsafe { affine_rows_avx2(packed, bias, x, y) };
-            return;
-        }
-    }
-    affine_rows_blocked(packed, bias, x, y);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn affine_rows_avx2(packed: &[f32], bias: &[f32], x: &[f32], y: &mut [f32]) {
-    affine_rows_blocked(packed, bias, x, y);
-}
+with_avx2!(
+    /// [`affine`] for [`ROWS`] inputs at once: `x` holds them row by row (`ROWS · m`
+    /// values), `y` receives theirs (`ROWS · n`, n = `bias.len()`). Each output is the same
+    /// sum in the same order as [`affine`]'s for its row, so the results are equal bit for
+    /// bit; the weights are read once for all the rows instead of once per row.
+    affine_rows => affine_rows_blocked(packed: &[f32], bias: &[f32], x: &[f32], y: &mut [f32])
+);
 
 #[inline(always)]
 fn affine_rows_blocked(packed: &[f32], bias: &[f32], x: &[f32], y: &mut [f32]) {
+    debug_assert_eq!(x.len() % ROWS, 0);
+    debug_assert_eq!(y.len(), ROWS * bias.len());
     let (n, m) = (bias.len(), x.len() / ROWS);
     let full = n - n % BLOCK;
     for (block, weights) in packed[..full * m].chunks_exact(BLOCK * m).enumerate() {
@@ -144,24 +141,13 @@ fn affine_rows_blocked(packed: &[f32], bias: &[f32], x: &[f32], y: &mut [f32]) {
     }
 }
 
-/// tanh applied in place.
-pub(crate) fn tanh_in_place(values: &mut [f32]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2, checked just above.
-            unsafe { tanh_avx2(values) };
-            return;
-        }
-    }
-    for v in values.iter_mut() {
-        *v = tanh_f32(*v);
-    }
-}
+with_avx2!(
+    /// tanh applied in place.
+    tanh_in_place => tanh_slice(values: &mut [f32])
+);
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn tanh_avx2(values: &mut [f32]) {
+#[inline(always)]
+fn tanh_slice(values: &mut [f32]) {
     for v in values.iter_mut() {
         *v = tanh_f32(*v);
     }
