@@ -19,28 +19,15 @@
 use std::time::Instant;
 
 use nalgebra::Vector4;
-use rotorgym::control::qp::{CondensedMpcQp, MpcQpSpec, QpSolution};
+use rotorgym::control::qp::{CondensedMpcQp, QpSolution};
 use rotorgym::control::{
-    in_domain, make_controller, unwrap_angles, zoh, ControlFrame, ControllerOptions, QpSolver,
+    build_qp, in_domain, make_controller, unwrap_angles, zoh_quadrotor, ControlFrame,
+    ControllerOptions, QpSolver,
 };
 use rotorgym::env::{thrust_to_action, Env, EnvConfig, Task};
-use rotorgym::model::sdc::{hover_linearization, sdc_matrices, Mat12, Mat12x4};
+use rotorgym::model::sdc::{hover_linearization, sdc_matrices};
 use rotorgym::model::{QuadParams, State, Thrust};
 use rotorgym::scenario::{Scenario, ScenarioName};
-
-/// The ZOH discretization (Ts = `params.dt`) of a continuous pair.
-fn discrete(params: &QuadParams, a: &Mat12, b: &Mat12x4) -> (Mat12, Mat12x4) {
-    let (ad, bd) = zoh(
-        &nalgebra::DMatrix::from_fn(12, 12, |i, j| a[(i, j)]),
-        &nalgebra::DMatrix::from_fn(12, 4, |i, j| b[(i, j)]),
-        params.dt,
-    )
-    .expect("ZOH of the model");
-    (
-        Mat12::from_fn(|i, j| ad[(i, j)]),
-        Mat12x4::from_fn(|i, j| bd[(i, j)]),
-    )
-}
 
 /// One QP as the MPC core builds it.
 struct Replica {
@@ -53,27 +40,20 @@ struct Replica {
 
 impl Replica {
     fn new(name: &str, params: &QuadParams, active_set: bool) -> Self {
-        let cfg = ControllerOptions::default()
-            .resolve(name, "random")
-            .unwrap();
-        let fh = params.hover_thrust();
-        let mut qp = CondensedMpcQp::new(MpcQpSpec {
-            n: cfg.horizon,
-            m: cfg.control_horizon,
-            q: cfg.weights.q,
-            r: cfg.weights.r,
-            lb: -fh,
-            ub: params.f_max - fh,
-            phi_max: cfg.max_roll,
-            theta_max: cfg.max_pitch,
-            max_iter: cfg.max_iter,
-        })
-        .unwrap();
-        qp.set_active_set(active_set);
+        let options = ControllerOptions {
+            qp_solver: Some(if active_set {
+                QpSolver::ActiveSet
+            } else {
+                QpSolver::Clarabel
+            }),
+            ..ControllerOptions::default()
+        };
+        let cfg = options.resolve(name, "random").unwrap();
+        let mut qp = build_qp(params, &cfg).unwrap();
         let nmpc = name == "nmpc";
         if !nmpc {
             let (a, b) = hover_linearization(params);
-            let (ad, bd) = discrete(params, &a, &b);
+            let (ad, bd) = zoh_quadrotor(&a, &b, params.dt).unwrap();
             qp.set_model(&ad, &bd);
         }
         Self {
@@ -102,7 +82,7 @@ impl Replica {
         }
         if self.nmpc {
             let (a, b) = sdc_matrices(params, &x);
-            let (ad, bd) = discrete(params, &a, &b);
+            let (ad, bd) = zoh_quadrotor(&a, &b, params.dt).unwrap();
             self.qp.set_model(&ad, &bd);
         }
         self.refs.clear();

@@ -8,6 +8,7 @@
 use nalgebra::DMatrix;
 
 use crate::error::{Error, Result};
+use crate::model::sdc::{Mat12, Mat12x4};
 
 /// Matrix exponential of a square matrix.
 pub fn expm(m: &DMatrix<f64>) -> Result<DMatrix<f64>> {
@@ -75,6 +76,20 @@ pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, ts: f64) -> Result<(DMatrix<f64>,
     Ok((
         e.view((0, 0), (n, n)).into_owned(),
         e.view((0, n), (n, m)).into_owned(),
+    ))
+}
+
+/// [`zoh`] of the quadrotor's 12-state, 4-input model (A, B) over `ts` seconds, on the
+/// fixed-size matrices the controllers' QP takes.
+pub fn zoh_quadrotor(a: &Mat12, b: &Mat12x4, ts: f64) -> Result<(Mat12, Mat12x4)> {
+    let (ad, bd) = zoh(
+        &DMatrix::from_fn(12, 12, |i, j| a[(i, j)]),
+        &DMatrix::from_fn(12, 4, |i, j| b[(i, j)]),
+        ts,
+    )?;
+    Ok((
+        Mat12::from_fn(|i, j| ad[(i, j)]),
+        Mat12x4::from_fn(|i, j| bd[(i, j)]),
     ))
 }
 

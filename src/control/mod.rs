@@ -38,7 +38,7 @@ pub use blended::Blended;
 pub use closed_loop::{simulate, ClosedLoopResult};
 pub use controller::{Controller, Diagnostics, SolveStatus, SolveTimes, SOLVE_TIME_CAPACITY};
 pub use defaults::{default_weights, ControllerOptions, QpSolver, Weights, CONTROLLER_KEYWORDS};
-pub use discretize::{expm, zoh};
+pub use discretize::{expm, zoh, zoh_quadrotor};
 pub use factory::{make_controller, CONTROLLER_NAMES};
 pub use fallback::{in_domain, saturate, LqrFallback, DEFAULT_PITCH_GUARD};
 pub use frame::{
@@ -47,6 +47,7 @@ pub use frame::{
 };
 pub use kalman::KalmanFilter;
 pub use mpc::LinearMpc;
+pub use mpc_core::build_qp;
 pub use name::ControllerName;
 pub use nmpc::SdcNmpc;
 pub use observed::Observed;

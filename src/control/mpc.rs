@@ -9,9 +9,9 @@
 
 use super::defaults::ControllerConfig;
 use super::mpc_core::MpcCore;
-use super::{to_dmatrix, Controller, Diagnostics};
+use super::{Controller, Diagnostics};
 use crate::error::Result;
-use crate::model::sdc::{hover_linearization, Mat12, Mat12x4};
+use crate::model::sdc::hover_linearization;
 use crate::model::{QuadParams, State, Thrust};
 use crate::scenario::Scenario;
 
@@ -25,11 +25,8 @@ impl LinearMpc {
     pub fn new(params: &QuadParams, cfg: &ControllerConfig) -> Result<Self> {
         let mut core = MpcCore::new(params, cfg)?;
         let (a, b) = hover_linearization(params);
-        let (ad, bd) = super::zoh(&to_dmatrix(&a), &to_dmatrix(&b), params.dt)?;
-        core.qp.set_model(
-            &Mat12::from_fn(|i, j| ad[(i, j)]),
-            &Mat12x4::from_fn(|i, j| bd[(i, j)]),
-        );
+        let (ad, bd) = super::zoh_quadrotor(&a, &b, params.dt)?;
+        core.qp.set_model(&ad, &bd);
         Ok(Self { core })
     }
 }

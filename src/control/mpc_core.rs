@@ -105,8 +105,10 @@ impl MpcCore {
     }
 }
 
-/// Builds the condensed QP of a configuration.
-pub(crate) fn build_qp(params: &QuadParams, cfg: &ControllerConfig) -> Result<CondensedMpcQp> {
+/// Builds the condensed QP of a configuration (weights, horizons, thrust bounds about
+/// hover, angle limits, and the QP solver options `clarabel_every_step` and `qp_solver`);
+/// its model is set afterwards with [`CondensedMpcQp::set_model`].
+pub fn build_qp(params: &QuadParams, cfg: &ControllerConfig) -> Result<CondensedMpcQp> {
     let fh = params.hover_thrust();
     let mut qp = CondensedMpcQp::new(MpcQpSpec {
         n: cfg.horizon,

@@ -13,9 +13,9 @@
 use super::defaults::ControllerConfig;
 use super::mpc_core::MpcCore;
 use super::qp::CondensedMpcQp;
-use super::{to_dmatrix, Controller, Diagnostics};
+use super::{Controller, Diagnostics};
 use crate::error::Result;
-use crate::model::sdc::{sdc_matrices, Mat12, Mat12x4};
+use crate::model::sdc::sdc_matrices;
 use crate::model::{QuadParams, State, Thrust};
 use crate::scenario::Scenario;
 
@@ -45,12 +45,9 @@ fn update_model(
         return false;
     }
     let (a, b) = sdc_matrices(params, state);
-    match super::zoh(&to_dmatrix(&a), &to_dmatrix(&b), params.dt) {
+    match super::zoh_quadrotor(&a, &b, params.dt) {
         Ok((ad, bd)) => {
-            qp.set_model(
-                &Mat12::from_fn(|i, j| ad[(i, j)]),
-                &Mat12x4::from_fn(|i, j| bd[(i, j)]),
-            );
+            qp.set_model(&ad, &bd);
             true
         }
         Err(_) => false,

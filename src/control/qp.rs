@@ -1016,7 +1016,7 @@ mod tests {
     #[test]
     fn active_set_matches_clarabel_on_constrained_nmpc_qps() {
         use crate::control::mpc_core::{build_qp, fill_refs};
-        use crate::control::{in_domain, unwrap_angles, zoh, ControlFrame, Controller};
+        use crate::control::{in_domain, unwrap_angles, zoh_quadrotor, ControlFrame, Controller};
         use crate::control::{ControllerOptions, SdcNmpc};
         use crate::env::{thrust_to_action, Env, EnvConfig, Task};
         use crate::model::sdc::sdc_matrices;
@@ -1046,13 +1046,7 @@ mod tests {
                 let x = frame.state(&snap.measurement);
                 if in_domain(&x, cfg.pitch_guard) {
                     let (a, b) = sdc_matrices(&params, &x);
-                    let (ad, bd) = zoh(
-                        &DMatrix::from_fn(12, 12, |i, j| a[(i, j)]),
-                        &DMatrix::from_fn(12, 4, |i, j| b[(i, j)]),
-                        params.dt,
-                    )
-                    .unwrap();
-                    let (ad, bd) = (to_mat12(&ad), to_mat12x4(&bd));
+                    let (ad, bd) = zoh_quadrotor(&a, &b, params.dt).unwrap();
                     qp.set_model(&ad, &bd);
                     fill_refs(&params, scenario, snap.t, &frame, &mut refs, cfg.horizon);
                     let x0 = unwrap_angles(&x, &frame.reference(&params, scenario, snap.t));
