@@ -22,6 +22,7 @@ pub mod policy;
 pub mod render;
 pub mod rollout;
 pub mod scenario;
+mod simd;
 
 pub use error::{Error, Result};
 

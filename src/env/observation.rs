@@ -92,8 +92,10 @@ pub fn write_observation(
     }
     put(out, slot::RATES, &body_rates(state), RATE_SCALE);
     out[slot::LAST_ACTION..slot::LAST_ACTION + 4].copy_from_slice(last_action);
-    for (j, tau) in PREVIEW_TIMES.iter().enumerate() {
-        let ahead = reference.position(t + tau);
+    let times = PREVIEW_TIMES.map(|tau| t + tau);
+    let mut ahead = [Vector3::zeros(); PREVIEW_TIMES.len()];
+    reference.positions(&times, &mut ahead);
+    for (j, ahead) in ahead.iter().enumerate() {
         put(out, slot::PREVIEW + 3 * j, &(ahead - p), 1.0);
     }
     for (value, high) in out.iter_mut().zip(OBS_HIGH) {

@@ -5,6 +5,8 @@
 //! same code, chosen at run time where the CPU has it, therefore gives the same bits as
 //! the baseline build, and one machine gives the same floats whatever the batch size.
 
+use crate::simd::with_avx2;
+
 /// Outputs accumulated in registers at a time (8 AVX2 registers of 8 floats; 16 SSE2
 /// registers of 4 in the baseline build).
 pub(crate) const BLOCK: usize = 64;
@@ -25,31 +27,6 @@ pub(crate) fn pack(weights: &[f32], inputs: usize, outputs: usize) -> Vec<f32> {
         packed.extend_from_slice(&weights[i * outputs + full..(i + 1) * outputs]);
     }
     packed
-}
-
-/// Defines `pub(crate) fn $name(args)`, which runs `$body` (an `#[inline(always)]`
-/// function of the same arguments) compiled for AVX2 where the CPU has it and in the
-/// baseline build elsewhere. The body's arithmetic is the same in both (no fused
-/// multiply-add), and so are its results.
-macro_rules! with_avx2 {
-    ($(#[$doc:meta])* $name:ident => $body:ident($($arg:ident: $ty:ty),*)) => {
-        $(#[$doc])*
-        pub(crate) fn $name($($arg: $ty),*) {
-            #[cfg(target_arch = "x86_64")]
-            {
-                #[target_feature(enable = "avx2")]
-                unsafe fn avx2($($arg: $ty),*) {
-                    $body($($arg),*)
-                }
-                if std::arch::is_x86_feature_detected!("avx2") {
-                    // SAFETY: the CPU supports AVX2, checked just above.
-                    unsafe { avx2($($arg),*) };
-                    return;
-                }
-            }
-            $body($($arg),*)
-        }
-    };
 }
 
 with_avx2!(

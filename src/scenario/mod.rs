@@ -105,6 +105,15 @@ pub trait Scenario: Send + Sync {
     fn position(&self, t: f64) -> Vector3<f64> {
         self.reference(t).position
     }
+    /// Reference positions at each of `times` (s) into `out` (NED m, one per time), each
+    /// equal to [`Scenario::position`] bit for bit. The observation asks for its preview
+    /// points in one call so that a scenario can evaluate them together.
+    fn positions(&self, times: &[f64], out: &mut [Vector3<f64>]) {
+        debug_assert_eq!(times.len(), out.len());
+        for (p, &t) in out.iter_mut().zip(times) {
+            *p = self.position(t);
+        }
+    }
 }
 
 /// The tracking scenarios by name: the four thesis scenarios of DESIGN §3 and `random`.

@@ -3,6 +3,7 @@
 use super::trig;
 use super::warp::{lift, time_warp};
 use super::{held_after, start_position, RefPoint, Scenario};
+use crate::simd::with_avx2;
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -11,8 +12,11 @@ use std::f64::consts::{FRAC_PI_2, PI};
 const TERMS: usize = 3;
 /// Safety margin applied to every bound below.
 const MARGIN: f64 = 0.95;
+/// Times that [`RandomSmooth::positions`] evaluates together (one AVX2 vector of f64).
+const LANES: usize = 4;
 
 /// One sinusoid a (sin(ω s + φ) − sin φ), zero at s = 0. Amplitude m, frequency rad/s.
+/// (Drawn per axis; evaluated from [`TermLanes`].)
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Term {
     amp: f64,
@@ -20,20 +24,6 @@ struct Term {
     phase: f64,
     /// a sin φ, the value at s = 0 (precomputed).
     offset: f64,
-}
-
-impl Term {
-    /// Value and first two derivatives with respect to s.
-    fn eval(&self, s: f64) -> [f64; 3] {
-        let (sn, cs) = trig::sin_cos(self.omega * s + self.phase);
-        let aw = self.amp * self.omega;
-        [self.amp * sn - self.offset, aw * cs, -aw * self.omega * sn]
-    }
-
-    /// Value only.
-    fn value(&self, s: f64) -> f64 {
-        self.amp * trig::sin_cos(self.omega * s + self.phase).0 - self.offset
-    }
 }
 
 /// `random`: p(s) = p0 + Σₖ aₖ (sin(ωₖ s + φₖ) − sin φₖ) per axis (NED, m), three sinusoids
@@ -53,7 +43,8 @@ impl Term {
 /// state → identical trajectory.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RandomSmooth {
-    axes: [[Term; TERMS]; 3],
+    /// The nine terms, x axis first.
+    terms: TermLanes,
 }
 
 impl RandomSmooth {
@@ -107,7 +98,14 @@ impl RandomSmooth {
                 term.offset = term.amp * term.phase.sin();
             }
         }
-        Self { axes }
+        let terms = axes.as_flattened();
+        let lanes = TermLanes {
+            amp: std::array::from_fn(|j| terms[j].amp),
+            omega: std::array::from_fn(|j| terms[j].omega),
+            phase: std::array::from_fn(|j| terms[j].phase),
+            offset: std::array::from_fn(|j| terms[j].offset),
+        };
+        Self { terms: lanes }
     }
 
     /// Draws a reference from a `ChaCha8Rng` seeded with `seed`.
@@ -117,36 +115,74 @@ impl RandomSmooth {
 
     fn at(&self, t: f64) -> RefPoint {
         let w = time_warp(t);
+        let mut terms = [[0.0; 3 * TERMS]; 3];
+        term_derivatives(&self.terms, w[0], &mut terms);
+        let [values, rates, curvatures] = &terms;
         let mut q = start_position();
         let mut dq = Vector3::zeros();
         let mut ddq = Vector3::zeros();
-        for (i, terms) in self.axes.iter().enumerate() {
-            for term in terms {
-                let [v, d, dd] = term.eval(w[0]);
-                q[i] += v;
-                dq[i] += d;
-                ddq[i] += dd;
+        for i in 0..3 {
+            for j in TERMS * i..TERMS * (i + 1) {
+                q[i] += values[j];
+                dq[i] += rates[j];
+                ddq[i] += curvatures[j];
             }
         }
         lift(q, dq, ddq, w)
     }
+}
 
-    fn position_at(&self, t: f64) -> Vector3<f64> {
-        let s = time_warp(t)[0];
-        // All nine sines first, in one loop that vectorizes, then summed per axis in the
-        // order `at` uses, so the result is its position bit for bit.
-        let terms = self.axes.as_flattened();
-        let mut values = [0.0; 3 * TERMS];
-        for (value, term) in values.iter_mut().zip(terms) {
-            *value = term.value(s);
+with_avx2!(
+    /// `out` = each term's value and its first two derivatives with respect to s at warped
+    /// time `s`, for the nine terms laid out as in [`TermLanes`].
+    term_derivatives => term_derivatives_at(lanes: &TermLanes, s: f64, out: &mut [[f64; 3 * TERMS]; 3])
+);
+
+/// a (sin(ω s + φ) − sin φ), a ω cos(ω s + φ) and −a ω² sin(ω s + φ) for every term, in one
+/// loop over the terms that the compiler vectorizes.
+#[inline(always)]
+fn term_derivatives_at(lanes: &TermLanes, s: f64, out: &mut [[f64; 3 * TERMS]; 3]) {
+    let [values, rates, curvatures] = out;
+    for j in 0..3 * TERMS {
+        let (amp, omega) = (lanes.amp[j], lanes.omega[j]);
+        let (sn, cs) = trig::sin_cos(omega * s + lanes.phase[j]);
+        let aw = amp * omega;
+        values[j] = amp * sn - lanes.offset[j];
+        rates[j] = aw * cs;
+        curvatures[j] = -aw * omega * sn;
+    }
+}
+
+with_avx2!(
+    /// `values[LANES·j + k]` = term j's value at warped time `s[k]`, for the nine terms
+    /// (x, y, z axes, three each) laid out as in [`TermLanes`].
+    term_values => term_values_at(lanes: &TermLanes, s: &[f64; LANES], values: &mut [f64; 3 * TERMS * LANES])
+);
+
+/// The nine terms' parameters as arrays, axis-major (x terms, then y, then z).
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct TermLanes {
+    amp: [f64; 3 * TERMS],
+    omega: [f64; 3 * TERMS],
+    phase: [f64; 3 * TERMS],
+    offset: [f64; 3 * TERMS],
+}
+
+/// Every term's value at each of `LANES` warped times, with the operations of
+/// [`term_derivatives_at`] in the same order, so each value equals its value there bit for bit. The inner loop runs over the times
+/// with one term's parameters, which the compiler turns into one vector per term.
+#[inline(always)]
+fn term_values_at(lanes: &TermLanes, s: &[f64; LANES], values: &mut [f64; 3 * TERMS * LANES]) {
+    for (j, row) in values.chunks_exact_mut(LANES).enumerate() {
+        let (amp, omega, phase, offset) = (
+            lanes.amp[j],
+            lanes.omega[j],
+            lanes.phase[j],
+            lanes.offset[j],
+        );
+        for (value, &s) in row.iter_mut().zip(s) {
+            *value = amp * trig::sin_cos(omega * s + phase).0 - offset;
         }
-        let mut q = start_position();
-        for (i, axis) in values.chunks_exact(TERMS).enumerate() {
-            for v in axis {
-                q[i] += v;
-            }
-        }
-        q
     }
 }
 
@@ -161,7 +197,30 @@ impl Scenario for RandomSmooth {
         held_after(Self::DURATION, t, |t| self.at(t))
     }
     fn position(&self, t: f64) -> Vector3<f64> {
-        self.position_at(t.min(Self::DURATION))
+        let mut p = [Vector3::zeros()];
+        self.positions(&[t], &mut p);
+        p[0]
+    }
+    fn positions(&self, times: &[f64], out: &mut [Vector3<f64>]) {
+        debug_assert_eq!(times.len(), out.len());
+        for (times, out) in times.chunks(LANES).zip(out.chunks_mut(LANES)) {
+            let mut s = [0.0; LANES];
+            for (s, &t) in s.iter_mut().zip(times) {
+                *s = time_warp(t.min(Self::DURATION))[0];
+            }
+            let mut values = [0.0; 3 * TERMS * LANES];
+            term_values(&self.terms, &s, &mut values);
+            // Summed per axis in the order `at` uses.
+            for (k, p) in out.iter_mut().enumerate() {
+                let mut q = start_position();
+                for i in 0..3 {
+                    for j in 0..TERMS {
+                        q[i] += values[LANES * (TERMS * i + j) + k];
+                    }
+                }
+                *p = q;
+            }
+        }
     }
 }
 
@@ -189,6 +248,29 @@ mod tests {
                     sc.reference(t).position,
                     "seed {seed} t={t}"
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn positions_are_the_reference_positions_bit_for_bit() {
+        // Groups of one to nine times (a partial group of four included), past the end too.
+        for seed in 0..20 {
+            let sc = RandomSmooth::from_seed(seed);
+            for count in 1..=9 {
+                let times: Vec<f64> = (0..count)
+                    .map(|k| 0.003 + 1.37 * (seed as f64) + 0.41 * k as f64)
+                    .collect();
+                let mut out = vec![Vector3::zeros(); count];
+                sc.positions(&times, &mut out);
+                for (p, &t) in out.iter().zip(&times) {
+                    let expected = sc.reference(t).position;
+                    assert_eq!(
+                        p.map(f64::to_bits),
+                        expected.map(f64::to_bits),
+                        "seed {seed} t={t}"
+                    );
+                }
             }
         }
     }

@@ -1,0 +1,35 @@
+//! Run-time selection of AVX2 builds of plain loops.
+//!
+//! A hot loop is written once, as an `#[inline(always)]` function of plain arithmetic that
+//! the compiler vectorizes. [`with_avx2`] wraps it in a function that runs the loop
+//! compiled for AVX2 where the CPU has it and the baseline (SSE2) build elsewhere. Rust
+//! never fuses a multiply and an add on its own, so both builds perform the same IEEE
+//! operations in the same order and give the same bits: results do not depend on the CPU
+//! or on how many values are processed together.
+
+/// Defines `pub(crate) fn $name(args)`, which runs `$body` (an `#[inline(always)]`
+/// function of the same arguments) compiled for AVX2 where the CPU has it and in the
+/// baseline build elsewhere. The body's arithmetic is the same in both (no fused
+/// multiply-add), and so are its results.
+macro_rules! with_avx2 {
+    ($(#[$doc:meta])* $name:ident => $body:ident($($arg:ident: $ty:ty),*)) => {
+        $(#[$doc])*
+        pub(crate) fn $name($($arg: $ty),*) {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2")]
+                unsafe fn avx2($($arg: $ty),*) {
+                    $body($($arg),*)
+                }
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the CPU supports AVX2, checked just above.
+                    unsafe { avx2($($arg),*) };
+                    return;
+                }
+            }
+            $body($($arg),*)
+        }
+    };
+}
+
+pub(crate) use with_avx2;
