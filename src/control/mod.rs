@@ -28,7 +28,9 @@ pub mod observed;
 pub mod qp;
 pub mod qp_sparse;
 pub mod riccati;
+pub mod riccati_fixed;
 pub mod sdre;
+pub(crate) mod small;
 #[cfg(test)]
 pub(crate) mod test_support;
 

@@ -14,9 +14,9 @@
 //! The iteration stops at a relative change ≤ 1e-13; one Newton (Hewer) step then polishes
 //! the result when it lowers the residual.
 //!
-//! Every function is generic over nalgebra's dimensions: the SDRE calls them with
-//! fixed-size 12 × 12 and 12 × 4 matrices (no heap allocation: the SDRE's whole step costs
-//! 39 % fewer instructions than with `DMatrix`), the Python binding with `DMatrix` of any size.
+//! Every function is generic over nalgebra's dimensions; the Python binding calls them with
+//! `DMatrix` of any size. The SDRE's per-step solve of the 12-state, 4-input model is
+//! [`super::riccati_fixed`], the same algorithm on fixed-size arrays.
 
 use nalgebra::allocator::Allocator;
 use nalgebra::{DMatrix, DefaultAllocator, Dim, DimMin, OMatrix};
@@ -30,9 +30,9 @@ type Tall<D, M> = OMatrix<f64, D, M>;
 
 /// Maximum number of doubling steps; quadratic convergence needs far fewer (about
 /// log2(1/(1 − ρ)) + 6 for a closed-loop spectral radius ρ).
-const MAX_DOUBLING: usize = 80;
+pub(super) const MAX_DOUBLING: usize = 80;
 /// Relative convergence tolerance of the doubling iteration.
-const TOL: f64 = 1e-13;
+pub(super) const TOL: f64 = 1e-13;
 
 fn check_dims(
     a: &DMatrix<f64>,
@@ -358,23 +358,64 @@ mod tests {
 
     #[test]
     fn fixed_size_solve_equals_the_dynamic_one() {
-        // The SDRE's fixed-size path and the binding's DMatrix path run the same algorithm
-        // with differently ordered sums: equal to rounding.
+        // The SDRE's fixed-size solve and the binding's DMatrix one run the same algorithm
+        // with differently ordered sums: equal to rounding, on the hover fixture and on
+        // state-dependent models of the SDRE along a flight.
+        use crate::control::riccati_fixed::lqr_quadrotor;
+        use nalgebra::SMatrix;
         let fx = lqr_fixture();
-        let (a, b) = (fixture_matrix(&fx["A_d"]), fixture_matrix(&fx["B_d"]));
         let (q, r) = (fixture_matrix(&fx["Q"]), fixture_matrix(&fx["R"]));
-        let (k, p) = lqr(&a, &b, &q, &r).unwrap();
-        let fixed = |m: &DMatrix<f64>| nalgebra::SMatrix::<f64, 12, 12>::from_fn(|i, j| m[(i, j)]);
-        let b4 = nalgebra::SMatrix::<f64, 12, 4>::from_fn(|i, j| b[(i, j)]);
-        let r4 = nalgebra::SMatrix::<f64, 4, 4>::from_fn(|i, j| r[(i, j)]);
-        let (k_s, p_s) = lqr_sized(&fixed(&a), &b4, &fixed(&q), &r4).unwrap();
-        let p_err = (0..144).map(|i| (p_s[i] - p[i]).abs()).fold(0.0, f64::max);
-        let k_err = (0..48).map(|i| (k_s[i] - k[i]).abs()).fold(0.0, f64::max);
-        assert!(p_err <= 1e-10 * p.norm(), "P differs by {p_err}");
-        assert!(k_err <= 1e-10 * k.norm(), "K differs by {k_err}");
+        let q12 = SMatrix::<f64, 12, 12>::from_fn(|i, j| q[(i, j)]);
+        let r4 = SMatrix::<f64, 4, 4>::from_fn(|i, j| r[(i, j)]);
+        let params = crate::model::QuadParams::default();
+        let mut models = vec![(fixture_matrix(&fx["A_d"]), fixture_matrix(&fx["B_d"]))];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for _ in 0..10 {
+            let x = crate::model::State::from_fn(|i, _| match i {
+                3 | 4 => rng.random_range(-0.6..0.6),
+                5 => rng.random_range(-3.0..3.0),
+                _ => rng.random_range(-2.0..2.0),
+            });
+            let (a, b) = crate::model::sdc::sdc_matrices(&params, &x);
+            let (ad, bd) = crate::control::zoh_quadrotor(&a, &b, params.dt).unwrap();
+            models.push((
+                crate::control::to_dmatrix(&ad),
+                crate::control::to_dmatrix(&bd),
+            ));
+        }
+        for (a, b) in &models {
+            let (k, p) = lqr(a, b, &q, &r).unwrap();
+            let a12 = SMatrix::<f64, 12, 12>::from_fn(|i, j| a[(i, j)]);
+            let b4 = SMatrix::<f64, 12, 4>::from_fn(|i, j| b[(i, j)]);
+            let (k_s, p_s) = lqr_quadrotor(&a12, &b4, &q12, &r4).unwrap();
+            let p_err = (0..144).map(|i| (p_s[i] - p[i]).abs()).fold(0.0, f64::max);
+            let k_err = (0..48).map(|i| (k_s[i] - k[i]).abs()).fold(0.0, f64::max);
+            assert!(p_err <= 1e-10 * p.norm(), "P differs by {p_err}");
+            assert!(k_err <= 1e-10 * k.norm(), "K differs by {k_err}");
+            assert!(dare_residual(a, b, &q, &r, &crate::control::to_dmatrix(&p_s)).norm() < 1e-9);
+        }
+        let (a12, b4) = (
+            SMatrix::<f64, 12, 12>::from_fn(|i, j| models[0].0[(i, j)]),
+            SMatrix::<f64, 12, 4>::from_fn(|i, j| models[0].1[(i, j)]),
+        );
         assert!(matches!(
-            lqr_sized(&fixed(&a), &(b4 * f64::NAN), &fixed(&q), &r4),
+            lqr_quadrotor(&a12, &(b4 * f64::NAN), &q12, &r4),
             Err(Error::InvalidParameter(_))
+        ));
+        assert!(matches!(
+            lqr_quadrotor(&a12, &b4, &q12, &SMatrix::zeros()),
+            Err(Error::Numerical(_))
+        ));
+        // An unreachable unstable mode: no stabilizing solution.
+        let mut unstable = a12;
+        unstable.row_mut(0).fill(0.0);
+        unstable.column_mut(0).fill(0.0);
+        unstable[(0, 0)] = 1.5;
+        let mut b_cut = b4;
+        b_cut.row_mut(0).fill(0.0);
+        assert!(matches!(
+            lqr_quadrotor(&unstable, &b_cut, &q12, &r4),
+            Err(Error::Numerical(_))
         ));
     }
 

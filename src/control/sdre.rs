@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use super::defaults::ControllerConfig;
 use super::{
-    riccati, saturate, state_error, to_dmatrix, ControlFrame, Controller, Diagnostics, LqrFallback,
+    riccati_fixed, saturate, state_error, ControlFrame, Controller, Diagnostics, LqrFallback,
     SolveStatus, DEFAULT_MAX_YAW_ERROR, DEFAULT_PITCH_GUARD,
 };
 use crate::error::Result;
@@ -74,11 +74,8 @@ impl Sdre {
             )));
         }
         let (a, b) = sdc_matrices(&self.params, state);
-        let (ad, bd) = super::zoh(&to_dmatrix(&a), &to_dmatrix(&b), self.params.dt)?;
-        // The Riccati solve on fixed-size matrices (no allocation; −39 % instructions a step).
-        let ad = SMatrix::<f64, 12, 12>::from_fn(|i, j| ad[(i, j)]);
-        let bd = SMatrix::<f64, 12, 4>::from_fn(|i, j| bd[(i, j)]);
-        let (k, _) = riccati::lqr_sized(&ad, &bd, &self.q, &self.r)?;
+        let (ad, bd) = super::zoh_quadrotor(&a, &b, self.params.dt)?;
+        let (k, _) = riccati_fixed::lqr_quadrotor(&ad, &bd, &self.q, &self.r)?;
         Ok(k)
     }
 }

@@ -1,0 +1,205 @@
+//! The DARE and LQR gain of the quadrotor model (12 states, 4 inputs) on fixed-size arrays,
+//! which the SDRE solves at every control step.
+//!
+//! The algorithm is [`super::riccati`]'s, step for step: structured doubling to a relative
+//! change ≤ 1e-13, one Newton (Hewer) polish kept only when it lowers the residual, and the
+//! check that A − B K is stable. Only the arithmetic differs: [`super::small`]'s loops,
+//! the whole solve compiled once for AVX2 where the CPU has it (same bits as the baseline
+//! build), with no allocation and no nalgebra call inside, which makes it about 2.5× cheaper.
+//! The two agree to rounding (tested).
+
+use nalgebra::SMatrix;
+
+use super::riccati::{MAX_DOUBLING, TOL};
+use super::small::{
+    add, from_smatrix, identity, mul, norm, sub, symmetric_part, to_smatrix, transpose, Lu, Mat,
+};
+use crate::error::{Error, Result};
+use crate::simd::with_avx2;
+
+/// States of the quadrotor model.
+const N: usize = 12;
+/// Inputs (rotor thrusts).
+const M: usize = 4;
+
+/// The LQR gain K (4 × 12) and the stabilizing DARE solution P (12 × 12) of the discrete
+/// model (`a`, `b`) with weights `q` (symmetric positive semidefinite) and `r` (symmetric
+/// positive definite): u = −K x minimizes Σ x'Qx + u'Ru. The errors are those of
+/// [`super::dare`] (non-finite input, singular R, no stabilizing solution).
+pub fn lqr_quadrotor(
+    a: &SMatrix<f64, N, N>,
+    b: &SMatrix<f64, N, M>,
+    q: &SMatrix<f64, N, N>,
+    r: &SMatrix<f64, M, M>,
+) -> Result<(SMatrix<f64, M, N>, SMatrix<f64, N, N>)> {
+    let (k, p) = solve(
+        &from_smatrix(a),
+        &from_smatrix(b),
+        &from_smatrix(q),
+        &from_smatrix(r),
+    )?;
+    Ok((to_smatrix(&k), to_smatrix(&p)))
+}
+
+with_avx2!(
+    /// (K, P) of [`lqr_quadrotor`] on column-major arrays.
+    solve => lqr(a: &Mat<N, N>, b: &Mat<N, M>, q: &Mat<N, N>, r: &Mat<M, M>) -> Result<(Mat<M, N>, Mat<N, N>)>
+);
+
+#[inline(always)]
+fn lqr(
+    a: &Mat<N, N>,
+    b: &Mat<N, M>,
+    q: &Mat<N, N>,
+    r: &Mat<M, M>,
+) -> Result<(Mat<M, N>, Mat<N, N>)> {
+    let finite = |m: &[f64]| m.iter().all(|v| v.is_finite());
+    for (name, ok) in [
+        ("A", finite(a.as_flattened())),
+        ("B", finite(b.as_flattened())),
+        ("Q", finite(q.as_flattened())),
+        ("R", finite(r.as_flattened())),
+    ] {
+        if !ok {
+            return Err(Error::InvalidParameter(format!(
+                "dare: {name} has non-finite entries"
+            )));
+        }
+    }
+    let r_inv_bt = Lu::new(r)
+        .ok_or_else(|| {
+            Error::Numerical("dare: R is singular; it must be positive definite".into())
+        })?
+        .solve(&transpose(b));
+    let mut gk = symmetric_part(&mul(b, &r_inv_bt));
+    let mut hk = symmetric_part(q);
+    let mut ak = *a;
+    let eye = identity::<N>();
+    let mut converged = false;
+    for _ in 0..MAX_DOUBLING {
+        let lu = Lu::new(&add(&eye, &mul(&gk, &hk)))
+            .ok_or_else(|| Error::Numerical("dare: doubling step hit a singular I + G H".into()))?;
+        let wa = lu.solve(&ak);
+        let wg = lu.solve(&gk);
+        let at = transpose(&ak);
+        let h_next = add(&hk, &mul(&mul(&at, &hk), &wa));
+        let g_next = add(&gk, &mul(&mul(&ak, &wg), &at));
+        let a_next = mul(&ak, &wa);
+        let dh = norm(&sub(&h_next, &hk));
+        let hn = norm(&h_next);
+        if !hn.is_finite() || !norm(&g_next).is_finite() {
+            return Err(Error::Numerical(
+                "dare: doubling iteration diverged; (A, B) is probably not stabilizable or (A, Q) not detectable".into(),
+            ));
+        }
+        hk = symmetric_part(&h_next);
+        gk = symmetric_part(&g_next);
+        ak = a_next;
+        if dh <= TOL * hn.max(f64::MIN_POSITIVE) {
+            converged = true;
+            break;
+        }
+    }
+    if !converged {
+        return Err(Error::Numerical(format!(
+            "dare: doubling iteration did not converge in {MAX_DOUBLING} steps; (A, B) is probably not stabilizable or (A, Q) not detectable"
+        )));
+    }
+    let mut p = hk;
+    let res0 = norm(&residual(a, b, q, r, &p));
+    if res0 > 1e-14 * norm(&p) {
+        if let Some(p1) = hewer_step(a, b, q, r, &p) {
+            let res1 = norm(&residual(a, b, q, r, &p1));
+            if res1.is_finite() && res1 < res0 {
+                p = p1;
+            }
+        }
+    }
+    let k =
+        gain(a, b, r, &p).ok_or_else(|| Error::Numerical("lqr: B'PB + R is singular".into()))?;
+    if !is_schur(&sub(a, &mul(b, &k))) {
+        return Err(Error::Numerical(
+            "dare: the solution does not stabilize A − B K; (A, B) is not stabilizable".into(),
+        ));
+    }
+    Ok((k, p))
+}
+
+/// (B'PB + R) and B'PA at `p`.
+#[inline(always)]
+fn gain_terms(
+    a: &Mat<N, N>,
+    b: &Mat<N, M>,
+    r: &Mat<M, M>,
+    p: &Mat<N, N>,
+) -> (Mat<M, M>, Mat<M, N>) {
+    let pb = mul(p, b);
+    let s = add(r, &mul(&transpose(b), &pb));
+    (s, mul(&transpose(&pb), a))
+}
+
+/// K = (B'PB + R)⁻¹ B'PA; `None` when B'PB + R is singular.
+#[inline(always)]
+fn gain(a: &Mat<N, N>, b: &Mat<N, M>, r: &Mat<M, M>, p: &Mat<N, N>) -> Option<Mat<M, N>> {
+    let (s, bpa) = gain_terms(a, b, r, p);
+    Some(Lu::new(&s)?.solve(&bpa))
+}
+
+/// A'PA − P − A'PB(B'PB + R)⁻¹B'PA + Q (NaN where B'PB + R is singular).
+#[inline(always)]
+fn residual(
+    a: &Mat<N, N>,
+    b: &Mat<N, M>,
+    q: &Mat<N, N>,
+    r: &Mat<M, M>,
+    p: &Mat<N, N>,
+) -> Mat<N, N> {
+    let (s, bpa) = gain_terms(a, b, r, p);
+    let k = Lu::new(&s).map_or([[f64::NAN; M]; N], |lu| lu.solve(&bpa));
+    let apa = mul(&mul(&transpose(a), p), a);
+    add(&sub(&sub(&apa, p), &mul(&transpose(&bpa), &k)), q)
+}
+
+/// One Hewer step: P₁ solves P₁ = Acl' P₁ Acl + Q + K'RK (Smith doubling), K the gain of `p`.
+#[inline(always)]
+fn hewer_step(
+    a: &Mat<N, N>,
+    b: &Mat<N, M>,
+    q: &Mat<N, N>,
+    r: &Mat<M, M>,
+    p: &Mat<N, N>,
+) -> Option<Mat<N, N>> {
+    let k = gain(a, b, r, p)?;
+    let mut ak = sub(a, &mul(b, &k));
+    let mut x = add(q, &mul(&mul(&transpose(&k), r), &k));
+    for _ in 0..MAX_DOUBLING {
+        let dx = mul(&mul(&transpose(&ak), &x), &ak);
+        let done = norm(&dx) <= 1e-17 * norm(&x);
+        x = add(&x, &dx);
+        ak = mul(&ak, &ak);
+        if !norm(&x).is_finite() {
+            return None;
+        }
+        if done {
+            return Some(symmetric_part(&x));
+        }
+    }
+    None
+}
+
+/// Whether every eigenvalue of `m` lies strictly inside the unit circle (‖M^(2^j)‖ → 0).
+#[inline(always)]
+fn is_schur(m: &Mat<N, N>) -> bool {
+    let mut x = *m;
+    for _ in 0..40 {
+        let nrm = norm(&x);
+        if !nrm.is_finite() || nrm > 1e150 {
+            return false;
+        }
+        if nrm < 1e-3 {
+            return true;
+        }
+        x = mul(&x, &x);
+    }
+    false
+}
