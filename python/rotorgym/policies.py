@@ -27,7 +27,6 @@ from . import _native
 
 __all__ = ["MlpPolicy"]
 
-_F32 = np.dtype(np.float32)
 
 
 def _box(low, high, dim: int) -> tuple[list[float] | None, list[float] | None]:
@@ -38,19 +37,20 @@ def _box(low, high, dim: int) -> tuple[list[float] | None, list[float] | None]:
     return low.tolist(), high.tolist()
 
 
-class MlpPolicy:
+class MlpPolicy(_native.NativeMlpPolicy):
     """A dense MLP policy: clip(obs) -> affine layers with ``activation`` between them ->
-    clip to the action box. Callable on one observation or a batch."""
+    clip to the action box. Callable on one observation or a batch: a float32 array goes
+    straight to Rust, anything else is converted with numpy first."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         layers: Sequence[tuple[np.ndarray, np.ndarray]],
         activation: str = "tanh",
         obs_low=None,
         obs_high=None,
         action_low=-1.0,
         action_high=1.0,
-    ) -> None:
+    ) -> "MlpPolicy":
         arrays = [
             (np.ascontiguousarray(w, np.float32), np.ascontiguousarray(b, np.float32).reshape(-1))
             for w, b in layers
@@ -63,31 +63,31 @@ class MlpPolicy:
         obs_dim, act_dim = arrays[0][0].shape[0], arrays[-1][0].shape[1]
         in_lo, in_hi = _box(obs_low, obs_high, obs_dim)
         out_lo, out_hi = _box(action_low, action_high, act_dim)
-        self._native = _native.NativeMlpPolicy(arrays, activation, in_lo, in_hi, out_lo, out_hi)
-        self._act = self._native.act
+        self = super().__new__(cls, arrays, activation, in_lo, in_hi, out_lo, out_hi)
         self.activation = activation
+        return self
+
+    def __init__(self, *args, **kwargs) -> None:
+        """Built by ``__new__`` (the native part needs the weights at creation)."""
 
     @property
     def obs_dim(self) -> int:
         """Length of an observation."""
-        return self._native.input_dim
+        return self.input_dim
 
     @property
     def action_dim(self) -> int:
         """Length of an action."""
-        return self._native.output_dim
+        return self.output_dim
 
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        """The action (action_dim,) for one observation (obs_dim,), or the actions
-        (n, action_dim) for a batch (n, obs_dim); float32."""
-        if obs.__class__ is np.ndarray and obs.dtype is _F32 and obs.ndim == 1:
-            return self._act(obs)  # the environment's own observations: no conversion
+    def _convert_and_call(self, obs) -> np.ndarray:
+        # Reached from the native __call__ for anything but a float32 ndarray.
         x = np.asarray(obs, np.float32)
         if x.ndim == 1:
-            return self._native.act(x)
+            return self.act(x)
         if x.ndim == 2:
-            return self._native.act_batch(x)
+            return self.act_batch(x)
         raise ValueError(f"observations must have shape ({self.obs_dim},) or (n, {self.obs_dim}), got {x.shape}")
 
     def __repr__(self) -> str:
-        return f"MlpPolicy({self.obs_dim} -> {self.action_dim}, {self._native.depth} layers, {self.activation})"
+        return f"MlpPolicy({self.obs_dim} -> {self.action_dim}, {self.depth} layers, {self.activation})"

@@ -1,6 +1,7 @@
 //! `NativeMlpPolicy`: a dense MLP policy evaluated in Rust (`crate::policy`).
 
 use std::borrow::Cow;
+use std::sync::Mutex;
 
 use numpy::{
     PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
@@ -9,7 +10,10 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use super::to_py_err;
-use crate::policy::{Activation, DenseLayer, MlpPolicy};
+use crate::policy::{Activation, DenseLayer, MlpPolicy, MlpScratch};
+
+/// Widest action returned without a heap buffer in between.
+const MAX_INLINE_ACTION: usize = 16;
 
 type LayerArrays<'py> = (PyReadonlyArray2<'py, f32>, PyReadonlyArray1<'py, f32>);
 
@@ -39,9 +43,14 @@ fn contiguous<'a, E>(
 }
 
 /// A dense MLP policy: weights (inputs, outputs) and biases (outputs,) per layer.
-#[pyclass(module = "rotorgym._native", frozen)]
+/// `rotorgym.policies.MlpPolicy` subclasses it: calling a policy on a float32 array runs
+/// here with no Python frame in between; other inputs go to the subclass's
+/// `_convert_and_call`.
+#[pyclass(module = "rotorgym._native", frozen, subclass)]
 pub struct NativeMlpPolicy {
     inner: MlpPolicy,
+    /// Working memory of single calls (a call that finds it taken allocates its own).
+    scratch: Mutex<MlpScratch>,
 }
 
 #[pymethods]
@@ -73,7 +82,29 @@ impl NativeMlpPolicy {
             bounds("output", output_low, output_high)?,
         )
         .map_err(to_py_err)?;
-        Ok(Self { inner })
+        let scratch = Mutex::new(inner.scratch());
+        Ok(Self { inner, scratch })
+    }
+
+    /// `act` for a 1-D float32 array, `act_batch` for a 2-D one; anything else is handed
+    /// to the subclass's `_convert_and_call` (which converts it with numpy).
+    fn __call__<'py>(
+        slf: &Bound<'py, Self>,
+        obs: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let py = slf.py();
+        if let Ok(one) = obs.cast::<PyArray1<f32>>() {
+            return Ok(slf.get().act(py, one.readonly())?.into_any());
+        }
+        if let Ok(many) = obs.cast::<PyArray2<f32>>() {
+            return Ok(slf.get().act_batch(py, many.readonly())?.into_any());
+        }
+        if slf.hasattr("_convert_and_call")? {
+            return slf.call_method1("_convert_and_call", (obs,));
+        }
+        Err(PyValueError::new_err(
+            "observations must be a float32 numpy array of shape (input_dim,) or (n, input_dim)",
+        ))
     }
 
     /// The action (output_dim,) for one observation (input_dim,).
@@ -82,13 +113,20 @@ impl NativeMlpPolicy {
         py: Python<'py>,
         obs: PyReadonlyArray1<'py, f32>,
     ) -> PyResult<Bound<'py, PyArray1<f32>>> {
-        let mut action = vec![0.0f32; self.inner.output_dim()];
-        let mut scratch = self.inner.scratch();
         let obs = contiguous(obs.as_slice(), || obs.as_array().iter().copied().collect());
-        self.inner
-            .act_into(&obs, &mut scratch, &mut action)
-            .map_err(to_py_err)?;
-        Ok(PyArray1::from_vec(py, action))
+        let mut action = [0.0f32; MAX_INLINE_ACTION];
+        let n_out = self.inner.output_dim();
+        let action = if n_out <= MAX_INLINE_ACTION {
+            &mut action[..n_out]
+        } else {
+            return self.act_large(py, &obs);
+        };
+        match self.scratch.try_lock() {
+            Ok(mut scratch) => self.inner.act_into(&obs, &mut scratch, action),
+            Err(_) => self.inner.act_into(&obs, &mut self.inner.scratch(), action),
+        }
+        .map_err(to_py_err)?;
+        Ok(PyArray1::from_slice(py, action))
     }
 
     /// Actions (n, output_dim) for observations (n, input_dim), rows in parallel with the
@@ -129,5 +167,16 @@ impl NativeMlpPolicy {
     #[getter]
     fn depth(&self) -> usize {
         self.inner.depth()
+    }
+}
+
+impl NativeMlpPolicy {
+    /// [`Self::act`] for an action wider than [`MAX_INLINE_ACTION`].
+    fn act_large<'py>(&self, py: Python<'py>, obs: &[f32]) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let mut action = vec![0.0f32; self.inner.output_dim()];
+        self.inner
+            .act_into(obs, &mut self.inner.scratch(), &mut action)
+            .map_err(to_py_err)?;
+        Ok(PyArray1::from_vec(py, action))
     }
 }

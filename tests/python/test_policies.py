@@ -87,5 +87,25 @@ def test_bad_input_says_what_is_wrong():
         MlpPolicy([(w, b)], action_low=1.0, action_high=-1.0)
 
 
+def test_every_input_form_gives_the_same_action():
+    # float32 arrays go straight to Rust, anything else through numpy: same bits either way,
+    # strided arrays included.
+    rng = np.random.default_rng(4)
+    policy = MlpPolicy(random_layers(rng))
+    obs = rng.standard_normal((3, 34)).astype(np.float32)
+    expected = policy.act(obs[1])
+    for form in (obs[1], obs[1].astype(np.float64), obs[1].tolist(), np.asfortranarray(obs)[1]):
+        assert np.array_equal(policy(form), expected)
+    assert np.array_equal(policy(obs.tolist()), policy.act_batch(obs))
+    assert np.array_equal(policy(obs[:, ::-1][:, ::-1]), policy.act_batch(obs))
+    assert repr(policy) == "MlpPolicy(34 -> 4, 3 layers, tanh)"
+    # The native class alone takes float32 arrays only, and says so.
+    layers = [(w.astype(np.float32), b.astype(np.float32)) for w, b in random_layers(rng)]
+    native = rotorgym._native.NativeMlpPolicy(layers)
+    assert np.array_equal(native(obs[0]), native.act(obs[0]))
+    with pytest.raises(ValueError, match="float32 numpy array"):
+        native(obs[0].tolist())
+
+
 def test_exported():
     assert rotorgym.policies.MlpPolicy is MlpPolicy

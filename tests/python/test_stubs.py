@@ -64,6 +64,9 @@ def test_stubbed_signatures_match_the_binary():
             elif any(isinstance(d, ast.Name) and d.id == "property" for d in fn.decorator_list):
                 assert isinstance(getattr(cls, member), property) or not callable(getattr(cls, member)), member
                 continue
+            elif type(getattr(cls, member)).__name__ == "wrapper_descriptor":
+                # A type slot such as __call__: the binary states no signature to compare.
+                got = None
             else:
                 got = _runtime_params(getattr(cls, member))
             if got is not None:
