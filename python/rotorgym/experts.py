@@ -104,14 +104,12 @@ class Expert:
     @property
     def diagnostics(self) -> dict[str, Any]:
         """Last solve time (s), iterations, solver status, fallback flag and count."""
-        n = self._native
-        return {
-            "last_solve_time": n.last_solve_time,
-            "iterations": n.iterations,
-            "status": n.status,
-            "last_was_fallback": n.last_was_fallback,
-            "fallback_count": n.fallback_count,
-        }
+        return _diagnostics(self._native, ("last_solve_time", "iterations", "status", "last_was_fallback", "fallback_count"))
+
+
+def _diagnostics(native: Any, names: tuple[str, ...]) -> dict[str, Any]:
+    """The native expert's diagnostics `names`, read as a dict."""
+    return {name: getattr(native, name) for name in names}
 
 
 class BatchExpert:
@@ -155,13 +153,7 @@ class BatchExpert:
     @property
     def diagnostics(self) -> dict[str, np.ndarray]:
         """Per env (N,): last solve time (s), iterations, fallback flag and count."""
-        n = self._native
-        return {
-            "last_solve_time": n.last_solve_time,
-            "iterations": n.iterations,
-            "last_was_fallback": n.last_was_fallback,
-            "fallback_count": n.fallback_count,
-        }
+        return _diagnostics(self._native, ("last_solve_time", "iterations", "last_was_fallback", "fallback_count"))
 
 
 def make(

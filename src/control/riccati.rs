@@ -34,6 +34,65 @@ pub(super) const MAX_DOUBLING: usize = 80;
 /// Relative convergence tolerance of the doubling iteration.
 pub(super) const TOL: f64 = 1e-13;
 
+/// The failures both Riccati solves ([`dare`] and [`super::riccati_fixed`]) report, worded once.
+pub(super) mod failure {
+    use crate::error::Error;
+
+    pub(in crate::control) fn non_finite(name: &str) -> Error {
+        Error::InvalidParameter(format!("dare: {name} has non-finite entries"))
+    }
+    pub(in crate::control) fn singular_r() -> Error {
+        Error::Numerical("dare: R is singular; it must be positive definite".into())
+    }
+    pub(in crate::control) fn singular_doubling_step() -> Error {
+        Error::Numerical("dare: doubling step hit a singular I + G H".into())
+    }
+    pub(in crate::control) fn diverged() -> Error {
+        Error::Numerical(
+            "dare: doubling iteration diverged; (A, B) is probably not stabilizable or (A, Q) not detectable".into(),
+        )
+    }
+    pub(in crate::control) fn not_converged() -> Error {
+        Error::Numerical(format!(
+            "dare: doubling iteration did not converge in {} steps; (A, B) is probably not stabilizable or (A, Q) not detectable",
+            super::MAX_DOUBLING
+        ))
+    }
+    pub(in crate::control) fn singular_gain() -> Error {
+        Error::Numerical("lqr: B'PB + R is singular".into())
+    }
+    pub(in crate::control) fn not_stabilizing() -> Error {
+        Error::Numerical(
+            "dare: the solution does not stabilize A − B K; (A, B) is not stabilizable".into(),
+        )
+    }
+}
+
+/// Whether the doubling iteration has converged: H changed by at most [`TOL`] of its norm.
+pub(super) fn doubling_converged(change: f64, norm: f64) -> bool {
+    change <= TOL * norm.max(f64::MIN_POSITIVE)
+}
+
+/// The Newton (Hewer) polish of a doubling solution `p` (Frobenius norm `p_norm`): tried
+/// only when p's residual norm exceeds 1e-14 of `p_norm`, and kept only when it lowers it.
+pub(super) fn polished<P>(
+    p: P,
+    p_norm: f64,
+    residual_norm: impl Fn(&P) -> f64,
+    hewer_step: impl FnOnce(&P) -> Option<P>,
+) -> P {
+    let res0 = residual_norm(&p);
+    if res0 > 1e-14 * p_norm {
+        if let Some(p1) = hewer_step(&p) {
+            let res1 = residual_norm(&p1);
+            if res1.is_finite() && res1 < res0 {
+                return p1;
+            }
+        }
+    }
+    p
+}
+
 fn check_dims(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
@@ -90,9 +149,7 @@ where
         ("R", r.iter().all(finite)),
     ] {
         if !ok {
-            return Err(Error::InvalidParameter(format!(
-                "dare: {name} has non-finite entries"
-            )));
+            return Err(failure::non_finite(name));
         }
     }
     Ok(())
@@ -157,9 +214,11 @@ where
 {
     check_finite(a, b, q, r)?;
     let (n, _) = a.shape_generic();
-    let r_inv_bt = r.clone().lu().solve(&b.transpose()).ok_or_else(|| {
-        Error::Numerical("dare: R is singular; it must be positive definite".into())
-    })?;
+    let r_inv_bt = r
+        .clone()
+        .lu()
+        .solve(&b.transpose())
+        .ok_or_else(failure::singular_r)?;
     let mut ak = a.clone();
     let mut gk = b * r_inv_bt;
     gk = (&gk + gk.transpose()) * 0.5;
@@ -169,9 +228,8 @@ where
     for _ in 0..MAX_DOUBLING {
         let w = &eye + &gk * &hk;
         let lu = w.lu();
-        let singular = || Error::Numerical("dare: doubling step hit a singular I + G H".into());
-        let wa = lu.solve(&ak).ok_or_else(singular)?;
-        let wg = lu.solve(&gk).ok_or_else(singular)?;
+        let wa = lu.solve(&ak).ok_or_else(failure::singular_doubling_step)?;
+        let wg = lu.solve(&gk).ok_or_else(failure::singular_doubling_step)?;
         let at = ak.transpose();
         let h_next = &hk + &at * &hk * &wa;
         let g_next = &gk + &ak * wg * &at;
@@ -179,42 +237,33 @@ where
         let dh = (&h_next - &hk).norm();
         let hn = h_next.norm();
         if !hn.is_finite() || !g_next.norm().is_finite() {
-            return Err(Error::Numerical(
-                "dare: doubling iteration diverged; (A, B) is probably not stabilizable or (A, Q) not detectable".into(),
-            ));
+            return Err(failure::diverged());
         }
         hk = (&h_next + h_next.transpose()) * 0.5;
         gk = (&g_next + g_next.transpose()) * 0.5;
         ak = a_next;
-        if dh <= TOL * hn.max(f64::MIN_POSITIVE) {
+        if doubling_converged(dh, hn) {
             converged = true;
             break;
         }
     }
     if !converged {
-        return Err(Error::Numerical(format!(
-            "dare: doubling iteration did not converge in {MAX_DOUBLING} steps; (A, B) is probably not stabilizable or (A, Q) not detectable"
-        )));
+        return Err(failure::not_converged());
     }
-    let mut p = hk;
     // Newton (Hewer) polish: solve the Stein equation of the current gain by one more
     // doubling (Smith) sweep; accept only if it lowers the residual.
-    let res0 = dare_residual(a, b, q, r, &p).norm();
-    if res0 > 1e-14 * p.norm() {
-        if let Some(p1) = hewer_step(a, b, q, r, &p) {
-            let res1 = dare_residual(a, b, q, r, &p1).norm();
-            if res1.is_finite() && res1 < res0 {
-                p = p1;
-            }
-        }
-    }
+    let p_norm = hk.norm();
+    let p = polished(
+        hk,
+        p_norm,
+        |p| dare_residual(a, b, q, r, p).norm(),
+        |p| hewer_step(a, b, q, r, p),
+    );
     // Stabilizing check: spectral radius of A − BK below 1 (via ‖(A − BK)^2^j‖ decay).
     let k = gain_from_p(a, b, r, &p)?;
     let acl = a - b * &k;
     if !is_schur(&acl) {
-        return Err(Error::Numerical(
-            "dare: the solution does not stabilize A − B K; (A, B) is not stabilizable".into(),
-        ));
+        return Err(failure::not_stabilizing());
     }
     Ok(p)
 }
@@ -270,7 +319,7 @@ where
     let s = r + b.transpose() * &pb;
     s.lu()
         .solve(&(pb.transpose() * a))
-        .ok_or_else(|| Error::Numerical("lqr: B'PB + R is singular".into()))
+        .ok_or_else(failure::singular_gain)
 }
 
 /// Whether every eigenvalue of `m` lies strictly inside the unit circle, decided by

@@ -10,11 +10,11 @@
 
 use nalgebra::SMatrix;
 
-use super::riccati::{MAX_DOUBLING, TOL};
+use super::riccati::{doubling_converged, failure, polished, MAX_DOUBLING};
 use super::small::{
     add, from_smatrix, identity, mul, norm, sub, symmetric_part, to_smatrix, transpose, Lu, Mat,
 };
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::simd::with_avx2;
 
 /// States of the quadrotor model.
@@ -61,15 +61,11 @@ fn lqr(
         ("R", finite(r.as_flattened())),
     ] {
         if !ok {
-            return Err(Error::InvalidParameter(format!(
-                "dare: {name} has non-finite entries"
-            )));
+            return Err(failure::non_finite(name));
         }
     }
     let r_inv_bt = Lu::new(r)
-        .ok_or_else(|| {
-            Error::Numerical("dare: R is singular; it must be positive definite".into())
-        })?
+        .ok_or_else(failure::singular_r)?
         .solve(&transpose(b));
     let mut gk = symmetric_part(&mul(b, &r_inv_bt));
     let mut hk = symmetric_part(q);
@@ -77,8 +73,7 @@ fn lqr(
     let eye = identity::<N>();
     let mut converged = false;
     for _ in 0..MAX_DOUBLING {
-        let lu = Lu::new(&add(&eye, &mul(&gk, &hk)))
-            .ok_or_else(|| Error::Numerical("dare: doubling step hit a singular I + G H".into()))?;
+        let lu = Lu::new(&add(&eye, &mul(&gk, &hk))).ok_or_else(failure::singular_doubling_step)?;
         let wa = lu.solve(&ak);
         let wg = lu.solve(&gk);
         let at = transpose(&ak);
@@ -88,39 +83,28 @@ fn lqr(
         let dh = norm(&sub(&h_next, &hk));
         let hn = norm(&h_next);
         if !hn.is_finite() || !norm(&g_next).is_finite() {
-            return Err(Error::Numerical(
-                "dare: doubling iteration diverged; (A, B) is probably not stabilizable or (A, Q) not detectable".into(),
-            ));
+            return Err(failure::diverged());
         }
         hk = symmetric_part(&h_next);
         gk = symmetric_part(&g_next);
         ak = a_next;
-        if dh <= TOL * hn.max(f64::MIN_POSITIVE) {
+        if doubling_converged(dh, hn) {
             converged = true;
             break;
         }
     }
     if !converged {
-        return Err(Error::Numerical(format!(
-            "dare: doubling iteration did not converge in {MAX_DOUBLING} steps; (A, B) is probably not stabilizable or (A, Q) not detectable"
-        )));
+        return Err(failure::not_converged());
     }
-    let mut p = hk;
-    let res0 = norm(&residual(a, b, q, r, &p));
-    if res0 > 1e-14 * norm(&p) {
-        if let Some(p1) = hewer_step(a, b, q, r, &p) {
-            let res1 = norm(&residual(a, b, q, r, &p1));
-            if res1.is_finite() && res1 < res0 {
-                p = p1;
-            }
-        }
-    }
-    let k =
-        gain(a, b, r, &p).ok_or_else(|| Error::Numerical("lqr: B'PB + R is singular".into()))?;
+    let p = polished(
+        hk,
+        norm(&hk),
+        |p| norm(&residual(a, b, q, r, p)),
+        |p| hewer_step(a, b, q, r, p),
+    );
+    let k = gain(a, b, r, &p).ok_or_else(failure::singular_gain)?;
     if !is_schur(&sub(a, &mul(b, &k))) {
-        return Err(Error::Numerical(
-            "dare: the solution does not stabilize A − B K; (A, B) is not stabilizable".into(),
-        ));
+        return Err(failure::not_stabilizing());
     }
     Ok((k, p))
 }

@@ -7,10 +7,7 @@ wheel into that venv.
 
 from __future__ import annotations
 
-import importlib.util
 import math
-import sys
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -21,16 +18,10 @@ import rotorgym
 # Ray and RLlib warn about their own deprecations; pyproject.toml turns warnings into errors.
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
 
-EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "rllib_ppo.py"
-
 
 @pytest.fixture(scope="module")
-def example():
-    spec = importlib.util.spec_from_file_location("rllib_ppo", EXAMPLE)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["rllib_ppo"] = module
-    spec.loader.exec_module(module)
-    return module
+def example(load_example):
+    return load_example("rllib_ppo")
 
 
 @pytest.fixture(scope="module")

@@ -9,10 +9,6 @@ smaller ones of its own.
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -22,16 +18,10 @@ import gymnasium as gym  # noqa: E402
 
 import rotorgym  # noqa: E402  (registers the environments)
 
-EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "distill.py"
-
 
 @pytest.fixture(scope="module")
-def ds():
-    spec = importlib.util.spec_from_file_location("distill", EXAMPLE)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["distill"] = module
-    spec.loader.exec_module(module)
-    return module
+def ds(load_example):
+    return load_example("distill")
 
 
 def tiny(ds, **overrides):

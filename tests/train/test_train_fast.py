@@ -8,10 +8,7 @@ run was measured to need (the README's figures; one torch thread, as train_fast 
 
 from __future__ import annotations
 
-import importlib.util
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,7 +17,6 @@ torch = pytest.importorskip("torch")
 
 import rotorgym  # noqa: E402,F401  (registers the environments)
 
-EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "train_fast.py"
 
 #: Env steps the seed-0 runs were measured to need to meet their criteria, and the budgets
 #: the tests give them.
@@ -31,12 +27,8 @@ TRACK_STEP_BUDGET = int(1.25 * TRACK_MEASURED_STEPS)
 
 
 @pytest.fixture(scope="module")
-def tf():
-    spec = importlib.util.spec_from_file_location("train_fast", EXAMPLE)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["train_fast"] = module
-    spec.loader.exec_module(module)
-    return module
+def tf(load_example):
+    return load_example("train_fast")
 
 
 def small(tf, task="hover", **overrides):
