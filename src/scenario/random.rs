@@ -162,15 +162,20 @@ with_avx2!(
 /// The nine terms' parameters as arrays, axis-major (x terms, then y, then z).
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct TermLanes {
+    /// Amplitudes a, m.
     amp: [f64; 3 * TERMS],
+    /// Frequencies ω, rad per second of warped time.
     omega: [f64; 3 * TERMS],
+    /// Phases φ, rad.
     phase: [f64; 3 * TERMS],
+    /// a sin φ, each term's value at s = 0, m.
     offset: [f64; 3 * TERMS],
 }
 
 /// Every term's value at each of `LANES` warped times, with the operations of
-/// [`term_derivatives_at`] in the same order, so each value equals its value there bit for bit. The inner loop runs over the times
-/// with one term's parameters, which the compiler turns into one vector per term.
+/// [`term_derivatives_at`] in the same order, so each value equals its value there bit for
+/// bit. The inner loop runs over the times with one term's parameters, which the compiler
+/// turns into one vector per term.
 #[inline(always)]
 fn term_values_at(lanes: &TermLanes, s: &[f64; LANES], values: &mut [f64; 3 * TERMS * LANES]) {
     for (j, row) in values.chunks_exact_mut(LANES).enumerate() {
