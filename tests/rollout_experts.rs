@@ -29,7 +29,7 @@ fn motor_measured(controller: &str) -> [f64; 4] {
     match controller {
         "mpc" => [0.0356, 0.0220, 0.0097, 0.0133],
         "sdre" => [0.0360, 0.0375, 0.0320, 0.0253],
-        "nmpc" => [0.0125, 0.0108, 0.0081, 0.0062],
+        "nmpc" => [0.0129, 0.0122, 0.0079, 0.0070],
         "blended" => [0.0130, 0.0110, 0.0083, 0.0061],
         _ => unreachable!(),
     }
@@ -171,7 +171,7 @@ fn attitude_measured(controller: &str) -> [f64; 4] {
     match controller {
         "mpc" => [0.0366, 0.0224, 0.0105, 0.0131],
         "sdre" => [0.0363, 0.0376, 0.0334, 0.0253],
-        "nmpc" => [0.0142, 0.0112, 0.0085, 0.0062],
+        "nmpc" => [0.0140, 0.0126, 0.0085, 0.0070],
         "blended" => [0.0145, 0.0112, 0.0087, 0.0061],
         _ => unreachable!(),
     }
@@ -195,4 +195,19 @@ fn experts_in_attitude_mode_complete_every_scenario() {
         }
     }
     assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// The `random` reference of seed 10, where the NMPC with the SDRE's split of the SDC model
+/// (every ω × v term on the velocity columns) drove a growing pitch oscillation into the
+/// ground at t ≈ 4 s from 5 mm of tracking error: with `nmpc::VELOCITY_SHARE` it flies to
+/// the end, within 1.25× its measured average RMS (2.31 cm).
+#[test]
+fn nmpc_flies_the_random_reference_it_used_to_crash_on() {
+    let config = EnvConfig::new(Task::parse("random").unwrap());
+    let data = rollout_expert(&config, "nmpc", &ControllerOptions::default(), 10).unwrap();
+    assert!(!data.terminated, "terminated: {:?}", data.termination);
+    assert_eq!(data.t.len(), 1000);
+    let [x, y, z] = data.rms();
+    let avg = (x + y + z) / 3.0;
+    assert!(avg <= 1.25 * 0.0231, "avg RMS {avg}");
 }

@@ -28,7 +28,8 @@ impl Blended {
         Ok(Self {
             params: params.clone(),
             alpha: cfg.alpha,
-            nmpc: SdcNmpc::new(params, cfg)?,
+            // The SDRE's split of the SDC model (see `nmpc::VELOCITY_SHARE`).
+            nmpc: SdcNmpc::new(params, cfg)?.with_velocity_share(1.0),
             sdre: Sdre::with_weights(params, &cfg.sdre_weights.q, &cfg.sdre_weights.r)?
                 .with_max_yaw_error(cfg.max_yaw_error)
                 .with_pitch_guard(cfg.pitch_guard),
@@ -113,8 +114,8 @@ mod tests {
             .resolve("blended", "helix")
             .unwrap();
         let mut blend = Blended::new(&p, &cfg).unwrap();
-        let mut nmpc = SdcNmpc::new(&p, &cfg).unwrap();
-        let mut own = SdcNmpc::new(&p, &cfg).unwrap();
+        let mut nmpc = SdcNmpc::new(&p, &cfg).unwrap().with_velocity_share(1.0);
+        let mut own = SdcNmpc::new(&p, &cfg).unwrap().with_velocity_share(1.0);
         let mut sdre = Sdre::with_weights(&p, &cfg.sdre_weights.q, &cfg.sdre_weights.r)
             .unwrap()
             .with_max_yaw_error(cfg.max_yaw_error)

@@ -1,6 +1,7 @@
 //! SDC-based nonlinear MPC (thesis ch. 5, eqs. 5.2–5.6).
 //!
-//! At every step the SDC matrices A(x_k), B(x_k) of [`crate::model::sdc`] at the current
+//! At every step the SDC matrices A(x_k), B(x_k) of [`crate::model::sdc`] (with the split
+//! [`VELOCITY_SHARE`] of their ω × v terms) at the current
 //! state (in the heading frame of [`super::ControlFrame`]) are ZOH-discretized and replace the hover model in the condensed MPC QP. As in the
 //! thesis, the frozen pair is applied to the whole predicted state over the horizon:
 //! x_{j+1} = A_d(x_k) x_j + B_d(x_k) u_j. Because the SDC form is exact, the prediction's
@@ -15,13 +16,26 @@ use super::mpc_core::MpcCore;
 use super::qp::CondensedMpcQp;
 use super::{Controller, Diagnostics};
 use crate::error::Result;
-use crate::model::sdc::sdc_matrices;
+use crate::model::sdc::sdc_matrices_split;
 use crate::model::{QuadParams, State, Thrust};
 use crate::scenario::Scenario;
+
+/// Share of the ω × v terms of the SDC model on its velocity columns, the rest on the rate
+/// columns ([`sdc_matrices_split`]). Both are exact at the current state; they differ in
+/// what the model frozen over the horizon predicts. With every term on the velocity
+/// columns (the SDRE's split) the prediction has a pitch rate move no velocity, and in a
+/// fast climb the NMPC then drives a growing pitch oscillation: measured on 50 held-out
+/// `random` references (seeds 10000–10049), shares 1.0 / 0.75 gave 3 / 0 crashes and
+/// 1.53 / 0.37 cm mean RMS (the blend: 2 / 0 crashes), the thesis scenarios moving by
+/// −2 % to +13 %; 0.5 and 0 fly too but cost the thesis scenarios up to 40 % and 90 %.
+/// The blend keeps share 1 for its NMPC: with 0.75 its helix RMS rose from 1.10 to 1.94 cm.
+pub const VELOCITY_SHARE: f64 = 0.75;
 
 /// SDC-NMPC controller.
 pub struct SdcNmpc {
     core: MpcCore,
+    /// Share of the SDC model's ω × v terms on its velocity columns.
+    velocity_share: f64,
 }
 
 impl SdcNmpc {
@@ -29,7 +43,15 @@ impl SdcNmpc {
     pub fn new(params: &QuadParams, cfg: &ControllerConfig) -> Result<Self> {
         Ok(Self {
             core: MpcCore::new(params, cfg)?,
+            velocity_share: VELOCITY_SHARE,
         })
+    }
+
+    /// The same controller with `share` (in [0, 1]) of the SDC model's ω × v terms on its
+    /// velocity columns (1: the SDRE's split, which the blend's NMPC keeps).
+    pub fn with_velocity_share(mut self, share: f64) -> Self {
+        self.velocity_share = share.clamp(0.0, 1.0);
+        self
     }
 }
 
@@ -40,11 +62,12 @@ fn update_model(
     qp: &mut CondensedMpcQp,
     state: &State,
     pitch_guard: f64,
+    velocity_share: f64,
 ) -> bool {
     if !super::in_domain(state, pitch_guard) {
         return false;
     }
-    let (a, b) = sdc_matrices(params, state);
+    let (a, b) = sdc_matrices_split(params, state, velocity_share);
     match super::zoh_quadrotor(&a, &b, params.dt) {
         Ok((ad, bd)) => {
             qp.set_model(&ad, &bd);
@@ -64,7 +87,11 @@ impl Controller for SdcNmpc {
     }
 
     fn act(&mut self, state: &State, t: f64, reference: &dyn Scenario) -> Thrust {
-        self.core.act(state, t, reference, update_model)
+        let share = self.velocity_share;
+        self.core
+            .act(state, t, reference, |params, qp, state, pitch_guard| {
+                update_model(params, qp, state, pitch_guard, share)
+            })
     }
 
     fn observe(&mut self, applied: &Thrust) {

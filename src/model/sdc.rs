@@ -14,7 +14,9 @@
 //! - Euler angles (eq. 2.7): φ̇ = p + tθ sφ q + tθ cφ r, θ̇ = cφ q − sφ r,
 //!   ψ̇ = (sφ q + cφ r)/cθ: linear in (p, q, r) with angle-dependent coefficients.
 //! - Body velocity (eq. 2.15): v̇ = −ΣF/m e_z + g (−sθ, sφ cθ, cφ cθ) − ω × v.
-//!   * u̇ = −g sθ − q w + r v: A[u, θ] = −g sinc θ, A[u, v] = r, A[u, w] = −q.
+//!   * u̇ = −g sθ − q w + r v: A[u, θ] = −g sinc θ, A[u, v] = r, A[u, w] = −q (the ω × v
+//!     products may also be split between the velocity and the rate columns,
+//!     [`sdc_matrices_split`]; the NMPC puts a quarter of each on the rate columns).
 //!   * v̇ = g sφ cθ − r u + p w: A[v, φ] = g cθ sinc φ, A[v, u] = −r, A[v, w] = p.
 //!   * ẇ = −ΣF/m + g cφ cθ − p v + q u. With ΣF = 4F_h + ΣΔF and 4F_h/m = g:
 //!     ẇ = −ΣΔF/m + g (cφ cθ − 1) − p v + q u, and
@@ -95,7 +97,18 @@ pub fn hover_linearization(params: &QuadParams) -> (Mat12, Mat12x4) {
 }
 
 /// SDC matrices (A(x), B(x)) at state `x`, see the module docs. Valid for |θ| < π/2.
+/// The ω × v terms sit on the velocity columns ([`sdc_matrices_split`] with share 1).
 pub fn sdc_matrices(params: &QuadParams, x: &State) -> (Mat12, Mat12x4) {
+    sdc_matrices_split(params, x, 1.0)
+}
+
+/// [`sdc_matrices`] with the ω × v terms of the body-velocity rows shared between the
+/// velocity columns (`velocity_share`, e.g. A[u, w] = −k q) and the rate columns
+/// (1 − `velocity_share`, e.g. A[u, q] = −(1 − k) w). Every share gives an exact
+/// factorization (A(x) x is the same vector); they differ in how a model frozen at x
+/// predicts away from x: with share 1 a rate change moves no velocity in the prediction,
+/// with share 0 a velocity change rotates no velocity.
+pub fn sdc_matrices_split(params: &QuadParams, x: &State, velocity_share: f64) -> (Mat12, Mat12x4) {
     let g = params.gravity;
     let [ix, iy, iz] = params.inertia;
     let (phi, theta, psi) = (x[idx::PHI], x[idx::THETA], x[idx::PSI]);
@@ -116,15 +129,25 @@ pub fn sdc_matrices(params: &QuadParams, x: &State) -> (Mat12, Mat12x4) {
     a[(idx::PSI, idx::R)] = cf / ct;
     // Translational dynamics.
     a[(idx::U, idx::THETA)] = -g * sinc(theta);
-    a[(idx::U, idx::V)] = r;
-    a[(idx::U, idx::W)] = -q;
+    // −ω × v = (r v − q w, p w − r u, q u − p v): each product k·(velocity column) plus
+    // (1 − k)·(rate column).
+    let (u, v, w) = (x[idx::U], x[idx::V], x[idx::W]);
+    let (k, rest) = (velocity_share, 1.0 - velocity_share);
+    a[(idx::U, idx::V)] = k * r;
+    a[(idx::U, idx::W)] = -k * q;
+    a[(idx::U, idx::R)] = rest * v;
+    a[(idx::U, idx::Q)] = -rest * w;
     a[(idx::V, idx::PHI)] = g * ct * sinc(phi);
-    a[(idx::V, idx::U)] = -r;
-    a[(idx::V, idx::W)] = p;
+    a[(idx::V, idx::U)] = -k * r;
+    a[(idx::V, idx::W)] = k * p;
+    a[(idx::V, idx::R)] = -rest * u;
+    a[(idx::V, idx::P)] = rest * w;
     a[(idx::W, idx::PHI)] = -g * ct * versc(phi);
     a[(idx::W, idx::THETA)] = -g * versc(theta);
-    a[(idx::W, idx::U)] = q;
-    a[(idx::W, idx::V)] = -p;
+    a[(idx::W, idx::U)] = k * q;
+    a[(idx::W, idx::V)] = -k * p;
+    a[(idx::W, idx::Q)] = rest * u;
+    a[(idx::W, idx::P)] = -rest * v;
     // Rotational dynamics (gyroscopic coupling).
     a[(idx::P, idx::R)] = -(iz - iy) * q / ix;
     a[(idx::Q, idx::P)] = -(ix - iz) * r / iy;
@@ -175,11 +198,19 @@ mod tests {
                 x[idx::THETA] = rng.random_range(-1.3..1.3) * scale;
                 x[idx::PSI] = rng.random_range(-3.1..3.1);
                 let f = Thrust::from_fn(|_, _| rng.random_range(0.0..params.f_max));
-                let (a, b) = sdc_matrices(&params, &x);
-                let sdc = a * x + b * (f - Thrust::repeat(fh));
                 let exact = derivative(&params, &x, &f);
-                let rel = (sdc - exact).norm() / exact.norm().max(1.0);
-                worst = worst.max(rel);
+                // Every split of the ω × v terms is exact (the default puts them on the
+                // velocity columns, the NMPC's three quarters).
+                for share in [1.0, 0.75, 0.5, 0.0] {
+                    let (a, b) = sdc_matrices_split(&params, &x, share);
+                    let sdc = a * x + b * (f - Thrust::repeat(fh));
+                    let rel = (sdc - exact).norm() / exact.norm().max(1.0);
+                    worst = worst.max(rel);
+                }
+                assert_eq!(
+                    sdc_matrices(&params, &x),
+                    sdc_matrices_split(&params, &x, 1.0)
+                );
             }
             assert!(
                 worst < 1e-12,
