@@ -24,6 +24,7 @@ fn main() -> rotorgym::Result<()> {
             .and_then(|v| v.parse().ok())
             .unwrap_or(0);
         let chunks = if per == 0 { 0 } else { n.div_ceil(per) };
+        let resident_before = resident_bytes();
         let mut env = BatchEnv::new(&config, n, chunks, 0)?;
         let mut buffers = BatchBuffers::new(n);
         let seeds: Vec<Option<u64>> = (0..n).map(|i| Some(i as u64)).collect();
@@ -31,6 +32,10 @@ fn main() -> rotorgym::Result<()> {
         let actions: Vec<f32> = (0..n * 4)
             .map(|k| -0.055 + 0.01 * ((k % 7) as f32 - 3.0) / 3.0)
             .collect();
+        // Resident memory the batch and its output buffers hold after a reset (Linux).
+        let per_env = resident_bytes()
+            .zip(resident_before)
+            .map(|(after, before)| after.saturating_sub(before) as f64 / n as f64);
         let steps = (total / n).max(20);
         let start = Instant::now();
         for _ in 0..steps {
@@ -38,11 +43,22 @@ fn main() -> rotorgym::Result<()> {
         }
         let dt = start.elapsed().as_secs_f64();
         println!(
-            "n={n} chunks={} {:.0} env steps/s ({:.3} µs per env step)",
+            "n={n} chunks={} {:.0} env steps/s ({:.3} µs per env step){}",
             env.num_chunks(),
             (n * steps) as f64 / dt,
-            dt * 1e6 / (n * steps) as f64
+            dt * 1e6 / (n * steps) as f64,
+            per_env.map_or(String::new(), |b| format!(
+                ", {:.1} KB resident per env",
+                b / 1e3
+            ))
         );
     }
     Ok(())
+}
+
+/// Resident set size of this process, bytes (from /proc/self/statm; None elsewhere).
+fn resident_bytes() -> Option<usize> {
+    let statm = std::fs::read_to_string("/proc/self/statm").ok()?;
+    let pages: usize = statm.split_whitespace().nth(1)?.parse().ok()?;
+    Some(pages * 4096)
 }

@@ -23,6 +23,13 @@ pub struct Blended {
 }
 
 impl Blended {
+    /// The same blend with its NMPC's SDC split set to `share` (see
+    /// [`SdcNmpc::with_velocity_share`]; the blend's own default is 1).
+    pub fn with_nmpc_velocity_share(mut self, share: f64) -> Self {
+        self.nmpc = self.nmpc.with_velocity_share(share);
+        self
+    }
+
     /// Blend with a resolved configuration.
     pub fn new(params: &QuadParams, cfg: &ControllerConfig) -> Result<Self> {
         Ok(Self {

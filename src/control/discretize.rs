@@ -12,6 +12,24 @@ use crate::error::{Error, Result};
 use crate::model::sdc::{Mat12, Mat12x4};
 use crate::simd::with_avx2;
 
+/// The exponential's parameters, shared with the fixed-size [`super::small::expm`]: the
+/// argument is scaled to a 1-norm of at most `EXPM_SCALED_NORM`, at most
+/// `EXPM_MAX_SQUARINGS` squarings are accepted, and the series stops after `EXPM_TERMS`
+/// terms or at a term below `EXPM_TOL` of the sum.
+pub(super) const EXPM_SCALED_NORM: f64 = 0.25;
+pub(super) const EXPM_MAX_SQUARINGS: u32 = 1000;
+pub(super) const EXPM_TERMS: usize = 40;
+pub(super) const EXPM_TOL: f64 = 1e-18;
+
+/// Squarings that bring a matrix of 1-norm `norm1` to [`EXPM_SCALED_NORM`].
+pub(super) fn expm_squarings(norm1: f64) -> u32 {
+    if norm1 > EXPM_SCALED_NORM {
+        (norm1 / EXPM_SCALED_NORM).log2().ceil() as u32
+    } else {
+        0
+    }
+}
+
 /// Matrix exponential of a square matrix.
 pub fn expm(m: &DMatrix<f64>) -> Result<DMatrix<f64>> {
     let n = m.nrows();
@@ -30,20 +48,17 @@ pub fn expm(m: &DMatrix<f64>) -> Result<DMatrix<f64>> {
     let norm1 = (0..n)
         .map(|j| m.column(j).iter().map(|v| v.abs()).sum::<f64>())
         .fold(0.0, f64::max);
-    let mut s = 0u32;
-    if norm1 > 0.25 {
-        s = (norm1 / 0.25).log2().ceil() as u32;
-    }
-    if s > 1000 {
+    let s = expm_squarings(norm1);
+    if s > EXPM_MAX_SQUARINGS {
         return Err(Error::Numerical("expm: matrix norm too large".into()));
     }
     let x = m * 2f64.powi(-(s as i32));
     let mut sum = DMatrix::<f64>::identity(n, n);
     let mut term = DMatrix::<f64>::identity(n, n);
-    for k in 1..40 {
+    for k in 1..EXPM_TERMS {
         term = &term * &x / k as f64;
         sum += &term;
-        if term.norm() <= 1e-18 * sum.norm() {
+        if term.norm() <= EXPM_TOL * sum.norm() {
             break;
         }
     }

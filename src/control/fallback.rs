@@ -3,7 +3,8 @@
 
 use nalgebra::SMatrix;
 
-use super::{diag, lqr, state_error, to_dmatrix, zoh};
+use super::riccati_fixed::lqr_quadrotor;
+use super::{state_error, zoh_quadrotor};
 use crate::error::Result;
 use crate::model::sdc::hover_linearization;
 use crate::model::{idx, QuadParams, State, Thrust};
@@ -55,10 +56,15 @@ impl LqrFallback {
     /// LQR on the ZOH hover model with diagonal weights `q` (12) and `r` (4).
     pub fn new(params: &QuadParams, q: &[f64; 12], r: &[f64; 4]) -> Result<Self> {
         let (a, b) = hover_linearization(params);
-        let (ad, bd) = zoh(&to_dmatrix(&a), &to_dmatrix(&b), params.dt)?;
-        let (k, _) = lqr(&ad, &bd, &diag(q), &diag(r))?;
+        let (ad, bd) = zoh_quadrotor(&a, &b, params.dt)?;
+        let (k, _) = lqr_quadrotor(
+            &ad,
+            &bd,
+            &SMatrix::from_diagonal(&(*q).into()),
+            &SMatrix::from_diagonal(&(*r).into()),
+        )?;
         Ok(Self {
-            k: SMatrix::<f64, 4, 12>::from_fn(|i, j| k[(i, j)]),
+            k,
             params: params.clone(),
         })
     }

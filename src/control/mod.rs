@@ -60,6 +60,7 @@ pub(crate) fn to_dmatrix<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>)
     DMatrix::from_fn(R, C, |i, j| m[(i, j)])
 }
 
+#[cfg(test)]
 pub(crate) fn diag(values: &[f64]) -> DMatrix<f64> {
     DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(values))
 }

@@ -24,11 +24,11 @@ use crate::scenario::Scenario;
 /// columns ([`sdc_matrices_split`]). Both are exact at the current state; they differ in
 /// what the model frozen over the horizon predicts. With every term on the velocity
 /// columns (the SDRE's split) the prediction has a pitch rate move no velocity, and in a
-/// fast climb the NMPC then drives a growing pitch oscillation: measured on 50 held-out
-/// `random` references (seeds 10000–10049), shares 1.0 / 0.75 gave 3 / 0 crashes and
-/// 1.53 / 0.37 cm mean RMS (the blend: 2 / 0 crashes), the thesis scenarios moving by
-/// −2 % to +13 %; 0.5 and 0 fly too but cost the thesis scenarios up to 40 % and 90 %.
-/// The blend keeps share 1 for its NMPC: with 0.75 its helix RMS rose from 1.10 to 1.94 cm.
+/// fast climb the NMPC then drives a growing pitch oscillation. `examples/sdc_split.rs`
+/// measures it on 50 held-out `random` references (seeds 10000–10049): shares 1.0 / 0.75
+/// give 3 / 0 crashes and 1.53 / 0.37 cm mean RMS, the thesis scenarios moving by −2 % to
+/// +13 %; 0.5 flies too but costs the helix 43 %. The blend keeps share 1 for its NMPC:
+/// with 0.75 its helix RMS rises from 1.10 to 1.94 cm (though its 2 crashes go).
 pub const VELOCITY_SHARE: f64 = 0.75;
 
 /// SDC-NMPC controller.
@@ -47,10 +47,13 @@ impl SdcNmpc {
         })
     }
 
-    /// The same controller with `share` (in [0, 1]) of the SDC model's ω × v terms on its
-    /// velocity columns (1: the SDRE's split, which the blend's NMPC keeps).
+    /// The same controller with `share` of the SDC model's ω × v terms on its velocity
+    /// columns (1: the SDRE's split, which the blend's NMPC keeps). Clamped to [0, 1]; a
+    /// NaN keeps [`VELOCITY_SHARE`].
     pub fn with_velocity_share(mut self, share: f64) -> Self {
-        self.velocity_share = share.clamp(0.0, 1.0);
+        if !share.is_nan() {
+            self.velocity_share = share.clamp(0.0, 1.0);
+        }
         self
     }
 }

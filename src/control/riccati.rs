@@ -32,7 +32,7 @@ type Tall<D, M> = OMatrix<f64, D, M>;
 /// log2(1/(1 − ρ)) + 6 for a closed-loop spectral radius ρ).
 pub(super) const MAX_DOUBLING: usize = 80;
 /// Relative convergence tolerance of the doubling iteration.
-pub(super) const TOL: f64 = 1e-13;
+const TOL: f64 = 1e-13;
 
 /// The failures both Riccati solves ([`dare`] and [`super::riccati_fixed`]) report, worded once.
 pub(super) mod failure {

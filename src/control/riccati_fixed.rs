@@ -5,8 +5,8 @@
 //! change ≤ 1e-13, one Newton (Hewer) polish kept only when it lowers the residual, and the
 //! check that A − B K is stable. Only the arithmetic differs: [`super::small`]'s loops,
 //! the whole solve compiled once for AVX2 where the CPU has it (same bits as the baseline
-//! build), with no allocation and no nalgebra call inside: about half the instructions of the
-//! same solve on nalgebra's fixed-size matrices (callgrind, 265k against 500k).
+//! build), with no allocation and no nalgebra call inside (the SDRE's step: 61 µs against
+//! 107 µs on nalgebra's fixed-size matrices, `cargo bench --bench controllers -- act/sdre`).
 //! The two agree to rounding (tested).
 
 use nalgebra::SMatrix;

@@ -9,6 +9,8 @@
 
 use nalgebra::{ArrayStorage, SMatrix};
 
+use super::discretize::{expm_squarings, EXPM_MAX_SQUARINGS, EXPM_TERMS, EXPM_TOL};
+
 /// An R × C matrix stored column by column: `m[j][i]` is row i of column j (nalgebra's
 /// storage order, so conversion is a copy).
 pub(crate) type Mat<const R: usize, const C: usize> = [[f64; R]; C];
@@ -174,8 +176,8 @@ impl<const N: usize> Lu<N> {
     }
 }
 
-/// e^M by scaling and squaring of the Taylor series (the algorithm of
-/// [`super::discretize::expm`]); `None` for a non-finite M or a norm beyond 2¹⁰⁰⁰ / 4.
+/// e^M by scaling and squaring of the Taylor series (the algorithm and parameters of
+/// [`super::discretize::expm`]); `None` for a non-finite M or too large a norm.
 #[inline(always)]
 pub(crate) fn expm<const N: usize>(m: &Mat<N, N>) -> Option<Mat<N, N>> {
     if m.as_flattened().iter().any(|v| !v.is_finite()) {
@@ -185,21 +187,17 @@ pub(crate) fn expm<const N: usize>(m: &Mat<N, N>) -> Option<Mat<N, N>> {
         .iter()
         .map(|col| col.iter().map(|v| v.abs()).sum::<f64>())
         .fold(0.0, f64::max);
-    let squarings = if norm1 > 0.25 {
-        (norm1 / 0.25).log2().ceil() as u32
-    } else {
-        0
-    };
-    if squarings > 1000 {
+    let squarings = expm_squarings(norm1);
+    if squarings > EXPM_MAX_SQUARINGS {
         return None;
     }
     let x = scale(m, 2f64.powi(-(squarings as i32)));
     let mut sum = identity::<N>();
     let mut term = identity::<N>();
-    for k in 1..40 {
+    for k in 1..EXPM_TERMS {
         term = scale(&mul(&term, &x), 1.0 / k as f64);
         sum = add(&sum, &term);
-        if norm(&term) <= 1e-18 * norm(&sum) {
+        if norm(&term) <= EXPM_TOL * norm(&sum) {
             break;
         }
     }

@@ -12,9 +12,6 @@ use pyo3::prelude::*;
 use super::to_py_err;
 use crate::policy::{Activation, DenseLayer, MlpPolicy, MlpScratch};
 
-/// Widest action returned without a heap buffer in between.
-const MAX_INLINE_ACTION: usize = 16;
-
 type LayerArrays<'py> = (PyReadonlyArray2<'py, f32>, PyReadonlyArray1<'py, f32>);
 
 fn bounds(
@@ -93,11 +90,14 @@ impl NativeMlpPolicy {
         obs: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let py = slf.py();
+        let busy = |_| PyValueError::new_err("the observation array is being written elsewhere");
         if let Ok(one) = obs.cast::<PyArray1<f32>>() {
-            return Ok(slf.get().act(py, one.readonly())?.into_any());
+            let one = one.try_readonly().map_err(busy)?;
+            return Ok(slf.get().act(py, one)?.into_any());
         }
         if let Ok(many) = obs.cast::<PyArray2<f32>>() {
-            return Ok(slf.get().act_batch(py, many.readonly())?.into_any());
+            let many = many.try_readonly().map_err(busy)?;
+            return Ok(slf.get().act_batch(py, many)?.into_any());
         }
         if slf.hasattr("_convert_and_call")? {
             return slf.call_method1("_convert_and_call", (obs,));
@@ -114,19 +114,15 @@ impl NativeMlpPolicy {
         obs: PyReadonlyArray1<'py, f32>,
     ) -> PyResult<Bound<'py, PyArray1<f32>>> {
         let obs = contiguous(obs.as_slice(), || obs.as_array().iter().copied().collect());
-        let mut action = [0.0f32; MAX_INLINE_ACTION];
-        let n_out = self.inner.output_dim();
-        let action = if n_out <= MAX_INLINE_ACTION {
-            &mut action[..n_out]
-        } else {
-            return self.act_large(py, &obs);
-        };
+        let mut action = vec![0.0f32; self.inner.output_dim()];
         match self.scratch.try_lock() {
-            Ok(mut scratch) => self.inner.act_into(&obs, &mut scratch, action),
-            Err(_) => self.inner.act_into(&obs, &mut self.inner.scratch(), action),
+            Ok(mut scratch) => self.inner.act_into(&obs, &mut scratch, &mut action),
+            Err(_) => self
+                .inner
+                .act_into(&obs, &mut self.inner.scratch(), &mut action),
         }
         .map_err(to_py_err)?;
-        Ok(PyArray1::from_slice(py, action))
+        Ok(PyArray1::from_slice(py, &action))
     }
 
     /// Actions (n, output_dim) for observations (n, input_dim), rows in parallel with the
@@ -167,16 +163,5 @@ impl NativeMlpPolicy {
     #[getter]
     fn depth(&self) -> usize {
         self.inner.depth()
-    }
-}
-
-impl NativeMlpPolicy {
-    /// [`Self::act`] for an action wider than [`MAX_INLINE_ACTION`].
-    fn act_large<'py>(&self, py: Python<'py>, obs: &[f32]) -> PyResult<Bound<'py, PyArray1<f32>>> {
-        let mut action = vec![0.0f32; self.inner.output_dim()];
-        self.inner
-            .act_into(obs, &mut self.inner.scratch(), &mut action)
-            .map_err(to_py_err)?;
-        Ok(PyArray1::from_vec(py, action))
     }
 }
