@@ -83,6 +83,8 @@ EVAL_SEED = 10_000
 TRAIN_SEED = 1_000_000
 OBS_DIM = 34
 ACT_DIM = 4
+#: The wide envelope of half the training references (see ``Config.train_references``).
+WIDE_REFERENCE = {"random_max_speed": 3.5, "random_max_accel": 6.0, "random_max_frequency": 3.0}
 
 
 @dataclass
@@ -98,6 +100,11 @@ class Config:
     beta0: float = 0.5
     perturbed_fraction: float = 0.5
     start_perturbation: float = 1.0
+    #: Standard deviation of the Gaussian noise added to every applied action (normalized
+    #: thrust, clipped to the box), in every round: the teacher then labels states a little
+    #: off its own and the student's paths (DART), where a student that only saw smooth
+    #: flight let a small rate oscillation grow.
+    action_noise: float = 0.1
     hidden: tuple[int, ...] = (256, 256)
     obs_clip: float = 10.0
     lr: float = 1e-3
@@ -111,7 +118,13 @@ class Config:
     eval_random: int = 20
     eval_random_final: int = 50
     threads: int = 1
+    #: Keywords of every env (training and evaluation).
     env_kwargs: dict = field(default_factory=dict)
+    #: The envelopes of the training references (Track ``random`` keywords), the envs split
+    #: evenly between them: the default ``random`` and a wide one, faster and harder, up to
+    #: the thesis scenarios' 2.4 m/s, 4.5 m/s² and 2.1 rad/s per horizontal axis and
+    #: beyond. Evaluation flies the default ``random``.
+    train_references: tuple = field(default_factory=lambda: ({}, dict(WIDE_REFERENCE)))
 
 
 QUICK = dict(num_envs=32, steps=300, dagger_iters=2, bc_updates=400, dagger_updates=300, eval_random=8, eval_random_final=8)
@@ -202,7 +215,7 @@ def native_policy(student: Student) -> rotorgym.policies.MlpPolicy:
 #: (m/s), body rates (rad/s). Position offsets are what the NMPC pays for most (0.5 m made
 #: its first 50 steps ten times slower, and the teacher crashed from some of them); a
 #: velocity error of up to 1 m/s covers the thesis's harder starts (``lines``: 0.8 m/s).
-START_BOUND = np.array([0.1] * 3 + [0.1] * 3 + [1.0] * 3 + [0.5] * 3)
+START_BOUND = np.array([0.1] * 3 + [0.1] * 3 + [1.5] * 3 + [0.5] * 3)
 
 
 def perturbed_starts(rng: np.random.Generator, n: int, scale: float) -> np.ndarray:
@@ -231,19 +244,25 @@ class Round:
     seconds: float
     #: Wall time inside the batched expert's calls.
     expert_s: float
+    #: The reference keywords of each env (its training envelope).
+    env_kwargs: list = field(default_factory=list)
+    #: ``chose_expert[t, i]``: the teacher's label was chosen (before the action noise).
+    chose_expert: np.ndarray | None = None
 
 
 def collect(venv, expert, policy, beta: float, steps: int, seed: int, initial_state: np.ndarray,
-            rng: np.random.Generator) -> Round:
+            rng: np.random.Generator, action_noise: float = 0.0) -> Round:
     """Reset all envs (env i seeded ``seed + i``, starting from ``initial_state[i]``) and fly
     ``steps`` steps, applying per env and step the teacher's label with probability ``beta``
-    and ``policy(obs)`` otherwise; the teacher labels every step's state."""
+    and ``policy(obs)`` otherwise, plus Gaussian noise of std ``action_noise`` (clipped to
+    the action box); the teacher labels every step's state."""
     tick = time.perf_counter()
     n = venv.num_envs
     obs_buf = np.zeros((steps, n, OBS_DIM), np.float32)
     lab_buf = np.zeros((steps, n, ACT_DIM), np.float32)
     app_buf = np.zeros((steps, n, ACT_DIM), np.float32)
     valid = np.ones((steps, n), bool)
+    chose = np.zeros((steps, n), bool)
     obs, info = venv.reset(seed=seed, options={"initial_state": initial_state})
     crashed_prev = np.zeros(n, bool)
     crashes = 0
@@ -258,6 +277,10 @@ def collect(venv, expert, policy, beta: float, steps: int, seed: int, initial_st
             action = label
         else:
             action = np.where(use_expert[:, None], label, policy(obs)).astype(np.float32)
+        if action_noise > 0.0:
+            noise = rng.standard_normal((n, ACT_DIM)) * action_noise
+            action = np.clip(action + noise, -1.0, 1.0).astype(np.float32)
+        chose[t] = use_expert
         from_expert += int(use_expert.sum())
         obs_buf[t], lab_buf[t], app_buf[t] = obs, label, action
         # The final observation of a crashed episode is a state on the ground: not recorded.
@@ -266,11 +289,30 @@ def collect(venv, expert, policy, beta: float, steps: int, seed: int, initial_st
         crashes += int(terminated.sum())
         crashed_prev = terminated.copy()
     return Round(obs_buf, lab_buf, app_buf, valid, seed, initial_state, beta, crashes,
-                 from_expert / (steps * n), time.perf_counter() - tick, expert_s)
+                 from_expert / (steps * n), time.perf_counter() - tick, expert_s, chose_expert=chose)
 
 
-def round_starts(cfg: Config, rng: np.random.Generator) -> np.ndarray:
-    n = cfg.num_envs
+def collect_groups(groups: list, policy, beta: float, steps: int, seed: int, cfg: Config,
+                   rng: np.random.Generator) -> Round:
+    """:func:`collect` on each group ``(venv, expert, reference keywords)`` in turn (its
+    envs numbered on from the previous group's, each group with its own perturbed starts),
+    merged into one round laid out (steps, all envs, ...)."""
+    parts, kwargs = [], []
+    offset = 0
+    for venv, expert, reference in groups:
+        n = venv.num_envs
+        parts.append(collect(venv, expert, policy, beta, steps, seed + offset, round_starts(n, cfg, rng), rng,
+                             cfg.action_noise))
+        kwargs += [dict(reference)] * n
+        offset += n
+    cat = lambda name: np.concatenate([getattr(p, name) for p in parts], axis=1)  # noqa: E731
+    return Round(cat("obs"), cat("label"), cat("applied"), cat("valid"), seed,
+                 np.concatenate([p.initial_state for p in parts]), beta, sum(p.crashes for p in parts),
+                 float(np.average([p.expert_fraction for p in parts], weights=[p.obs.shape[1] for p in parts])),
+                 sum(p.seconds for p in parts), sum(p.expert_s for p in parts), kwargs, cat("chose_expert"))
+
+
+def round_starts(n: int, cfg: Config, rng: np.random.Generator) -> np.ndarray:
     starts = np.zeros((n, 12))
     starts[:, 2] = -1.0
     k = int(round(cfg.perturbed_fraction * n))
@@ -328,8 +370,12 @@ def train(cfg: Config, log=print, evaluate_each_round: bool = True, keep_rounds:
     gen = torch.Generator().manual_seed(cfg.seed)
     rng = np.random.default_rng(cfg.seed)
     n = cfg.num_envs
-    venv = gym.make_vec(ENV_ID, n, vectorization_mode="vector_entry_point", scenario="random", **cfg.env_kwargs)
-    expert = rotorgym.experts.make(cfg.expert, venv)
+    groups = []
+    for g, reference in enumerate(cfg.train_references):
+        size = n // len(cfg.train_references) + (g < n % len(cfg.train_references))
+        venv = gym.make_vec(ENV_ID, size, vectorization_mode="vector_entry_point", scenario="random",
+                            **cfg.env_kwargs, **reference)
+        groups.append((venv, rotorgym.experts.make(cfg.expert, venv), reference))
     student = Student(cfg.hidden, cfg.obs_clip)
     opt = Adam(student.parameters(), lr=cfg.lr, eps=1e-8)
     obs_parts: list[np.ndarray] = []
@@ -341,7 +387,7 @@ def train(cfg: Config, log=print, evaluate_each_round: bool = True, keep_rounds:
         beta = 1.0 if r == 0 else cfg.beta0**r
         policy = native_policy(student)
         seed = TRAIN_SEED + (1000 * cfg.seed + r) * n
-        rd = collect(venv, expert, policy, beta, cfg.steps, seed, round_starts(cfg, rng), rng)
+        rd = collect_groups(groups, policy, beta, cfg.steps, seed, cfg, rng)
         collect_s += rd.seconds
         obs_parts.append(rd.obs[rd.valid])
         lab_parts.append(rd.label[rd.valid])
@@ -388,7 +434,8 @@ def train(cfg: Config, log=print, evaluate_each_round: bool = True, keep_rounds:
         row["wall_s"] = time.perf_counter() - start
         rows.append(row)
         log(describe_row(row))
-    venv.close()
+    for venv, _, _ in groups:
+        venv.close()
     wall = time.perf_counter() - start
     return Result(cfg, student, rounds, rows, wall, collect_s, fit_s, eval_s)
 

@@ -77,6 +77,10 @@ pub struct CondensedMpcQp {
     h: DMatrix<f64>,
     p_values: Vec<f64>,
     p_dirty: bool,
+    /// Jacobi scaling of the box-only QP handed to clarabel: z = diag(d) y with
+    /// d_i = 1/√H_ii, so that its Hessian has a unit diagonal (clarabel's own
+    /// equilibration is off for it).
+    jacobi: Vec<f64>,
     solver: Option<DefaultSolver<f64>>,
     free: Vec<State>,
     shortcut: bool,
@@ -374,6 +378,7 @@ impl CondensedMpcQp {
             h: DMatrix::zeros(4 * m, 4 * m),
             p_values: Vec::new(),
             p_dirty: true,
+            jacobi: vec![1.0; 4 * m],
             solver: None,
             free: vec![State::zeros(); n + 1],
             shortcut: true,
@@ -609,16 +614,22 @@ impl CondensedMpcQp {
             }
         }
         let q: Vec<f64> = f.iter().map(|v| 2.0 * v).collect();
-        self.ensure_solver(&q)?;
-        self.refresh_hessian()?;
+        self.ensure_solver()?;
         let solver = self.solver.as_mut().expect("solver built above");
+        let q_scaled: Vec<f64> = q.iter().zip(&self.jacobi).map(|(q, d)| q * d).collect();
         solver
-            .update_q(&q)
+            .update_q(&q_scaled)
             .map_err(|e| Error::Numerical(format!("clarabel update_q failed: {e}")))?;
         solver.solve();
         let mut status = solver.solution.status;
         let mut iterations = solver.solution.iterations;
-        let mut z = solver.solution.x.clone();
+        let mut z: Vec<f64> = solver
+            .solution
+            .x
+            .iter()
+            .zip(&self.jacobi)
+            .map(|(y, d)| y * d)
+            .collect();
         let mut used_angle_rows = false;
         if matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved)
             && self.angles_violated(x0, &z)
@@ -655,14 +666,45 @@ impl CondensedMpcQp {
             .all(|v| *v >= self.spec.lb - tol && *v <= self.spec.ub + tol)
     }
 
-    /// Builds the clarabel solver on first use (or after a failed solve): P = 2H (upper
-    /// triangle), the linear term `q`, and the thrust bounds lb ≤ z ≤ ub as 2·4M rows.
-    fn ensure_solver(&mut self, q: &[f64]) -> Result<()> {
-        if self.solver.is_some() {
+    /// Brings the box-only QP's clarabel solver up to date with H: builds it on first use
+    /// (or after a failed solve), otherwise hands it a changed Hessian (the NMPC's model
+    /// update). It solves, in y = z / d (the `jacobi` scaling), min y'Py/2 + q'y
+    /// with P = 2 D H D and lb/d ≤ y ≤ ub/d as 2·4M rows; the caller sets q = 2 D f.
+    fn ensure_solver(&mut self) -> Result<()> {
+        if self.solver.is_some() && !self.p_dirty {
             return Ok(());
         }
         let nz = 4 * self.spec.m;
-        let p = upper_csc(&self.h, 2.0);
+        for (i, d) in self.jacobi.iter_mut().enumerate() {
+            *d = 1.0 / self.h[(i, i)].sqrt();
+        }
+        self.p_values.clear();
+        for j in 0..nz {
+            for i in 0..=j {
+                self.p_values
+                    .push(2.0 * self.jacobi[i] * self.h[(i, j)] * self.jacobi[j]);
+            }
+        }
+        let mut b: Vec<f64> = self.jacobi.iter().map(|d| self.spec.ub / d).collect();
+        b.extend(self.jacobi.iter().map(|d| -self.spec.lb / d));
+        self.p_dirty = false;
+        if let Some(solver) = self.solver.as_mut() {
+            solver
+                .update_P(&self.p_values)
+                .map_err(|e| Error::Numerical(format!("clarabel update_P failed: {e}")))?;
+            solver
+                .update_b(&b)
+                .map_err(|e| Error::Numerical(format!("clarabel update_b failed: {e}")))?;
+            return Ok(());
+        }
+        let mut colptr = Vec::with_capacity(nz + 1);
+        let mut rowval = Vec::with_capacity(nz * (nz + 1) / 2);
+        colptr.push(0);
+        for j in 0..nz {
+            rowval.extend(0..=j);
+            colptr.push(rowval.len());
+        }
+        let p = CscMatrix::new(nz, nz, colptr, rowval, self.p_values.clone());
         let mut colptr = Vec::with_capacity(nz + 1);
         let mut rowval = Vec::with_capacity(2 * nz);
         let mut nzval = Vec::with_capacity(2 * nz);
@@ -675,42 +717,14 @@ impl CondensedMpcQp {
             colptr.push(rowval.len());
         }
         let a = CscMatrix::new(2 * nz, nz, colptr, rowval, nzval);
-        let mut b = vec![self.spec.ub; nz];
-        b.extend(std::iter::repeat_n(-self.spec.lb, nz));
         let cones: [SupportedConeT<f64>; 1] = [NonnegativeConeT(2 * nz)];
-        let solver = DefaultSolver::new(
-            &p,
-            q,
-            &a,
-            &b,
-            &cones,
-            settings(self.spec.max_iter, self.tol),
-        )
-        .map_err(|e| Error::Numerical(format!("clarabel setup failed: {e}")))?;
-        self.p_values = p.nzval.clone();
+        let settings = DefaultSettings {
+            equilibrate_enable: false,
+            ..settings(self.spec.max_iter, self.tol)
+        };
+        let solver = DefaultSolver::new(&p, &vec![0.0; nz], &a, &b, &cones, settings)
+            .map_err(|e| Error::Numerical(format!("clarabel setup failed: {e}")))?;
         self.solver = Some(solver);
-        self.p_dirty = false;
-        Ok(())
-    }
-
-    /// Hands a changed Hessian (the NMPC's model update) to the built solver.
-    fn refresh_hessian(&mut self) -> Result<()> {
-        if !self.p_dirty {
-            return Ok(());
-        }
-        let nz = 4 * self.spec.m;
-        let mut k = 0;
-        for j in 0..nz {
-            for i in 0..=j {
-                self.p_values[k] = 2.0 * self.h[(i, j)];
-                k += 1;
-            }
-        }
-        let solver = self.solver.as_mut().expect("solver built before");
-        solver
-            .update_P(&self.p_values)
-            .map_err(|e| Error::Numerical(format!("clarabel update_P failed: {e}")))?;
-        self.p_dirty = false;
         Ok(())
     }
 

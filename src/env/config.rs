@@ -7,7 +7,7 @@ use crate::flight::{ActionMode, CommandLimits, InnerLoopGains};
 use crate::model::state::idx;
 use crate::model::{airframe, QuadParams};
 use crate::physics::PhysicsConfig;
-use crate::scenario::ScenarioName;
+use crate::scenario::{RandomLimits, ScenarioName};
 
 use super::plant::Plant;
 use super::randomize::Randomization;
@@ -103,6 +103,8 @@ pub struct EnvConfig {
     pub action_delay: usize,
     /// Domain randomization of each episode's plant (empty by default).
     pub randomization: Randomization,
+    /// The envelope `random` references are drawn within (Track `random` only).
+    pub random_limits: RandomLimits,
 }
 
 /// Largest number of environments in one batch.
@@ -141,6 +143,7 @@ impl EnvConfig {
             },
             action_delay: 0,
             randomization: Randomization::default(),
+            random_limits: RandomLimits::default(),
         })
     }
 
@@ -186,6 +189,7 @@ impl EnvConfig {
             )));
         }
         self.randomization.validate(&nominal, HOVER_MARGIN)?;
+        self.random_limits.validate()?;
         self.check_volume_holds_the_task()
     }
 
@@ -195,7 +199,7 @@ impl EnvConfig {
         let v = &self.volume;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
         for _ in 0..16 {
-            let (reference, start) = super::episode::draw_reference(&self.task, &mut rng);
+            let (reference, start) = super::episode::draw_reference(self, &mut rng);
             let inside = |p: &nalgebra::Vector3<f64>| {
                 p.x.abs() <= v.half_width && p.y.abs() <= v.half_width && -p.z <= v.ceiling
             };

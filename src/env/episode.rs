@@ -109,11 +109,15 @@ pub fn action_to_thrust(action: &[f32; 4], f_max: f64) -> Thrust {
     Thrust::from_fn(|i, _| (f64::from(action[i].clamp(-1.0, 1.0)) + 1.0) * 0.5 * f_max)
 }
 
-/// The task's reference and start drawn from `rng`.
-pub(crate) fn draw_reference(task: &Task, rng: &mut ChaCha8Rng) -> (Box<dyn Scenario>, State) {
-    match task {
+/// The configuration's task: its reference and start drawn from `rng` (a `random`
+/// reference within the configuration's limits).
+pub(crate) fn draw_reference(
+    config: &EnvConfig,
+    rng: &mut ChaCha8Rng,
+) -> (Box<dyn Scenario>, State) {
+    match &config.task {
         Task::Track(name) => {
-            let r = scenario::make(*name, rng);
+            let r = scenario::make_within(*name, rng, &config.random_limits);
             let mut s = State::zeros();
             s.fixed_rows_mut::<3>(idx::X)
                 .copy_from(&r.reference(0.0).position);
@@ -169,7 +173,7 @@ impl Episode {
         let plant = config.nominal_plant();
         let randomization = config.randomization.clone();
         let (mut rng, noise_rng) = seeded(seed);
-        let reference = draw_reference(&config.task, &mut rng).0;
+        let reference = draw_reference(&config, &mut rng).0;
         Self {
             noise: config.noise(),
             config,
@@ -212,7 +216,7 @@ impl Episode {
         if let Some(seed) = seed {
             (rng, noise_rng) = seeded(seed);
         }
-        let (reference, start) = draw_reference(&self.config.task, &mut rng);
+        let (reference, start) = draw_reference(&self.config, &mut rng);
         let nominal = self.config.nominal_plant();
         let mut plant = self.randomization.draw(&nominal, &mut rng);
         if !fixed.is_empty() {

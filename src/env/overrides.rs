@@ -13,7 +13,7 @@ use super::config::EnvConfig;
 use super::randomize::Randomization;
 
 /// Names accepted by [`EnvConfig::apply`], with their meaning and unit.
-pub const OVERRIDES: [(&str, &str); 44] = [
+pub const OVERRIDES: [(&str, &str); 47] = [
     (
         "airframe",
         "airframe preset: \"thesis\" (default) or \"cf2x\"; applied before the other keywords",
@@ -95,6 +95,18 @@ pub const OVERRIDES: [(&str, &str); 44] = [
         "max_tracking_error",
         "largest distance to the reference before termination, m",
     ),
+    (
+        "random_max_speed",
+        "Track random: reference speed bound per horizontal axis, m/s (default 2; vertical ≤ 2)",
+    ),
+    (
+        "random_max_accel",
+        "Track random: reference acceleration bound per horizontal axis, m/s² (default 3; vertical ≤ 3)",
+    ),
+    (
+        "random_max_frequency",
+        "Track random: highest sinusoid frequency of the reference, rad/s (default 1.6)",
+    ),
     ("reward_alive", "reward per flying step"),
     ("reward_position", "weight of the position term"),
     (
@@ -167,6 +179,9 @@ impl EnvConfig {
             "half_width" => self.volume.half_width = value.number(key)?,
             "ceiling" => self.volume.ceiling = value.number(key)?,
             "max_tracking_error" => self.volume.max_tracking_error = value.number(key)?,
+            "random_max_speed" => self.random_limits.max_speed = value.number(key)?,
+            "random_max_accel" => self.random_limits.max_accel = value.number(key)?,
+            "random_max_frequency" => self.random_limits.max_frequency = value.number(key)?,
             "reward_alive" => self.reward.alive = value.number(key)?,
             "reward_position" => self.reward.position = value.number(key)?,
             "reward_position_scale" => self.reward.position_scale = value.number(key)?,
@@ -238,5 +253,35 @@ mod tests {
         assert!(err("inertia", ParamValue::Number(1.0)).contains("3 numbers"));
         assert!(err("bogus", ParamValue::Number(1.0)).contains("unknown parameter \"bogus\""));
         assert!(err("inertia", ParamValue::List(vec![0.001, 0.001, 0.01])).contains("triangle"));
+    }
+
+    #[test]
+    fn random_reference_limits_apply_and_bad_ones_are_refused() {
+        let task = Task::Track(ScenarioName::Random);
+        let c = EnvConfig::from_overrides(
+            task,
+            &[
+                ("random_max_speed".into(), ParamValue::Number(3.0)),
+                ("random_max_accel".into(), ParamValue::Number(6.0)),
+                ("random_max_frequency".into(), ParamValue::Number(2.5)),
+            ],
+        )
+        .unwrap();
+        let want = crate::scenario::RandomLimits {
+            max_speed: 3.0,
+            max_accel: 6.0,
+            max_frequency: 2.5,
+        };
+        assert_eq!(c.random_limits, want);
+        for (key, bad) in [
+            ("random_max_speed", 0.0),
+            ("random_max_accel", f64::NAN),
+            ("random_max_frequency", 0.1),
+        ] {
+            let err = EnvConfig::from_overrides(task, &[(key.into(), ParamValue::Number(bad))])
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains(key), "{err}");
+        }
     }
 }

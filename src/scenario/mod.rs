@@ -23,7 +23,7 @@ mod warp;
 pub use helix::Helix;
 pub use hover::{sample_hover, HoverTask};
 pub use lines::{Lines, LINES_WAYPOINTS};
-pub use random::RandomSmooth;
+pub use random::{RandomLimits, RandomSmooth};
 pub use smooth::Smooth;
 pub use spiral::Spiral;
 pub use warp::{time_warp, WARP_TAU};
@@ -181,12 +181,22 @@ impl FromStr for ScenarioName {
 
 /// Builds the named scenario. `rng` is drawn from only for [`ScenarioName::Random`].
 pub fn make(name: ScenarioName, rng: &mut impl rand::Rng) -> Box<dyn Scenario> {
+    make_within(name, rng, &RandomLimits::default())
+}
+
+/// [`make`], with a `random` reference drawn within `limits` (the thesis scenarios ignore
+/// them).
+pub fn make_within(
+    name: ScenarioName,
+    rng: &mut impl rand::Rng,
+    limits: &RandomLimits,
+) -> Box<dyn Scenario> {
     match name {
         ScenarioName::Smooth => Box::new(Smooth),
         ScenarioName::Helix => Box::new(Helix),
         ScenarioName::Lines => Box::new(Lines),
         ScenarioName::Spiral => Box::new(Spiral),
-        ScenarioName::Random => Box::new(RandomSmooth::new(rng)),
+        ScenarioName::Random => Box::new(RandomSmooth::within(rng, limits)),
     }
 }
 

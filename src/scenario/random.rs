@@ -26,6 +26,59 @@ struct Term {
     offset: f64,
 }
 
+/// The envelope a `random` reference is drawn within (the `random_max_speed`,
+/// `random_max_accel` and `random_max_frequency` keywords). The defaults are the ones
+/// `random` has always used; a wider envelope asks for faster, harder references (the
+/// thesis scenarios reach 2.4 m/s and 4.5 m/s² per horizontal axis, at up to 2.1 rad/s,
+/// and stay gentle vertically). Speed and acceleration bound the two horizontal axes; the
+/// vertical axis keeps at most the default bounds (a climb at 6 m/s² asks more thrust than
+/// the airframe has). In the ±3 m horizontal range, speed needs frequency:
+/// |v| ≤ 1.5 m × ω_max per axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RandomLimits {
+    /// Speed bound per horizontal axis, m/s (vertical: the smaller of it and the default).
+    pub max_speed: f64,
+    /// Acceleration bound per horizontal axis, m/s² (vertical: as for the speed).
+    pub max_accel: f64,
+    /// Highest sinusoid frequency, rad/s (drawn uniformly from 0.3 rad/s up to it).
+    pub max_frequency: f64,
+}
+
+impl Default for RandomLimits {
+    fn default() -> Self {
+        Self {
+            max_speed: RandomSmooth::MAX_SPEED,
+            max_accel: RandomSmooth::MAX_ACCEL,
+            max_frequency: RandomSmooth::MAX_FREQUENCY,
+        }
+    }
+}
+
+impl RandomLimits {
+    /// Refuses a bound that is not a finite positive number.
+    pub fn validate(&self) -> crate::error::Result<()> {
+        for (name, v, unit) in [
+            ("random_max_speed", self.max_speed, "m/s"),
+            ("random_max_accel", self.max_accel, "m/s²"),
+            ("random_max_frequency", self.max_frequency, "rad/s"),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(crate::error::Error::InvalidParameter(format!(
+                    "{name} must be a finite bound > 0 {unit}, got {v}"
+                )));
+            }
+        }
+        if self.max_frequency <= RandomSmooth::MIN_FREQUENCY {
+            return Err(crate::error::Error::InvalidParameter(format!(
+                "random_max_frequency must be above the lowest frequency, {} rad/s, got {}",
+                RandomSmooth::MIN_FREQUENCY,
+                self.max_frequency
+            )));
+        }
+        Ok(())
+    }
+}
+
 /// `random`: p(s) = p0 + Σₖ aₖ (sin(ωₖ s + φₖ) − sin φₖ) per axis (NED, m), three sinusoids
 /// per axis with random amplitudes, frequencies and phases, through the warped time s(t)
 /// ([`super::time_warp`]), so it starts at rest at p0 = (0, 0, −1). The vertical sinusoids
@@ -33,7 +86,8 @@ struct Term {
 /// its 1 m start.
 ///
 /// Feasible by construction, for all t: |x|, |y| ≤ 3 m; altitude in [1, 4] m; per-axis
-/// |velocity| ≤ [`RandomSmooth::MAX_SPEED`] and |acceleration| ≤ [`RandomSmooth::MAX_ACCEL`].
+/// |velocity| and |acceleration| within [`RandomLimits`] (by default
+/// [`RandomSmooth::MAX_SPEED`] and [`RandomSmooth::MAX_ACCEL`]).
 /// Amplitudes are scaled so that, per axis, 2Σ|a| fits the position range,
 /// Σ|a|ω² ≤ the acceleration bound and 2Σ|a|ω ≤ it too (the bound on q'·s̈ in the warp
 /// transient, where s̈ ≤ 1/τ = 2/s); then |v| ≤ Σ|a|ω ≤ 1.5 m/s. Since
@@ -50,17 +104,28 @@ pub struct RandomSmooth {
 impl RandomSmooth {
     /// Duration, s.
     pub const DURATION: f64 = 10.0;
-    /// Per-axis speed bound, m/s.
+    /// Default per-axis speed bound, m/s.
     pub const MAX_SPEED: f64 = 2.0;
-    /// Per-axis acceleration bound, m/s².
+    /// Default per-axis acceleration bound, m/s².
     pub const MAX_ACCEL: f64 = 3.0;
+    /// Lowest sinusoid frequency, rad/s.
+    pub const MIN_FREQUENCY: f64 = 0.3;
+    /// Default highest sinusoid frequency, rad/s.
+    pub const MAX_FREQUENCY: f64 = 1.6;
     /// Horizontal bound, m: |x|, |y| ≤ this.
     pub const MAX_HORIZONTAL: f64 = 3.0;
     /// Altitude range (−z), m.
     pub const ALTITUDE: (f64, f64) = (0.5, 4.0);
 
-    /// Draws a reference from `rng` (9 terms × 3 numbers, plus one scale per axis).
+    /// Draws a reference from `rng` (9 terms × 3 numbers, plus one scale per axis) within
+    /// the default limits.
     pub fn new(rng: &mut impl Rng) -> Self {
+        Self::within(rng, &RandomLimits::default())
+    }
+
+    /// Draws a reference from `rng` within `limits` (the same draws from `rng` whatever the
+    /// limits: only the amplitudes' scale depends on them).
+    pub fn within(rng: &mut impl Rng, limits: &RandomLimits) -> Self {
         let p0 = start_position();
         let mut axes = [[Term {
             amp: 0.0,
@@ -71,7 +136,7 @@ impl RandomSmooth {
         for (axis, terms) in axes.iter_mut().enumerate() {
             for term in terms.iter_mut() {
                 term.amp = rng.random_range(0.2..1.0);
-                term.omega = rng.random_range(0.3..1.6);
+                term.omega = rng.random_range(Self::MIN_FREQUENCY..limits.max_frequency);
                 term.phase = rng.random_range(0.0..2.0 * PI);
             }
             // Position budget: half the excursion allowed on this axis.
@@ -83,10 +148,19 @@ impl RandomSmooth {
             let sum_a: f64 = terms.iter().map(|t| t.amp).sum();
             let sum_aw: f64 = terms.iter().map(|t| t.amp * t.omega).sum();
             let sum_aw2: f64 = terms.iter().map(|t| t.amp * t.omega * t.omega).sum();
+            // The limits widen the horizontal axes; the vertical one keeps the defaults.
+            let (max_speed, max_accel) = if axis < 2 {
+                (limits.max_speed, limits.max_accel)
+            } else {
+                (
+                    limits.max_speed.min(Self::MAX_SPEED),
+                    limits.max_accel.min(Self::MAX_ACCEL),
+                )
+            };
             let limit = (half_range / sum_a)
-                .min(Self::MAX_SPEED / sum_aw)
-                .min(Self::MAX_ACCEL / sum_aw2)
-                .min(Self::MAX_ACCEL * super::WARP_TAU / sum_aw);
+                .min(max_speed / sum_aw)
+                .min(max_accel / sum_aw2)
+                .min(max_accel * super::WARP_TAU / sum_aw);
             let scale = MARGIN * limit * rng.random_range(0.5..1.0);
             for term in terms.iter_mut() {
                 term.amp *= scale;
@@ -306,11 +380,13 @@ mod tests {
         assert!(max_diff > 1e-3, "seeds 7 and 8 gave the same reference");
     }
 
-    #[test]
-    fn feasible_and_inside_flight_volume_over_many_seeds() {
-        let mut max_speed: f64 = 0.0;
+    /// The largest per-axis speed and acceleration over 300 seeded references within
+    /// `limits`, each checked against the flight volume and the limits.
+    fn check_feasible(limits: &RandomLimits) -> (f64, f64) {
+        let (mut max_speed, mut max_accel): (f64, f64) = (0.0, 0.0);
         for seed in 0..300 {
-            let sc = RandomSmooth::from_seed(seed);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let sc = RandomSmooth::within(&mut rng, limits);
             for i in 0..=2000 {
                 let t = i as f64 * 0.0055;
                 let r = sc.reference(t);
@@ -318,12 +394,73 @@ mod tests {
                 assert!(r.position.x.abs() <= 3.0, "seed {seed} t={t}: {r:?}");
                 assert!(r.position.y.abs() <= 3.0, "seed {seed} t={t}: {r:?}");
                 assert!((0.5..=4.0).contains(&alt), "seed {seed} t={t}: {r:?}");
-                assert!(r.velocity.amax() <= 2.0, "seed {seed} t={t}: {r:?}");
-                assert!(r.acceleration.amax() <= 3.0, "seed {seed} t={t}: {r:?}");
+                assert!(
+                    r.velocity.amax() <= limits.max_speed,
+                    "seed {seed} t={t}: {r:?}"
+                );
+                assert!(
+                    r.acceleration.amax() <= limits.max_accel,
+                    "seed {seed} t={t}: {r:?}"
+                );
+                // The vertical axis keeps the default bounds.
+                assert!(r.velocity.z.abs() <= 2.0, "seed {seed} t={t}: {r:?}");
+                assert!(r.acceleration.z.abs() <= 3.0, "seed {seed} t={t}: {r:?}");
                 max_speed = max_speed.max(r.velocity.amax());
+                max_accel = max_accel.max(r.acceleration.amax());
             }
         }
+        (max_speed, max_accel)
+    }
+
+    #[test]
+    fn feasible_and_inside_flight_volume_over_many_seeds() {
+        let (max_speed, _) = check_feasible(&RandomLimits::default());
         // not degenerate: the references do move
         assert!(max_speed > 0.3, "max speed {max_speed}");
+    }
+
+    #[test]
+    fn wider_limits_give_faster_references_that_stay_within_them() {
+        let (speed, accel) = check_feasible(&RandomLimits::default());
+        let wide = RandomLimits {
+            max_speed: 3.0,
+            max_accel: 6.0,
+            max_frequency: 3.0,
+        };
+        let (wide_speed, wide_accel) = check_feasible(&wide);
+        // The thesis scenarios reach 2.4 m/s and 4.5 m/s² per axis: the wide envelope covers
+        // them, the default one does not.
+        assert!(speed < 2.0 && accel < 3.0, "{speed} {accel}");
+        assert!(
+            wide_speed > 2.4 && wide_accel > 4.5,
+            "{wide_speed} {wide_accel}"
+        );
+        // Same draws from the generator: the default limits reproduce `new`.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        assert_eq!(
+            RandomSmooth::within(&mut rng, &RandomLimits::default()),
+            RandomSmooth::from_seed(3)
+        );
+    }
+
+    #[test]
+    fn limits_that_are_not_finite_positive_bounds_are_refused() {
+        for (speed, accel, frequency) in [
+            (0.0, 3.0, 1.6),
+            (2.0, -1.0, 1.6),
+            (f64::NAN, 3.0, 1.6),
+            (2.0, f64::INFINITY, 1.6),
+            (2.0, 3.0, 0.3),
+            (2.0, 3.0, f64::NAN),
+        ] {
+            let limits = RandomLimits {
+                max_speed: speed,
+                max_accel: accel,
+                max_frequency: frequency,
+            };
+            let err = limits.validate().unwrap_err().to_string();
+            assert!(err.contains("random_max_"), "{err}");
+        }
+        assert!(RandomLimits::default().validate().is_ok());
     }
 }

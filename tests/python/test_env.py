@@ -166,6 +166,37 @@ def test_truncation_at_the_scenario_end(scenario, steps):
         env.unwrapped.step(a)
 
 
+def _reference_speeds(seeds, **kwargs):
+    """Largest per-axis reference speed (m/s, finite differences at the control rate) over
+    the `random` episodes of `seeds`, flown open loop with a wide tracking limit."""
+    env = gym.make("rotorgym/Track-v0", scenario="random", max_tracking_error=100.0, ceiling=100.0,
+                   half_width=100.0, **kwargs)
+    a = np.full(4, 2.0 * 0.482 * 9.81 / 4 / 2.5 - 1.0, np.float32)
+    top = np.zeros(3)
+    for seed in seeds:
+        _, info = env.reset(seed=seed)
+        refs = [info["reference"]]
+        for _ in range(1000):
+            _, _, term, trunc, info = env.step(a)
+            refs.append(info["reference"])
+            if term or trunc:
+                break
+        top = np.maximum(top, np.abs(np.diff(np.array(refs), axis=0)).max(axis=0) / 0.01)
+    return top
+
+
+def test_random_reference_limits_widen_the_horizontal_envelope():
+    default = _reference_speeds(range(8))
+    wide = _reference_speeds(range(8), random_max_speed=3.5, random_max_accel=6.0, random_max_frequency=3.0)
+    assert default.max() < 2.0, default
+    # Faster horizontally, within the new bound; the vertical axis keeps the default bound.
+    assert wide[:2].max() > 1.5 * default[:2].max(), (wide, default)
+    assert wide[:2].max() <= 3.5 and wide[2] <= 2.0, wide
+    for key, bad in [("random_max_speed", 0.0), ("random_max_accel", float("nan")), ("random_max_frequency", 0.2)]:
+        with pytest.raises(ValueError, match=key):
+            gym.make("rotorgym/Track-v0", scenario="random", **{key: bad})
+
+
 def test_hover_truncates_after_five_seconds():
     env = gym.make("rotorgym/Hover-v0")
     env.reset(seed=3, options={"initial_state": np.array([0, 0, -2.0] + [0.0] * 9)})

@@ -41,12 +41,16 @@ def test_dagger_labels_are_the_experts_for_the_states_visited(ds, run):
     # expert's): the observations and the labels must be the round's, bit for bit.
     rd = run.rounds[1]
     assert rd.beta == 0.5
-    from_student = ~np.all(rd.applied == rd.label, axis=2)
+    from_student = ~rd.chose_expert
     assert 0.3 < from_student.mean() < 0.7, from_student.mean()
+    # The applied actions are the chosen ones plus the action noise, in the box.
+    noise = rd.applied[rd.chose_expert] - rd.label[rd.chose_expert]
+    assert 0.5 * run.cfg.action_noise < noise.std() < 1.5 * run.cfg.action_noise, noise.std()
+    assert np.abs(rd.applied).max() <= 1.0
     perturbed = np.abs(rd.initial_state[:, :2]).sum(axis=1) > 0
     assert perturbed.any() and not perturbed.all()
     for i in (0, rd.obs.shape[1] - 1):  # a perturbed start and one at rest
-        env = gym.make(ds.ENV_ID, scenario="random")
+        env = gym.make(ds.ENV_ID, scenario="random", **rd.env_kwargs[i])
         expert = rotorgym.experts.make("nmpc", env)
         obs, info = env.reset(seed=rd.seed + i, options={"initial_state": rd.initial_state[i]})
         for t in range(rd.obs.shape[0]):
