@@ -40,8 +40,10 @@ use clarabel::solver::{
 use nalgebra::linalg::Cholesky;
 use nalgebra::{DMatrix, DVector, Dyn, SMatrix, Vector4};
 
+use super::small::{self, from_smatrix, Mat};
 use crate::error::{Error, Result};
 use crate::model::sdc::{Mat12, Mat12x4};
+use crate::simd::with_avx2;
 use crate::model::{idx, State};
 
 type Mat4 = SMatrix<f64, 4, 4>;
@@ -310,6 +312,45 @@ fn qd_times(q: &SMatrix<f64, 12, 1>, x: &Mat12x4) -> Mat12x4 {
     Mat12x4::from_fn(|r, c| q[r] * x[(r, c)])
 }
 
+with_avx2!(
+    /// `g[k]` = A^k B and `sums[k]` = Σ_{l ≤ k} A^l B, k < N (the slices' length).
+    input_responses => input_responses_at(a: &Mat<12, 12>, b: &Mat<12, 4>, g: &mut [Mat<12, 4>], sums: &mut [Mat<12, 4>])
+);
+
+#[inline(always)]
+fn input_responses_at(
+    a: &Mat<12, 12>,
+    b: &Mat<12, 4>,
+    g: &mut [Mat<12, 4>],
+    sums: &mut [Mat<12, 4>],
+) {
+    let mut power = *b;
+    let mut sum = *b;
+    for (k, (g, s)) in g.iter_mut().zip(sums.iter_mut()).enumerate() {
+        if k > 0 {
+            power = small::mul(a, &power);
+            sum = small::add(&sum, &power);
+        }
+        *g = power;
+        *s = sum;
+    }
+}
+
+with_avx2!(
+    /// `prefix[l]` = Σ_{l' ≤ l} `gq[l']` `g[l']` (appended), the prefix sums of the Hessian's
+    /// 4 × 4 blocks G_{l'+d}ᵀ Q G_{l'} along one block diagonal d (`gq` = the Gᵀ Q from d on).
+    block_prefix_sums => block_prefix_sums_at(gq: &[Mat<4, 12>], g: &[Mat<12, 4>], prefix: &mut Vec<Mat<4, 4>>)
+);
+
+#[inline(always)]
+fn block_prefix_sums_at(gq: &[Mat<4, 12>], g: &[Mat<12, 4>], prefix: &mut Vec<Mat<4, 4>>) {
+    let mut acc = [[0.0; 4]; 4];
+    for (a, b) in gq.iter().zip(g) {
+        acc = small::add(&acc, &small::mul(a, b));
+        prefix.push(acc);
+    }
+}
+
 /// Upper triangle of a dense symmetric matrix in CSC order.
 fn upper_csc(h: &DMatrix<f64>, scale: f64) -> CscMatrix<f64> {
     let n = h.nrows();
@@ -437,11 +478,12 @@ impl CondensedMpcQp {
         let n = self.spec.n;
         let m = self.spec.m;
         let qd = SMatrix::<f64, 12, 1>::from_column_slice(&self.spec.q);
-        self.g[0] = *b;
-        self.s[0] = *b;
-        for k in 1..n {
-            self.g[k] = a * self.g[k - 1];
-            self.s[k] = self.s[k - 1] + self.g[k];
+        let mut g = vec![[[0.0; 12]; 4]; n];
+        let mut sums = vec![[[0.0; 12]; 4]; n];
+        input_responses(&from_smatrix(a), &from_smatrix(b), &mut g, &mut sums);
+        for k in 0..n {
+            self.g[k] = small::to_smatrix(&g[k]);
+            self.s[k] = small::to_smatrix(&sums[k]);
         }
         let qt = |x: &Mat12x4| -> SMatrix<f64, 4, 12> {
             let mut t = x.transpose();
@@ -453,9 +495,9 @@ impl CondensedMpcQp {
             }
             t
         };
-        let gq: Vec<SMatrix<f64, 4, 12>> = self.g.iter().map(qt).collect();
+        let gq: Vec<Mat<4, 12>> = self.g.iter().map(|g| from_smatrix(&qt(g))).collect();
         let h = &mut self.h;
-        h.fill(0.0);
+        h.as_mut_slice().fill(0.0);
         let put = |h: &mut DMatrix<f64>, i: usize, j: usize, blk: &Mat4| {
             for rr in 0..4 {
                 for cc in 0..4 {
@@ -467,18 +509,15 @@ impl CondensedMpcQp {
             }
         };
         // Free-move blocks i ≤ j < M−1.
+        let mut prefix = Vec::with_capacity(n);
         for d in 0..m.saturating_sub(1) {
             // prefix[L] = Σ_{l=0}^{L} G_{l+d}' Q G_l, needed for L = N−1−j, j = d..M−2.
-            let mut acc = Mat4::zeros();
-            let mut prefix = Vec::with_capacity(n - d);
-            for l in 0..(n - d) {
-                acc += gq[l + d] * self.g[l];
-                prefix.push(acc);
-            }
+            prefix.clear();
+            block_prefix_sums(&gq[d..], &g[..n - d], &mut prefix);
             for j in d..m - 1 {
                 let i = j - d;
                 // H_ij with i ≤ j: Σ_{mm=0}^{N−1−j} G_{mm+d}' Q G_mm, i is the earlier move.
-                let blk = prefix[n - 1 - j];
+                let blk = small::to_smatrix(&prefix[n - 1 - j]);
                 put(h, i, j, &blk);
             }
         }
