@@ -25,12 +25,22 @@ After each round the student is trained further (warm start) on the whole aggreg
 dataset. The recorded pairs are every (observation, label) of the round except the final
 observation of a crashed episode (a state on the ground).
 
-Start states: a fraction ``perturbed_fraction`` of the envs of each round starts off the
-reference's start (the start at rest at (0, 0, -1) moved by up to 0.1 m, 0.1 rad, 1 m/s body
-velocity and 0.5 rad/s, each scaled by a per-env U(0, 1); see ``START_BOUND``), the others
-at rest on it. The references stay random ones; the
-perturbed starts stand in for the thesis scenarios' harder starts (``lines`` asks for
-0.8 m/s at t = 0), which no random reference flown from rest shows.
+Training references: half the envs of each round fly the default ``random`` references,
+the other half wider ones (``WIDE_REFERENCE``: up to 3.5 m/s and 6 m/s² per horizontal axis,
+sinusoids up to 3 rad/s), because the thesis scenarios go beyond the default envelope
+(2.4 m/s, 4.5 m/s² and 2.1 rad/s against at most 1.5 m/s, 3 m/s² and 1.6 rad/s); a student
+trained on the default envelope alone crashed on smooth, helix and spiral.
+
+Start states: a fraction ``perturbed_fraction`` of the envs of each group starts off the
+reference's start (the start at rest at (0, 0, -1) moved by up to 0.1 m, 0.1 rad, 1.5 m/s
+body velocity and 0.5 rad/s, each scaled by a per-env U(0, 1); see ``START_BOUND``), the
+others at rest on it. The perturbed starts stand in for the thesis scenarios' harder starts
+(``lines`` asks for 0.8 m/s at t = 0), which no random reference flown from rest shows.
+
+Action noise: every applied action (the teacher's or the student's) gets Gaussian noise of
+std ``action_noise`` (0.1 in normalized thrust), so the teacher also labels the states just
+off the flown paths (as in DART). Without it, a student that had only seen smooth flight let
+a small pitch-rate oscillation grow into a crash on some held-out references.
 
 Evaluation (the student as ``rotorgym.policies.MlpPolicy``, deterministic): the four thesis scenarios
 (``smooth``, ``helix``, ``lines``, ``spiral``, seed 0) flown to their end, scored by the
@@ -214,7 +224,7 @@ def native_policy(student: Student) -> rotorgym.policies.MlpPolicy:
 #: Half-widths of the start perturbation: position (m), Euler angles (rad), body velocity
 #: (m/s), body rates (rad/s). Position offsets are what the NMPC pays for most (0.5 m made
 #: its first 50 steps ten times slower, and the teacher crashed from some of them); a
-#: velocity error of up to 1 m/s covers the thesis's harder starts (``lines``: 0.8 m/s).
+#: velocity error of up to 1.5 m/s covers the thesis's harder starts (``lines``: 0.8 m/s).
 START_BOUND = np.array([0.1] * 3 + [0.1] * 3 + [1.5] * 3 + [0.5] * 3)
 
 
@@ -741,6 +751,12 @@ def describe_report(rep: dict) -> str:
     return "\n".join(lines)
 
 
+def describe_reference(kwargs: dict) -> str:
+    """The training envelope's keywords in words."""
+    units = {"random_max_speed": "m/s", "random_max_accel": "m/s²", "random_max_frequency": "rad/s"}
+    return ", ".join(f"`{k}={v:g}` {units.get(k, '')}".strip() for k, v in kwargs.items()) or "the default"
+
+
 def write_markdown(rep: dict, path: Path, command: str, plot: Path | None) -> None:
     """The README material: the figures of ``rep``, with the command that made them."""
     cfg, tr, t, r = rep["config"], rep["training"], rep["timing"], rep["random"]
@@ -753,8 +769,11 @@ def write_markdown(rep: dict, path: Path, command: str, plot: Path | None) -> No
         f"round (the teacher flies) and {cfg['dagger_iters']} DAgger iterations (each env and step applies the "
         f"teacher's action with probability {cfg['beta0']}^i, the student's otherwise; the batched expert labels "
         f"every visited state), {cfg['num_envs']} envs x {cfg['steps']} steps per round, "
-        f"{tr['samples']:,} labelled states in all. Half the envs of each round start off the reference's start "
-        f"(up to 0.1 m, 0.1 rad, 1 m/s, 0.5 rad/s), the only addition to the random references. Evaluated on the "
+        f"{tr['samples']:,} labelled states in all. Half the envs fly default `random` references and half "
+        f"wider ones ({describe_reference(cfg['train_references'][-1])}); in each half, "
+        f"{cfg['perturbed_fraction'] * 100:.0f} % start off the reference's start (up to "
+        f"{', '.join(f'{v:g}' for v in START_BOUND[::3])} in m, rad, m/s, rad/s), and every applied action "
+        f"carries Gaussian noise of std {cfg['action_noise']:g} (normalized thrust). Evaluated on the "
         f"thesis scenarios (seed 0) and on {r['episodes']} held-out random references (seeds {r['seeds']}; "
         f"training seeds start at {TRAIN_SEED:,}); the teacher is flown in the same run "
         f"(`rotorgym.rollout(scenario, \"{cfg['expert']}\", 0)`, `rotorgym.rollout_batch` for the random ones).",
