@@ -15,6 +15,7 @@ pub mod blended;
 pub mod closed_loop;
 mod controller;
 pub mod defaults;
+pub mod dense_cholesky;
 pub mod discretize;
 mod factory;
 mod fallback;

@@ -37,14 +37,14 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, SupportedConeT,
 };
-use nalgebra::linalg::Cholesky;
-use nalgebra::{DMatrix, DVector, Dyn, SMatrix, Vector4};
+use nalgebra::{DMatrix, DVector, SMatrix, Vector4};
 
+use super::dense_cholesky::DenseCholesky;
 use super::small::{self, from_smatrix, Mat};
 use crate::error::{Error, Result};
 use crate::model::sdc::{Mat12, Mat12x4};
-use crate::simd::with_avx2;
 use crate::model::{idx, State};
+use crate::simd::with_avx2;
 
 type Mat4 = SMatrix<f64, 4, 4>;
 
@@ -87,7 +87,10 @@ pub struct CondensedMpcQp {
     free: Vec<State>,
     shortcut: bool,
     active_set: bool,
-    chol: Option<Cholesky<f64, Dyn>>,
+    /// The Cholesky factor of H; `chol_valid`: None while H changed since it was computed,
+    /// else whether H had one.
+    chol: DenseCholesky,
+    chol_valid: Option<bool>,
 }
 
 /// Iteration limit of the active-set solve of the box-constrained QP; beyond it clarabel
@@ -105,7 +108,7 @@ const BLOCK_TRIALS: u32 = 6;
 /// Hessian H_FF z_F = −(f_F + H_FW z_W) (few free ones). z* = −H⁻¹f.
 struct BoxQp<'a> {
     h: &'a DMatrix<f64>,
-    chol: &'a Cholesky<f64, Dyn>,
+    chol: &'a DenseCholesky,
     f: &'a DVector<f64>,
     z_unc: &'a DVector<f64>,
     /// Lower and upper input bounds, N.
@@ -122,7 +125,7 @@ impl<'a> BoxQp<'a> {
     /// minimizer `z_unc` = −H⁻¹f, on the thrust bounds of `spec`.
     fn new(
         h: &'a DMatrix<f64>,
-        chol: &'a Cholesky<f64, Dyn>,
+        chol: &'a DenseCholesky,
         f: &'a DVector<f64>,
         z_unc: &'a DVector<f64>,
         spec: &MpcQpSpec,
@@ -424,7 +427,8 @@ impl CondensedMpcQp {
             free: vec![State::zeros(); n + 1],
             shortcut: true,
             active_set: false,
-            chol: None,
+            chol: DenseCholesky::zeros(4 * m),
+            chol_valid: None,
         })
     }
 
@@ -552,7 +556,7 @@ impl CondensedMpcQp {
             }
         }
         self.p_dirty = true;
-        self.chol = None;
+        self.chol_valid = None;
     }
 
     /// The dense Hessian H of J = z'Hz + 2 f'z + c (for tests).
@@ -637,7 +641,7 @@ impl CondensedMpcQp {
                 let z = if self.within_bounds(&z) {
                     Some(z)
                 } else if self.active_set {
-                    let chol = self.chol.as_ref().expect("factor built above");
+                    let chol = &self.chol;
                     let (z, it) = BoxQp::new(&self.h, chol, &f, &z, &self.spec).solve();
                     active_set_iterations = it;
                     z
@@ -691,10 +695,13 @@ impl CondensedMpcQp {
     /// The unconstrained minimizer −H⁻¹f; `None` when H has no Cholesky factor or the
     /// minimizer is not finite.
     fn unconstrained_optimum(&mut self, f: &DVector<f64>) -> Option<DVector<f64>> {
-        if self.chol.is_none() {
-            self.chol = self.h.clone().cholesky();
+        if self.chol_valid.is_none() {
+            self.chol_valid = Some(self.chol.refactor(&self.h));
         }
-        let z = -self.chol.as_ref()?.solve(f);
+        if self.chol_valid != Some(true) {
+            return None;
+        }
+        let z = -self.chol.solve(f);
         z.iter().all(|v| v.is_finite()).then_some(z)
     }
 
