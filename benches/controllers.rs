@@ -1,6 +1,6 @@
 //! Per-controller `act` time at a representative mid-flight state, the DARE on the hover
-//! model, and the forward pass of a 34-256-256-4 tanh MLP policy (the distilled student's
-//! size) on one observation, in the same run. `cargo bench --bench controllers`.
+//! model, and the forward pass of 34-128-128-4 (the distilled student's size) and
+//! 34-256-256-4 tanh MLP policies on one observation, in the same run. `cargo bench --bench controllers`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rand::SeedableRng;
@@ -41,24 +41,26 @@ fn bench(c: &mut Criterion) {
     c.bench_function("dare/hover", |bch| {
         bch.iter(|| std::hint::black_box(dare(&ad_bd.0, &ad_bd.1, &q, &r).unwrap()))
     });
-    let student = student_sized_mlp();
-    let mut scratch = student.scratch();
-    let obs: Vec<f32> = (0..34).map(|i| (i as f32 * 0.37).sin()).collect();
-    let mut action = [0.0f32; 4];
-    c.bench_function("mlp/34-256-256-4", |bch| {
-        bch.iter(|| {
-            student
-                .act_into(std::hint::black_box(&obs), &mut scratch, &mut action)
-                .unwrap();
-            std::hint::black_box(action)
-        })
-    });
+    for width in [128, 256] {
+        let student = student_sized_mlp(width);
+        let mut scratch = student.scratch();
+        let obs: Vec<f32> = (0..34).map(|i| (i as f32 * 0.37).sin()).collect();
+        let mut action = [0.0f32; 4];
+        c.bench_function(&format!("mlp/34-{width}-{width}-4"), |bch| {
+            bch.iter(|| {
+                student
+                    .act_into(std::hint::black_box(&obs), &mut scratch, &mut action)
+                    .unwrap();
+                std::hint::black_box(action)
+            })
+        });
+    }
 }
 
-/// A 34-256-256-4 tanh MLP with weights of the size an orthogonal initialization gives
-/// (the cost does not depend on their values).
-fn student_sized_mlp() -> MlpPolicy {
-    let sizes = [34usize, 256, 256, 4];
+/// A 34-`width`-`width`-4 tanh MLP with weights of the size an orthogonal initialization
+/// gives (the cost does not depend on their values).
+fn student_sized_mlp(width: usize) -> MlpPolicy {
+    let sizes = [34usize, width, width, 4];
     let layers = sizes
         .windows(2)
         .map(|w| {
