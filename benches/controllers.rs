@@ -1,6 +1,7 @@
 //! Per-controller `act` time at a representative mid-flight state, the DARE on the hover
-//! model, and the forward pass of 34-128-128-4 (the distilled student's size) and
-//! 34-256-256-4 tanh MLP policies on one observation, in the same run. `cargo bench --bench controllers`.
+//! model, and the forward pass of 34-64-64-4 (the distilled student's size), 34-128-128-4
+//! and 34-256-256-4 tanh MLP policies on one observation, in the same run.
+//! `cargo bench --bench controllers`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rand::SeedableRng;
@@ -41,7 +42,7 @@ fn bench(c: &mut Criterion) {
     c.bench_function("dare/hover", |bch| {
         bch.iter(|| std::hint::black_box(dare(&ad_bd.0, &ad_bd.1, &q, &r).unwrap()))
     });
-    for width in [128, 256] {
+    for width in [64, 128, 256] {
         let student = student_sized_mlp(width);
         let mut scratch = student.scratch();
         let obs: Vec<f32> = (0..34).map(|i| (i as f32 * 0.37).sin()).collect();

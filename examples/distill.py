@@ -5,7 +5,7 @@
         --json docs/distill_metrics.json --csv docs/distill_rounds.csv --plot docs/distill_paths.png
     python examples/distill.py --quick        # a small smoke run (about a minute)
 
-The student is an MLP (34 -> 128 -> 128 -> 4, tanh; inputs normalized by the mean and std of
+The student is an MLP (34 -> 64 -> 64 -> 4, tanh; inputs normalized by the mean and std of
 the aggregated dataset, clipped to 10 std; output clipped to the action box) that regresses
 the teacher's action with MSE (Adam, written out as in examples/train_fast.py). Training uses ``rotorgym/Track-v0`` with
 ``scenario="random"`` only, in the native vector env; the labels come from the batched
@@ -115,7 +115,7 @@ class Config:
     #: off its own and the student's paths (DART), where a student that only saw smooth
     #: flight let a small rate oscillation grow.
     action_noise: float = 0.1
-    hidden: tuple[int, ...] = (128, 128)
+    hidden: tuple[int, ...] = (64, 64)
     obs_clip: float = 10.0
     lr: float = 1e-3
     #: Within each round the learning rate falls linearly to lr * lr_end.
@@ -146,7 +146,7 @@ QUICK = dict(num_envs=32, steps=300, dagger_iters=2, bc_updates=400, dagger_upda
 class Student(nn.Module):
     """Normalizer (buffers: mean, std) and an MLP with tanh hidden layers."""
 
-    def __init__(self, hidden: tuple[int, ...] = (128, 128), obs_clip: float = 10.0) -> None:
+    def __init__(self, hidden: tuple[int, ...] = (64, 64), obs_clip: float = 10.0) -> None:
         super().__init__()
         self.obs_clip = obs_clip
         self.register_buffer("mean", torch.zeros(OBS_DIM))
