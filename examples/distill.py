@@ -276,7 +276,6 @@ def collect(venv, expert, policy, beta: float, steps: int, seed: int, initial_st
     obs, info = venv.reset(seed=seed, options={"initial_state": initial_state})
     crashed_prev = np.zeros(n, bool)
     crashes = 0
-    from_expert = 0
     expert_s = 0.0
     for t in range(steps):
         t0 = time.perf_counter()
@@ -291,7 +290,6 @@ def collect(venv, expert, policy, beta: float, steps: int, seed: int, initial_st
             noise = rng.standard_normal((n, ACT_DIM)) * action_noise
             action = np.clip(action + noise, -1.0, 1.0).astype(np.float32)
         chose[t] = use_expert
-        from_expert += int(use_expert.sum())
         obs_buf[t], lab_buf[t], app_buf[t] = obs, label, action
         # The final observation of a crashed episode is a state on the ground: not recorded.
         valid[t] = ~crashed_prev
@@ -299,7 +297,7 @@ def collect(venv, expert, policy, beta: float, steps: int, seed: int, initial_st
         crashes += int(terminated.sum())
         crashed_prev = terminated.copy()
     return Round(obs_buf, lab_buf, app_buf, valid, seed, initial_state, beta, crashes,
-                 from_expert / (steps * n), time.perf_counter() - tick, expert_s, chose_expert=chose)
+                 float(chose.mean()), time.perf_counter() - tick, expert_s, chose_expert=chose)
 
 
 def collect_groups(groups: list, policy, beta: float, steps: int, seed: int, cfg: Config,
@@ -316,10 +314,10 @@ def collect_groups(groups: list, policy, beta: float, steps: int, seed: int, cfg
         kwargs += [dict(reference)] * n
         offset += n
     cat = lambda name: np.concatenate([getattr(p, name) for p in parts], axis=1)  # noqa: E731
+    chose = cat("chose_expert")
     return Round(cat("obs"), cat("label"), cat("applied"), cat("valid"), seed,
                  np.concatenate([p.initial_state for p in parts]), beta, sum(p.crashes for p in parts),
-                 float(np.average([p.expert_fraction for p in parts], weights=[p.obs.shape[1] for p in parts])),
-                 sum(p.seconds for p in parts), sum(p.expert_s for p in parts), kwargs, cat("chose_expert"))
+                 float(chose.mean()), sum(p.seconds for p in parts), sum(p.expert_s for p in parts), kwargs, chose)
 
 
 def round_starts(n: int, cfg: Config, rng: np.random.Generator) -> np.ndarray:

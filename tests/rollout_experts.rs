@@ -211,3 +211,26 @@ fn nmpc_flies_the_random_reference_it_used_to_crash_on() {
     let avg = (x + y + z) / 3.0;
     assert!(avg <= 1.25 * 0.0231, "avg RMS {avg}");
 }
+
+/// The wide `random` envelope the distillation trains half its envs on (3.5 m/s and 6 m/s²
+/// per horizontal axis, sinusoids up to 3 rad/s): the NMPC teacher flies seeds 0–7 to their
+/// end, within 1.25× its measured mean average RMS over them (0.91 cm).
+#[test]
+fn nmpc_flies_wide_random_references() {
+    let overrides = [
+        ("random_max_speed".to_string(), ParamValue::Number(3.5)),
+        ("random_max_accel".to_string(), ParamValue::Number(6.0)),
+        ("random_max_frequency".to_string(), ParamValue::Number(3.0)),
+    ];
+    let config = EnvConfig::from_overrides(Task::parse("random").unwrap(), &overrides).unwrap();
+    let mut total = 0.0;
+    for seed in 0..8 {
+        let data = rollout_expert(&config, "nmpc", &ControllerOptions::default(), seed).unwrap();
+        assert!(!data.terminated, "seed {seed}: {:?}", data.termination);
+        assert_eq!(data.t.len(), 1000, "seed {seed}");
+        let [x, y, z] = data.rms();
+        total += (x + y + z) / 3.0;
+    }
+    let mean = total / 8.0;
+    assert!(mean <= 1.25 * 0.0091, "mean average RMS {mean}");
+}

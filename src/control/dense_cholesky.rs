@@ -56,11 +56,6 @@ impl DenseCholesky {
         factor_in_place(&mut self.u, n)
     }
 
-    /// Dimension n.
-    pub fn dim(&self) -> usize {
-        self.n
-    }
-
     /// The lower-triangular factor L = Uᵀ of H = L Lᵀ.
     pub fn l(&self) -> DMatrix<f64> {
         DMatrix::from_column_slice(self.n, self.n, &self.u)
@@ -199,7 +194,6 @@ mod tests {
             let x = ours.solve(&b);
             assert!((&h * &x - &b).amax() < 1e-11 * b.amax().max(1.0), "n = {n}");
             assert!((x - reference.solve(&b)).amax() < 1e-12, "n = {n}");
-            assert_eq!(ours.dim(), n);
         }
     }
 

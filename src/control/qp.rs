@@ -317,16 +317,11 @@ fn qd_times(q: &SMatrix<f64, 12, 1>, x: &Mat12x4) -> Mat12x4 {
 
 with_avx2!(
     /// `g[k]` = A^k B and `sums[k]` = Σ_{l ≤ k} A^l B, k < N (the slices' length).
-    input_responses => input_responses_at(a: &Mat<12, 12>, b: &Mat<12, 4>, g: &mut [Mat<12, 4>], sums: &mut [Mat<12, 4>])
+    input_responses => input_responses_at(a: &Mat<12, 12>, b: &Mat<12, 4>, g: &mut [Mat12x4], sums: &mut [Mat12x4])
 );
 
 #[inline(always)]
-fn input_responses_at(
-    a: &Mat<12, 12>,
-    b: &Mat<12, 4>,
-    g: &mut [Mat<12, 4>],
-    sums: &mut [Mat<12, 4>],
-) {
+fn input_responses_at(a: &Mat<12, 12>, b: &Mat<12, 4>, g: &mut [Mat12x4], sums: &mut [Mat12x4]) {
     let mut power = *b;
     let mut sum = *b;
     for (k, (g, s)) in g.iter_mut().zip(sums.iter_mut()).enumerate() {
@@ -334,40 +329,47 @@ fn input_responses_at(
             power = small::mul(a, &power);
             sum = small::add(&sum, &power);
         }
-        *g = power;
-        *s = sum;
+        g.data.0 = power;
+        s.data.0 = sum;
     }
 }
 
 with_avx2!(
     /// `prefix[l]` = Σ_{l' ≤ l} `gq[l']` `g[l']` (appended), the prefix sums of the Hessian's
     /// 4 × 4 blocks G_{l'+d}ᵀ Q G_{l'} along one block diagonal d (`gq` = the Gᵀ Q from d on).
-    block_prefix_sums => block_prefix_sums_at(gq: &[Mat<4, 12>], g: &[Mat<12, 4>], prefix: &mut Vec<Mat<4, 4>>)
+    block_prefix_sums => block_prefix_sums_at(gq: &[Mat<4, 12>], g: &[Mat12x4], prefix: &mut Vec<Mat<4, 4>>)
 );
 
 #[inline(always)]
-fn block_prefix_sums_at(gq: &[Mat<4, 12>], g: &[Mat<12, 4>], prefix: &mut Vec<Mat<4, 4>>) {
+fn block_prefix_sums_at(gq: &[Mat<4, 12>], g: &[Mat12x4], prefix: &mut Vec<Mat<4, 4>>) {
     let mut acc = [[0.0; 4]; 4];
     for (a, b) in gq.iter().zip(g) {
-        acc = small::add(&acc, &small::mul(a, b));
+        acc = small::add(&acc, &small::mul(a, &b.data.0));
         prefix.push(acc);
     }
 }
 
-/// Upper triangle of a dense symmetric matrix in CSC order.
-fn upper_csc(h: &DMatrix<f64>, scale: f64) -> CscMatrix<f64> {
-    let n = h.nrows();
+/// Column pointers and row indices of the upper triangle of a dense n × n matrix in CSC
+/// order (column j holds rows 0..=j).
+fn upper_pattern(n: usize) -> (Vec<usize>, Vec<usize>) {
     let mut colptr = Vec::with_capacity(n + 1);
     let mut rowval = Vec::with_capacity(n * (n + 1) / 2);
-    let mut nzval = Vec::with_capacity(n * (n + 1) / 2);
     colptr.push(0);
     for j in 0..n {
-        for i in 0..=j {
-            rowval.push(i);
-            nzval.push(scale * h[(i, j)]);
-        }
+        rowval.extend(0..=j);
         colptr.push(rowval.len());
     }
+    (colptr, rowval)
+}
+
+/// Upper triangle of a dense symmetric matrix in CSC order, scaled by `scale`.
+fn upper_csc(h: &DMatrix<f64>, scale: f64) -> CscMatrix<f64> {
+    let n = h.nrows();
+    let (colptr, rowval) = upper_pattern(n);
+    let nzval = (0..n)
+        .flat_map(|j| (0..=j).map(move |i| (i, j)))
+        .map(|(i, j)| scale * h[(i, j)])
+        .collect();
     CscMatrix::new(n, n, colptr, rowval, nzval)
 }
 
@@ -482,13 +484,7 @@ impl CondensedMpcQp {
         let n = self.spec.n;
         let m = self.spec.m;
         let qd = SMatrix::<f64, 12, 1>::from_column_slice(&self.spec.q);
-        let mut g = vec![[[0.0; 12]; 4]; n];
-        let mut sums = vec![[[0.0; 12]; 4]; n];
-        input_responses(&from_smatrix(a), &from_smatrix(b), &mut g, &mut sums);
-        for k in 0..n {
-            self.g[k] = small::to_smatrix(&g[k]);
-            self.s[k] = small::to_smatrix(&sums[k]);
-        }
+        input_responses(&from_smatrix(a), &from_smatrix(b), &mut self.g, &mut self.s);
         let qt = |x: &Mat12x4| -> SMatrix<f64, 4, 12> {
             let mut t = x.transpose();
             for c in 0..12 {
@@ -517,7 +513,7 @@ impl CondensedMpcQp {
         for d in 0..m.saturating_sub(1) {
             // prefix[L] = Σ_{l=0}^{L} G_{l+d}' Q G_l, needed for L = N−1−j, j = d..M−2.
             prefix.clear();
-            block_prefix_sums(&gq[d..], &g[..n - d], &mut prefix);
+            block_prefix_sums(&gq[d..], &self.g[..n - d], &mut prefix);
             for j in d..m - 1 {
                 let i = j - d;
                 // H_ij with i ≤ j: Σ_{mm=0}^{N−1−j} G_{mm+d}' Q G_mm, i is the earlier move.
@@ -743,13 +739,7 @@ impl CondensedMpcQp {
                 .map_err(|e| Error::Numerical(format!("clarabel update_b failed: {e}")))?;
             return Ok(());
         }
-        let mut colptr = Vec::with_capacity(nz + 1);
-        let mut rowval = Vec::with_capacity(nz * (nz + 1) / 2);
-        colptr.push(0);
-        for j in 0..nz {
-            rowval.extend(0..=j);
-            colptr.push(rowval.len());
-        }
+        let (colptr, rowval) = upper_pattern(nz);
         let p = CscMatrix::new(nz, nz, colptr, rowval, self.p_values.clone());
         let mut colptr = Vec::with_capacity(nz + 1);
         let mut rowval = Vec::with_capacity(2 * nz);
