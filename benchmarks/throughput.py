@@ -6,7 +6,9 @@ quadrotor environments measured in the same run when they are installed.
 
 Peers run in a subprocess of ``--peer-python`` (default: this interpreter), so they can
 live in their own virtual environment. Figures are env steps per second (and simulated
-seconds per wall second); ratios are against the peers measured in this same run.
+seconds per wall second); ratios are against the peers measured in this same run. The
+physics ceiling (the rapier worlds alone, ``examples/physics_ceiling.rs``, built with cargo)
+is measured in the same run too.
 """
 
 from __future__ import annotations
@@ -88,6 +90,31 @@ def peers(python: str, sizes: list[int], seconds: float) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def physics_ceiling(sizes: list[int], seconds: float) -> dict:
+    """Body steps/s of the rapier worlds alone (examples/physics_ceiling.rs): the bound
+    that no env step with a rapier plant can pass, measured in this run."""
+    root = HERE.parent
+    target = Path(os.environ.get("CARGO_TARGET_DIR", root / "target"))
+    try:
+        subprocess.run(
+            ["cargo", "build", "--release", "--quiet", "--example", "physics_ceiling"],
+            cwd=root, check=True, capture_output=True, timeout=1800,
+        )
+    except (OSError, subprocess.SubprocessError) as e:
+        print(f"(physics ceiling not measured: {e})")
+        return {}
+    env = dict(os.environ, SIZES=" ".join(map(str, sizes)), TOTAL_STEPS=str(int(2.5e6 * seconds)))
+    out = subprocess.run(
+        [str(target / "release" / "examples" / "physics_ceiling")],
+        env=env, capture_output=True, text=True, check=True,
+    ).stdout
+    ceiling = {}
+    for line in out.splitlines():
+        n, rate = line.split()[:2]
+        ceiling[f"ceiling_{n.removeprefix('n=')}"] = float(rate)
+    return ceiling
+
+
 #: Figure name prefix per task: Hover-v0 against crazyflow's DroneReachPos-v0, Track-v0
 #: `random` against its DroneFigureEightTrajectory-v0 (see peer_envs.py).
 TASKS = {"vector_": ("rotorgym/Hover-v0", {}), "track_": ("rotorgym/Track-v0", {"scenario": "random"})}
@@ -110,6 +137,7 @@ def main() -> None:
     for prefix, (env_id, kwargs) in TASKS.items():
         for n in args.sizes:
             ours[f"{prefix}{n}"] = vector_env(env_id, n, args.seconds, **kwargs)
+    ours.update(physics_ceiling(args.sizes, args.seconds))
     results = {"rotorgym": ours, "peers": peer}
     names = ["single", "track_single"] + [f"{p}{n}" for p in TASKS for n in args.sizes]
     header = f"{'figure':<14}{'rotorgym':>14}" + "".join(f"{name:>14}{'ratio':>9}" for name in peer)
@@ -123,6 +151,10 @@ def main() -> None:
     per_env = {p: [1e9 / ours[f"{p}{n}"] for n in args.sizes] for p in TASKS}
     for p, costs in per_env.items():
         print(f"{p}: ns per env step (both cores) at N = {args.sizes}: " + ", ".join(f"{c:.0f}" for c in costs))
+    for p in TASKS:
+        ratios = [ours[f"ceiling_{n}"] / ours[f"{p}{n}"] for n in args.sizes if f"ceiling_{n}" in ours]
+        if ratios:
+            print(f"{p}: physics ceiling / env throughput at N = {args.sizes}: " + ", ".join(f"{r:.2f}" for r in ratios))
     if args.json:
         args.json.write_text(json.dumps(results, indent=2))
 

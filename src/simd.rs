@@ -35,3 +35,26 @@ macro_rules! with_avx2 {
 }
 
 pub(crate) use with_avx2;
+
+/// Asks the CPU to bring every cache line of `value` toward the core (a hint: no effect on
+/// results, nothing on targets without a prefetch instruction). A batch step calls it a few
+/// environments ahead, so that the lines of large per-environment structs arrive while the
+/// one before is computed instead of when it is first read.
+#[inline(always)]
+pub(crate) fn prefetch<T: ?Sized>(value: &T) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        const LINE: usize = 64;
+        let start = value as *const T as *const u8 as usize;
+        let end = start + std::mem::size_of_val(value);
+        let mut line = start & !(LINE - 1);
+        while line < end {
+            // SAFETY: a prefetch never faults and reads nothing the program sees.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(line as *const i8) };
+            line += LINE;
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = value;
+}

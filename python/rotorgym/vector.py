@@ -1,7 +1,9 @@
 """Native batched vector environments (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``).
 
 All N quadrotors step inside Rust, split into rapier worlds across cores, with the GIL
-released; results land in fresh numpy arrays. Results equal those of N single
+released; results land in numpy arrays that nothing else refers to (the arrays of an
+earlier step are written again only once Python has dropped every reference to them, views
+included, which saves a large batch from mapping fresh memory on every step). Results equal those of N single
 environments seeded ``seed + i``, step for step. Autoreset is Gymnasium's default
 next-step mode: the step after an episode ends ignores that environment's action, resets
 it, and returns its reset observation with reward 0.

@@ -183,6 +183,9 @@ impl ChunkOutput<'_> {
     }
 }
 
+/// How many environments ahead of the one being stepped a chunk asks for the memory of.
+const PREFETCH_AHEAD: usize = 4;
+
 /// One worker's share: a rapier world with its bodies and their episodes.
 struct Chunk {
     world: QuadWorld,
@@ -219,7 +222,17 @@ impl Chunk {
 
     fn step(&mut self, actions: &[f32], out: &mut ChunkOutput) {
         let n = self.episodes.len();
+        for i in 0..PREFETCH_AHEAD.min(n) {
+            self.episodes[i].prefetch();
+            self.world.prefetch(i);
+        }
         for i in 0..n {
+            // The first pass over a chunk's environments: memory that left the caches since
+            // the last step is requested ahead (stays in the caches through the world step).
+            if let Some(ahead) = self.episodes.get(i + PREFETCH_AHEAD) {
+                ahead.prefetch();
+                self.world.prefetch(i + PREFETCH_AHEAD);
+            }
             let a: [f32; 4] = actions[i * 4..i * 4 + 4]
                 .try_into()
                 .expect("length checked");

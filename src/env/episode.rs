@@ -103,6 +103,15 @@ enum Status {
     Ended,
 }
 
+impl Episode {
+    /// Hints the CPU to fetch this episode and its reference (no effect on results; see
+    /// `simd::prefetch`).
+    pub(crate) fn prefetch(&self) {
+        crate::simd::prefetch(self);
+        crate::simd::prefetch(&*self.reference);
+    }
+}
+
 /// Normalized action in [−1, 1] → rotor thrust F = (a + 1)/2 · F_max, after clipping
 /// (`action_mode="motor"`).
 pub fn action_to_thrust(action: &[f32; 4], f_max: f64) -> Thrust {

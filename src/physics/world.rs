@@ -287,6 +287,17 @@ impl QuadWorld {
         })
     }
 
+    /// Hints the CPU to fetch quadrotor `i`'s rigid body and its own record (no effect on
+    /// results; see `simd::prefetch`).
+    pub(crate) fn prefetch(&self, i: usize) {
+        if let Some(quad) = self.quads.get(i) {
+            crate::simd::prefetch(quad);
+            if let Some(body) = self.world.bodies.get(quad.body) {
+                crate::simd::prefetch(body);
+            }
+        }
+    }
+
     /// Number of quadrotors in the world.
     pub fn len(&self) -> usize {
         self.quads.len()

@@ -1,5 +1,12 @@
-//! `NativeBatchEnv`: the batched environment, writing into fresh numpy arrays with the GIL
+//! `NativeBatchEnv`: the batched environment, writing into numpy arrays with the GIL
 //! released during the step.
+//!
+//! Every call returns arrays that nothing else refers to: either new ones, or the arrays of
+//! an earlier call that Python has dropped since (their reference count is back to the one
+//! this object keeps). Reusing them saves a large batch from mapping fresh pages for
+//! ~10 MB of rows on every step (N = 16384), and cannot change an array Python can still
+//! see: a view, a memoryview, a tensor made with `torch.from_numpy` or a stored reference
+//! each keep the count above one, and such an array is never written again.
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -15,6 +22,35 @@ use crate::model::state::state_from_slice;
 #[pyclass(module = "rotorgym._native")]
 pub struct NativeBatchEnv {
     pub(super) inner: BatchEnv,
+    /// Output arrays of the last [`SPARE_SETS`] whole-batch calls, reused once Python has
+    /// dropped them.
+    spare: Vec<OwnedArrays>,
+}
+
+/// How many earlier calls' arrays are kept for reuse: two, so that a loop that holds one
+/// step's results while it takes the next (`obs, ... = env.step(policy(obs))`) reuses the
+/// step before's.
+const SPARE_SETS: usize = 2;
+
+/// [`Arrays`] kept between calls.
+struct OwnedArrays {
+    arrays: Vec<Py<PyAny>>,
+    with_measurement: bool,
+}
+
+impl OwnedArrays {
+    /// Whether this object holds the only reference to every array, and all are writeable.
+    fn reusable(&self, py: Python<'_>) -> bool {
+        self.arrays.iter().all(|a| {
+            let a = a.bind(py);
+            a.get_refcnt() == 1
+                && a.cast::<numpy::PyUntypedArray>().is_ok_and(|u| {
+                    // SAFETY: a live numpy array's object; only its flags are read.
+                    let flags = unsafe { (*u.as_array_ptr()).flags };
+                    flags & numpy::npyffi::NPY_ARRAY_WRITEABLE != 0
+                })
+        })
+    }
 }
 
 /// Fresh output arrays of one batch call.
@@ -36,6 +72,83 @@ struct Arrays<'py> {
 }
 
 impl<'py> Arrays<'py> {
+    /// Arrays for `n` rows: a spare set of the same shape that Python no longer refers to,
+    /// or new ones.
+    fn take(
+        py: Python<'py>,
+        spare: &mut Vec<OwnedArrays>,
+        n: usize,
+        with_measurement: bool,
+    ) -> Self {
+        let found = spare
+            .iter()
+            .position(|s| s.with_measurement == with_measurement && s.reusable(py));
+        if let Some(set) = found.map(|k| spare.remove(k)) {
+            if let Some(arrays) = Self::from_owned(py, &set, n) {
+                return arrays;
+            }
+        }
+        Self::new(py, n, with_measurement)
+    }
+
+    /// Re-binds kept arrays (None if their shapes are not those of `n` rows).
+    fn from_owned(py: Python<'py>, set: &OwnedArrays, n: usize) -> Option<Self> {
+        let mut it = set.arrays.iter().map(|a| a.bind(py).clone());
+        macro_rules! next {
+            ($ty:ty, $shape:expr) => {{
+                let a = it.next()?.cast_into::<$ty>().ok()?;
+                if a.shape() != $shape {
+                    return None;
+                }
+                a
+            }};
+        }
+        Some(Self {
+            obs: next!(PyArray2<f32>, [n, OBS_DIM]),
+            reward: next!(PyArray1<f64>, [n]),
+            terminated: next!(PyArray1<bool>, [n]),
+            truncated: next!(PyArray1<bool>, [n]),
+            state: next!(PyArray2<f64>, [n, 12]),
+            t: next!(PyArray1<f64>, [n]),
+            reference: next!(PyArray2<f64>, [n, 3]),
+            thrust: next!(PyArray2<f64>, [n, 4]),
+            terms: next!(PyArray2<f64>, [n, N_TERMS]),
+            quaternion: next!(PyArray2<f64>, [n, 4]),
+            rotor_speed: next!(PyArray2<f64>, [n, 4]),
+            plant: next!(PyArray2<f32>, [n, N_PLANT]),
+            measurement: if set.with_measurement {
+                Some(next!(PyArray2<f64>, [n, 12]))
+            } else {
+                None
+            },
+        })
+    }
+
+    /// Handles on these arrays, to be kept for a later call.
+    fn keep(&self) -> OwnedArrays {
+        let mut arrays = vec![
+            self.obs.clone().into_any().unbind(),
+            self.reward.clone().into_any().unbind(),
+            self.terminated.clone().into_any().unbind(),
+            self.truncated.clone().into_any().unbind(),
+            self.state.clone().into_any().unbind(),
+            self.t.clone().into_any().unbind(),
+            self.reference.clone().into_any().unbind(),
+            self.thrust.clone().into_any().unbind(),
+            self.terms.clone().into_any().unbind(),
+            self.quaternion.clone().into_any().unbind(),
+            self.rotor_speed.clone().into_any().unbind(),
+            self.plant.clone().into_any().unbind(),
+        ];
+        if let Some(m) = &self.measurement {
+            arrays.push(m.clone().into_any().unbind());
+        }
+        OwnedArrays {
+            arrays,
+            with_measurement: self.measurement.is_some(),
+        }
+    }
+
     fn new(py: Python<'py>, n: usize, with_measurement: bool) -> Self {
         // SAFETY: the arrays are left uninitialized (a large batch would otherwise spend a
         // memset on every step); every batch step and reset writes every element of every
@@ -130,6 +243,17 @@ impl<'py> Arrays<'py> {
     }
 }
 
+impl NativeBatchEnv {
+    /// Keeps handles on the arrays a whole-batch call returns, dropping the oldest kept set
+    /// beyond [`SPARE_SETS`].
+    fn keep(&mut self, arrays: &Arrays<'_>) {
+        self.spare.push(arrays.keep());
+        if self.spare.len() > SPARE_SETS {
+            self.spare.remove(0);
+        }
+    }
+}
+
 #[pymethods]
 impl NativeBatchEnv {
     #[new]
@@ -144,6 +268,7 @@ impl NativeBatchEnv {
         let config = config_for(task, kwargs)?;
         Ok(Self {
             inner: BatchEnv::new(&config, num_envs, num_chunks, seed).map_err(to_py_err)?,
+            spare: Vec::with_capacity(SPARE_SETS + 1),
         })
     }
 
@@ -178,11 +303,12 @@ impl NativeBatchEnv {
                     .collect::<PyResult<Vec<_>>>()?
             }
         };
-        let arrays = Arrays::new(py, n, self.inner.has_measurement());
+        let arrays = Arrays::take(py, &mut self.spare, n, self.inner.has_measurement());
         let inner = &mut self.inner;
         arrays.fill(py, |out| {
             inner.reset_with_plant(&seeds, &starts, &fixed, out)
         })?;
+        self.keep(&arrays);
         arrays.into_tuple(py, false)
     }
 
@@ -226,9 +352,10 @@ impl NativeBatchEnv {
                 &owned[..]
             }
         };
-        let arrays = Arrays::new(py, n, self.inner.has_measurement());
+        let arrays = Arrays::take(py, &mut self.spare, n, self.inner.has_measurement());
         let inner = &mut self.inner;
         arrays.fill(py, |out| inner.step(slice, out))?;
+        self.keep(&arrays);
         arrays.into_tuple(py, true)
     }
 

@@ -1,6 +1,7 @@
 """The native vector env against single envs, and the single env in Gymnasium's vector wrappers."""
 
 import pickle
+import weakref
 
 import gymnasium as gym
 import numpy as np
@@ -46,6 +47,50 @@ def test_vector_env_equals_single_envs_step_for_step(env_id, kwargs):
         done = term | trunc
         ends += int(done.sum())
     assert ends >= 2
+
+
+def test_dropped_results_are_reused_and_held_ones_never_change():
+    """The batch writes into the arrays of an earlier step only once Python has dropped
+    every reference to them; anything still held (the arrays, a view, a memoryview, a
+    read-only array) keeps its values, and every step's values are the same either way."""
+    n = 5
+    venv = gym.make_vec("rotorgym/Track-v0", num_envs=n, vectorization_mode="vector_entry_point", scenario="random")
+    twin = gym.make_vec("rotorgym/Track-v0", num_envs=n, vectorization_mode="vector_entry_point", scenario="random")
+    venv.reset(seed=3)
+    twin.reset(seed=3)
+    rng = np.random.default_rng(1)
+    a = _actions(rng, n)
+    first = venv.step(a)
+    first_obs = weakref.ref(first[0])
+    first_state = weakref.ref(first[4]["state"])
+    del first
+    second = venv.step(a)
+    # Nothing referred to the first step's arrays any more: they hold the second step now.
+    assert second[0] is first_obs() and second[4]["state"] is first_state()
+    twin.step(a)
+    expected = twin.step(a)
+    assert np.array_equal(second[0], expected[0])
+    assert np.array_equal(second[4]["state"], expected[4]["state"])
+    held = {
+        "obs": second[0],
+        "row view": second[0][1],
+        "state": second[4]["state"],
+        "term view": second[4]["reward_terms"]["position"],
+        "memoryview": memoryview(second[1]),
+    }
+    frozen = {k: np.array(v, copy=True) for k, v in held.items()}
+    read_only = venv.step(a)
+    twin.step(a)
+    read_only[0].flags.writeable = False
+    kept_obs = read_only[0]
+    kept_values = kept_obs.copy()
+    del second, read_only
+    for _ in range(6):
+        out = venv.step(_actions(rng, n))
+        assert out[0] is not kept_obs and not any(out[0] is v for v in held.values())
+    for k, v in held.items():
+        assert np.array_equal(np.asarray(v), frozen[k]), k
+    assert np.array_equal(kept_obs, kept_values)
 
 
 def test_vector_env_spaces_seeds_and_errors():
