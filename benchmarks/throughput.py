@@ -90,20 +90,25 @@ def peers(python: str, sizes: list[int], seconds: float) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+_CEILING_BUILT: list[bool] = []
+
+
 def physics_ceiling(sizes: list[int], seconds: float) -> dict:
     """Body steps/s of the rapier worlds alone (examples/physics_ceiling.rs): the bound
     that no env step with a rapier plant can pass, measured in this run."""
     root = HERE.parent
     target = Path(os.environ.get("CARGO_TARGET_DIR", root / "target"))
-    try:
-        subprocess.run(
-            ["cargo", "build", "--release", "--quiet", "--example", "physics_ceiling"],
-            cwd=root, check=True, capture_output=True, timeout=1800,
-        )
-    except (OSError, subprocess.SubprocessError) as e:
-        print(f"(physics ceiling not measured: {e})")
-        return {}
-    env = dict(os.environ, SIZES=" ".join(map(str, sizes)), TOTAL_STEPS=str(int(2.5e6 * seconds)))
+    if not _CEILING_BUILT:
+        try:
+            subprocess.run(
+                ["cargo", "build", "--release", "--quiet", "--example", "physics_ceiling"],
+                cwd=root, check=True, capture_output=True, timeout=1800,
+            )
+        except (OSError, subprocess.SubprocessError) as e:
+            print(f"(physics ceiling not measured: {e})")
+            return {}
+        _CEILING_BUILT.append(True)
+    env = dict(os.environ, SIZES=" ".join(map(str, sizes)), MEASURE_SECONDS=str(seconds))
     out = subprocess.run(
         [str(target / "release" / "examples" / "physics_ceiling")],
         env=env, capture_output=True, text=True, check=True,
@@ -134,10 +139,12 @@ def main() -> None:
     peer = peers(args.peer_python, args.sizes, args.seconds)
     ours["single"] = single_env("rotorgym/Hover-v0", args.seconds)
     ours["track_single"] = single_env("rotorgym/Track-v0", args.seconds, scenario="random")
-    for prefix, (env_id, kwargs) in TASKS.items():
-        for n in args.sizes:
+    # Each N's physics ceiling is measured right after that N's env figures, so that the
+    # ratio between them sees the same state of this (shared, noisy) machine.
+    for n in args.sizes:
+        for prefix, (env_id, kwargs) in TASKS.items():
             ours[f"{prefix}{n}"] = vector_env(env_id, n, args.seconds, **kwargs)
-    ours.update(physics_ceiling(args.sizes, args.seconds))
+        ours.update(physics_ceiling([n], args.seconds))
     results = {"rotorgym": ours, "peers": peer}
     names = ["single", "track_single"] + [f"{p}{n}" for p in TASKS for n in args.sizes]
     header = f"{'figure':<14}{'rotorgym':>14}" + "".join(f"{name:>14}{'ratio':>9}" for name in peer)

@@ -8,25 +8,20 @@
 //! step. No environment can step faster than this with a rapier plant, so it is the bound
 //! that `benchmarks/throughput.py` sets the env's throughput against, in the same run.
 //!
-//! `cargo run --release --example physics_ceiling` (SIZES="1024 16384" narrows it); one
-//! line per N: `n=<N> <steps/s> body steps/s (<µs> µs per body step on one thread)`.
+//! `cargo run --release --example physics_ceiling` (SIZES="1024 16384" narrows it,
+//! MEASURE_SECONDS=2 is the wall time per N); one line per N:
+//! `n=<N> <steps/s> body steps/s (<µs> µs per body step on one thread)`.
 use std::time::Instant;
 
 use rayon::prelude::*;
+use rotorgym::env::batch::{world_sizes, MAX_BODIES_PER_WORLD};
 use rotorgym::model::{state::hover_state, QuadParams, Thrust};
 use rotorgym::physics::{PhysicsConfig, QuadWorld};
 
-/// The batch's largest world (`env::batch::MAX_BODIES_PER_WORLD`).
-const BODIES_PER_WORLD: usize = 128;
-
 fn worlds_for(n: usize, params: &QuadParams) -> rotorgym::Result<Vec<QuadWorld>> {
-    let count = rayon::current_num_threads()
-        .min(n.div_ceil(16))
-        .max(n.div_ceil(BODIES_PER_WORLD))
-        .max(1);
-    (0..count)
-        .map(|c| {
-            let bodies = n / count + usize::from(c < n % count);
+    world_sizes(n, 0)
+        .into_iter()
+        .map(|bodies| {
             let mut world = QuadWorld::new(params, &PhysicsConfig::default(), bodies)?;
             for i in 0..bodies {
                 let x = 0.5 * i as f64;
@@ -45,15 +40,15 @@ fn main() -> rotorgym::Result<()> {
                 .collect()
         })
         .unwrap_or_else(|_| vec![1, 64, 1024, 4096, 16384]);
-    let total: usize = std::env::var("TOTAL_STEPS")
+    let seconds: f64 = std::env::var("MEASURE_SECONDS")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(4_000_000);
+        .unwrap_or(2.0);
     let params = QuadParams::default();
     let threads = rayon::current_num_threads();
     for n in sizes {
         let mut worlds = worlds_for(n, &params)?;
-        let thrusts = vec![Thrust::repeat(params.hover_thrust()); BODIES_PER_WORLD];
+        let thrusts = vec![Thrust::repeat(params.hover_thrust()); MAX_BODIES_PER_WORLD];
         let step_all = |worlds: &mut Vec<QuadWorld>| {
             worlds
                 .par_iter_mut()
@@ -62,10 +57,11 @@ fn main() -> rotorgym::Result<()> {
         for _ in 0..10 {
             step_all(&mut worlds);
         }
-        let steps = (total / n).max(20);
         let start = Instant::now();
-        for _ in 0..steps {
+        let mut steps = 0;
+        while steps < 20 || start.elapsed().as_secs_f64() < seconds {
             step_all(&mut worlds);
+            steps += 1;
         }
         let seconds = start.elapsed().as_secs_f64();
         let body_steps = (n * steps) as f64;

@@ -294,6 +294,23 @@ fn split<'a, T>(mut buf: &'a mut [T], sizes: &[usize], width: usize) -> Vec<&'a 
     parts
 }
 
+/// How a batch of `num_envs` environments is split into rapier worlds: the number of
+/// bodies in each world (`num_chunks` worlds, or with 0 the batch's own choice, see
+/// [`BatchEnv::new`]; sizes differ by at most one).
+pub fn world_sizes(num_envs: usize, num_chunks: usize) -> Vec<usize> {
+    let count = if num_chunks == 0 {
+        rayon::current_num_threads()
+            .min(num_envs.div_ceil(16))
+            .max(num_envs.div_ceil(MAX_BODIES_PER_WORLD))
+            .max(1)
+    } else {
+        num_chunks.min(num_envs).max(1)
+    };
+    (0..count)
+        .map(|c| num_envs / count + usize::from(c < num_envs % count))
+        .collect()
+}
+
 impl BatchEnv {
     /// `num_envs` environments of one configuration in `num_chunks` worlds. With 0 the
     /// batch picks the count: at least one world per rayon thread (but no world of fewer
@@ -307,21 +324,11 @@ impl BatchEnv {
             )));
         }
         config.validate()?;
-        let chunks_wanted = if num_chunks == 0 {
-            rayon::current_num_threads()
-                .min(num_envs.div_ceil(16))
-                .max(num_envs.div_ceil(MAX_BODIES_PER_WORLD))
-                .max(1)
-        } else {
-            num_chunks.min(num_envs)
-        };
-        let base = num_envs / chunks_wanted;
-        let extra = num_envs % chunks_wanted;
-        let mut chunks = Vec::with_capacity(chunks_wanted);
+        let sizes = world_sizes(num_envs, num_chunks);
+        let mut chunks = Vec::with_capacity(sizes.len());
         let mut next = 0u64;
         let shared = std::sync::Arc::new(config.clone());
-        for c in 0..chunks_wanted {
-            let n = base + usize::from(c < extra);
+        for n in sizes {
             let world = super::config::build_world(config, n)?;
             let episodes = (0..n)
                 .map(|k| Episode::validated(shared.clone(), seed.wrapping_add(next + k as u64)))
