@@ -149,3 +149,34 @@ fn resetting_some_envs_equals_resetting_those_single_envs() {
         .reset_envs(&[1, 1], &[None, None], &mut two.out())
         .is_err());
 }
+
+#[test]
+fn batches_split_into_even_worlds_of_at_most_128_bodies() {
+    use rotorgym::env::batch::{world_sizes, MAX_BODIES_PER_WORLD};
+    let threads = rayon::current_num_threads();
+    for n in [
+        1, 2, 15, 16, 17, 100, 128, 129, 1000, 1024, 4096, 16383, 16384,
+    ] {
+        let sizes = world_sizes(n, 0);
+        assert_eq!(sizes.iter().sum::<usize>(), n, "n = {n}");
+        let (lo, hi) = (sizes.iter().min().unwrap(), sizes.iter().max().unwrap());
+        assert!(
+            hi - lo <= 1 && *hi <= MAX_BODIES_PER_WORLD,
+            "n = {n}: {sizes:?}"
+        );
+        // Every thread gets a world once there are 16 bodies per thread, and no more worlds
+        // than threads unless the 128-body limit asks for them.
+        if n >= 16 * threads {
+            assert!(sizes.len() >= threads, "n = {n}: {sizes:?}");
+        }
+        assert!(
+            sizes.len() <= threads.max(n.div_ceil(MAX_BODIES_PER_WORLD)),
+            "n = {n}"
+        );
+        // The batch builds exactly these worlds.
+        let env = BatchEnv::new(&EnvConfig::new(Task::Hover), n.min(1024), 0, 0).unwrap();
+        assert_eq!(env.num_chunks(), world_sizes(n.min(1024), 0).len());
+    }
+    assert_eq!(world_sizes(10, 4), vec![3, 3, 2, 2]);
+    assert_eq!(world_sizes(3, 8), vec![1, 1, 1]);
+}
