@@ -53,7 +53,7 @@ impl OwnedArrays {
     }
 }
 
-/// Fresh output arrays of one batch call.
+/// The output arrays of one batch call (new, or reused from [`OwnedArrays`]).
 struct Arrays<'py> {
     obs: Bound<'py, PyArray2<f32>>,
     reward: Bound<'py, PyArray1<f64>>,
