@@ -90,34 +90,27 @@ def peers(python: str, sizes: list[int], seconds: float) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-_CEILING_BUILT: list[bool] = []
-
-
-def physics_ceiling(sizes: list[int], seconds: float) -> dict:
-    """Body steps/s of the rapier worlds alone (examples/physics_ceiling.rs): the bound
-    that no env step with a rapier plant can pass, measured in this run."""
+def build_physics_ceiling() -> Path | None:
+    """Builds examples/physics_ceiling.rs with cargo; its binary, or None if it cannot."""
     root = HERE.parent
+    try:
+        subprocess.run(
+            ["cargo", "build", "--release", "--quiet", "--example", "physics_ceiling"],
+            cwd=root, check=True, capture_output=True, timeout=1800,
+        )
+    except (OSError, subprocess.SubprocessError) as e:
+        print(f"(physics ceiling not measured: {e})")
+        return None
     target = Path(os.environ.get("CARGO_TARGET_DIR", root / "target"))
-    if not _CEILING_BUILT:
-        try:
-            subprocess.run(
-                ["cargo", "build", "--release", "--quiet", "--example", "physics_ceiling"],
-                cwd=root, check=True, capture_output=True, timeout=1800,
-            )
-        except (OSError, subprocess.SubprocessError) as e:
-            print(f"(physics ceiling not measured: {e})")
-            return {}
-        _CEILING_BUILT.append(True)
-    env = dict(os.environ, SIZES=" ".join(map(str, sizes)), MEASURE_SECONDS=str(seconds))
-    out = subprocess.run(
-        [str(target / "release" / "examples" / "physics_ceiling")],
-        env=env, capture_output=True, text=True, check=True,
-    ).stdout
-    ceiling = {}
-    for line in out.splitlines():
-        n, rate = line.split()[:2]
-        ceiling[f"ceiling_{n.removeprefix('n=')}"] = float(rate)
-    return ceiling
+    return target / "release" / "examples" / "physics_ceiling"
+
+
+def physics_ceiling(binary: Path, n: int, seconds: float) -> float:
+    """Body steps/s of N bodies' rapier worlds alone: the bound that no env step with a
+    rapier plant can pass, measured in this run."""
+    env = dict(os.environ, SIZES=str(n), MEASURE_SECONDS=str(seconds))
+    out = subprocess.run([str(binary)], env=env, capture_output=True, text=True, check=True).stdout
+    return float(out.split()[1])
 
 
 #: Figure name prefix per task: Hover-v0 against crazyflow's DroneReachPos-v0, Track-v0
@@ -141,10 +134,12 @@ def main() -> None:
     ours["track_single"] = single_env("rotorgym/Track-v0", args.seconds, scenario="random")
     # Each N's physics ceiling is measured right after that N's env figures, so that the
     # ratio between them sees the same state of this (shared, noisy) machine.
+    ceiling_binary = build_physics_ceiling()
     for n in args.sizes:
         for prefix, (env_id, kwargs) in TASKS.items():
             ours[f"{prefix}{n}"] = vector_env(env_id, n, args.seconds, **kwargs)
-        ours.update(physics_ceiling([n], args.seconds))
+        if ceiling_binary is not None:
+            ours[f"ceiling_{n}"] = physics_ceiling(ceiling_binary, n, args.seconds)
     results = {"rotorgym": ours, "peers": peer}
     names = ["single", "track_single"] + [f"{p}{n}" for p in TASKS for n in args.sizes]
     header = f"{'figure':<14}{'rotorgym':>14}" + "".join(f"{name:>14}{'ratio':>9}" for name in peer)

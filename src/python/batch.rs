@@ -24,7 +24,7 @@ pub struct NativeBatchEnv {
     pub(super) inner: BatchEnv,
     /// Output arrays of the last [`SPARE_SETS`] whole-batch calls, reused once Python has
     /// dropped them.
-    spare: Vec<OwnedArrays>,
+    spare: Vec<KeptArrays>,
 }
 
 /// How many earlier calls' arrays are kept for reuse: two, so that a loop that holds one
@@ -32,16 +32,70 @@ pub struct NativeBatchEnv {
 /// step before's.
 const SPARE_SETS: usize = 2;
 
-/// [`Arrays`] kept between calls.
-struct OwnedArrays {
-    arrays: Vec<Py<PyAny>>,
-    with_measurement: bool,
+/// Defines [`Arrays`] (the output arrays of one batch call, new or reused) and
+/// [`KeptArrays`] (the same arrays held between calls) from one list of fields, with the
+/// conversions between them.
+macro_rules! output_arrays {
+    ($($field:ident: $ty:ty),* $(,)?) => {
+        /// The output arrays of one batch call (new, or reused from [`KeptArrays`]).
+        struct Arrays<'py> {
+            $($field: Bound<'py, $ty>,)*
+            /// Measured states, only where sensor noise is on.
+            measurement: Option<Bound<'py, PyArray2<f64>>>,
+        }
+
+        /// [`Arrays`] held between calls.
+        struct KeptArrays {
+            $($field: Py<$ty>,)*
+            measurement: Option<Py<PyArray2<f64>>>,
+        }
+
+        impl KeptArrays {
+            fn bind<'py>(&self, py: Python<'py>) -> Arrays<'py> {
+                Arrays {
+                    $($field: self.$field.bind(py).clone(),)*
+                    measurement: self.measurement.as_ref().map(|m| m.bind(py).clone()),
+                }
+            }
+
+            fn handles(&self) -> impl Iterator<Item = &Py<PyAny>> {
+                [$(self.$field.as_any(),)*]
+                    .into_iter()
+                    .chain(self.measurement.as_ref().map(|m| m.as_any()))
+            }
+        }
+
+        impl Arrays<'_> {
+            /// Handles on these arrays, to be kept for a later call.
+            fn kept(&self) -> KeptArrays {
+                KeptArrays {
+                    $($field: self.$field.clone().unbind(),)*
+                    measurement: self.measurement.as_ref().map(|m| m.clone().unbind()),
+                }
+            }
+        }
+    };
 }
 
-impl OwnedArrays {
+output_arrays! {
+    obs: PyArray2<f32>,
+    reward: PyArray1<f64>,
+    terminated: PyArray1<bool>,
+    truncated: PyArray1<bool>,
+    state: PyArray2<f64>,
+    t: PyArray1<f64>,
+    reference: PyArray2<f64>,
+    thrust: PyArray2<f64>,
+    terms: PyArray2<f64>,
+    quaternion: PyArray2<f64>,
+    rotor_speed: PyArray2<f64>,
+    plant: PyArray2<f32>,
+}
+
+impl KeptArrays {
     /// Whether this object holds the only reference to every array, and all are writeable.
     fn reusable(&self, py: Python<'_>) -> bool {
-        self.arrays.iter().all(|a| {
+        self.handles().all(|a| {
             let a = a.bind(py);
             a.get_refcnt() == 1
                 && a.cast::<numpy::PyUntypedArray>().is_ok_and(|u| {
@@ -53,99 +107,18 @@ impl OwnedArrays {
     }
 }
 
-/// The output arrays of one batch call (new, or reused from [`OwnedArrays`]).
-struct Arrays<'py> {
-    obs: Bound<'py, PyArray2<f32>>,
-    reward: Bound<'py, PyArray1<f64>>,
-    terminated: Bound<'py, PyArray1<bool>>,
-    truncated: Bound<'py, PyArray1<bool>>,
-    state: Bound<'py, PyArray2<f64>>,
-    t: Bound<'py, PyArray1<f64>>,
-    reference: Bound<'py, PyArray2<f64>>,
-    thrust: Bound<'py, PyArray2<f64>>,
-    terms: Bound<'py, PyArray2<f64>>,
-    quaternion: Bound<'py, PyArray2<f64>>,
-    rotor_speed: Bound<'py, PyArray2<f64>>,
-    plant: Bound<'py, PyArray2<f32>>,
-    /// Measured states, only where sensor noise is on.
-    measurement: Option<Bound<'py, PyArray2<f64>>>,
-}
-
 impl<'py> Arrays<'py> {
-    /// Arrays for `n` rows: a spare set of the same shape that Python no longer refers to,
-    /// or new ones.
+    /// Arrays for `n` rows: a kept set that Python no longer refers to, or new ones. Only
+    /// whole-batch calls are kept, so every kept set has this batch's shapes.
     fn take(
         py: Python<'py>,
-        spare: &mut Vec<OwnedArrays>,
+        spare: &mut Vec<KeptArrays>,
         n: usize,
         with_measurement: bool,
     ) -> Self {
-        let found = spare
-            .iter()
-            .position(|s| s.with_measurement == with_measurement && s.reusable(py));
-        if let Some(set) = found.map(|k| spare.remove(k)) {
-            if let Some(arrays) = Self::from_owned(py, &set, n) {
-                return arrays;
-            }
-        }
-        Self::new(py, n, with_measurement)
-    }
-
-    /// Re-binds kept arrays (None if their shapes are not those of `n` rows).
-    fn from_owned(py: Python<'py>, set: &OwnedArrays, n: usize) -> Option<Self> {
-        let mut it = set.arrays.iter().map(|a| a.bind(py).clone());
-        macro_rules! next {
-            ($ty:ty, $shape:expr) => {{
-                let a = it.next()?.cast_into::<$ty>().ok()?;
-                if a.shape() != $shape {
-                    return None;
-                }
-                a
-            }};
-        }
-        Some(Self {
-            obs: next!(PyArray2<f32>, [n, OBS_DIM]),
-            reward: next!(PyArray1<f64>, [n]),
-            terminated: next!(PyArray1<bool>, [n]),
-            truncated: next!(PyArray1<bool>, [n]),
-            state: next!(PyArray2<f64>, [n, 12]),
-            t: next!(PyArray1<f64>, [n]),
-            reference: next!(PyArray2<f64>, [n, 3]),
-            thrust: next!(PyArray2<f64>, [n, 4]),
-            terms: next!(PyArray2<f64>, [n, N_TERMS]),
-            quaternion: next!(PyArray2<f64>, [n, 4]),
-            rotor_speed: next!(PyArray2<f64>, [n, 4]),
-            plant: next!(PyArray2<f32>, [n, N_PLANT]),
-            measurement: if set.with_measurement {
-                Some(next!(PyArray2<f64>, [n, 12]))
-            } else {
-                None
-            },
-        })
-    }
-
-    /// Handles on these arrays, to be kept for a later call.
-    fn keep(&self) -> OwnedArrays {
-        let mut arrays = vec![
-            self.obs.clone().into_any().unbind(),
-            self.reward.clone().into_any().unbind(),
-            self.terminated.clone().into_any().unbind(),
-            self.truncated.clone().into_any().unbind(),
-            self.state.clone().into_any().unbind(),
-            self.t.clone().into_any().unbind(),
-            self.reference.clone().into_any().unbind(),
-            self.thrust.clone().into_any().unbind(),
-            self.terms.clone().into_any().unbind(),
-            self.quaternion.clone().into_any().unbind(),
-            self.rotor_speed.clone().into_any().unbind(),
-            self.plant.clone().into_any().unbind(),
-        ];
-        if let Some(m) = &self.measurement {
-            arrays.push(m.clone().into_any().unbind());
-        }
-        OwnedArrays {
-            arrays,
-            with_measurement: self.measurement.is_some(),
+        match spare.iter().position(|s| s.reusable(py)) {
+            Some(k) => spare.remove(k).bind(py),
+            None => Self::new(py, n, with_measurement),
         }
     }
 
@@ -247,7 +220,7 @@ impl NativeBatchEnv {
     /// Keeps handles on the arrays a whole-batch call returns, dropping the oldest kept set
     /// beyond [`SPARE_SETS`].
     fn keep(&mut self, arrays: &Arrays<'_>) {
-        self.spare.push(arrays.keep());
+        self.spare.push(arrays.kept());
         if self.spare.len() > SPARE_SETS {
             self.spare.remove(0);
         }
