@@ -7,13 +7,34 @@
 //! operations in the same order and give the same bits: results do not depend on the CPU
 //! or on how many values are processed together.
 
-/// Defines `pub(crate) fn $name(args) [-> ret]`, which runs `$body` (an
+/// Defines `pub(crate) fn $name(args) [-> ret]` (or `$name<const N: usize>`, generic over one
+/// dimension), which runs `$body` (an
 /// `#[inline(always)]` function of the same arguments) compiled for AVX2 where the CPU has
 /// it and in the baseline build elsewhere. The body's arithmetic is the same in both (no
 /// fused multiply-add), and so are its results.
 macro_rules! with_avx2 {
     ($(#[$doc:meta])* $name:ident => $body:ident($($arg:ident: $ty:ty),*)) => {
         with_avx2!($(#[$doc])* $name => $body($($arg: $ty),*) -> ());
+    };
+    ($(#[$doc:meta])* $name:ident<const $g:ident: usize> => $body:ident($($arg:ident: $ty:ty),*) -> $ret:ty) => {
+        $(#[$doc])*
+        pub(crate) fn $name<const $g: usize>($($arg: $ty),*) -> $ret {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2")]
+                unsafe fn avx2<const $g: usize>($($arg: $ty),*) -> $ret {
+                    $body::<$g>($($arg),*)
+                }
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the CPU supports AVX2, checked just above.
+                    return unsafe { avx2::<$g>($($arg),*) };
+                }
+            }
+            $body::<$g>($($arg),*)
+        }
+    };
+    ($(#[$doc:meta])* $name:ident<const $g:ident: usize> => $body:ident($($arg:ident: $ty:ty),*)) => {
+        with_avx2!($(#[$doc])* $name<const $g: usize> => $body($($arg: $ty),*) -> ());
     };
     ($(#[$doc:meta])* $name:ident => $body:ident($($arg:ident: $ty:ty),*) -> $ret:ty) => {
         $(#[$doc])*

@@ -13,16 +13,17 @@ use crate::error::Result;
 use crate::model::{QuadParams, State, Thrust};
 use crate::scenario::Scenario;
 
-/// The blended controller.
-pub struct Blended {
+/// The blended controller, its parts predicting `NX` states (12, or 16 with lagging
+/// motors).
+pub struct Blended<const NX: usize = 12> {
     params: QuadParams,
     alpha: f64,
-    nmpc: SdcNmpc,
-    sdre: Sdre,
+    nmpc: SdcNmpc<NX>,
+    sdre: Sdre<NX>,
     diag: Diagnostics,
 }
 
-impl Blended {
+impl<const NX: usize> Blended<NX> {
     /// The same blend with its NMPC's SDC split set to `share` (see
     /// [`SdcNmpc::with_velocity_share`]; the blend's own default is 1).
     pub fn with_nmpc_velocity_share(mut self, share: f64) -> Self {
@@ -30,6 +31,29 @@ impl Blended {
         self
     }
 
+    /// The blend factor α.
+    pub fn alpha(&self) -> f64 {
+        self.alpha
+    }
+}
+
+impl Blended<16> {
+    /// Blend with a resolved configuration whose parts plan with rotor thrusts that lag
+    /// their commands by `tau` (s, > 0).
+    pub fn lagged(params: &QuadParams, cfg: &ControllerConfig, tau: f64) -> Result<Self> {
+        Ok(Self {
+            params: params.clone(),
+            alpha: cfg.alpha,
+            nmpc: SdcNmpc::lagged(params, cfg, tau)?.with_velocity_share(1.0),
+            sdre: Sdre::lagged_with_weights(params, &cfg.sdre_weights.q, &cfg.sdre_weights.r, tau)?
+                .with_max_yaw_error(cfg.max_yaw_error)
+                .with_pitch_guard(cfg.pitch_guard),
+            diag: Diagnostics::default(),
+        })
+    }
+}
+
+impl Blended<12> {
     /// Blend with a resolved configuration.
     pub fn new(params: &QuadParams, cfg: &ControllerConfig) -> Result<Self> {
         Ok(Self {
@@ -43,14 +67,9 @@ impl Blended {
             diag: Diagnostics::default(),
         })
     }
-
-    /// The blend factor α.
-    pub fn alpha(&self) -> f64 {
-        self.alpha
-    }
 }
 
-impl Controller for Blended {
+impl<const NX: usize> Controller for Blended<NX> {
     fn name(&self) -> &'static str {
         "blended"
     }
@@ -84,6 +103,11 @@ impl Controller for Blended {
 
     fn observe(&mut self, applied: &Thrust) {
         self.nmpc.observe(applied);
+    }
+
+    fn set_rotor_thrust(&mut self, rotor: &Thrust) {
+        self.nmpc.set_rotor_thrust(rotor);
+        self.sdre.set_rotor_thrust(rotor);
     }
 
     fn diagnostics(&self) -> &Diagnostics {

@@ -182,6 +182,21 @@ pub trait Controller: Send {
     fn observe(&mut self, applied: &Thrust) {
         let _ = applied;
     }
+    /// Tells the controller the rotor thrusts (N) now, at the state of the next `act`: the
+    /// motors' state, which a controller planning with lagging motors takes as part of its
+    /// state (measured rotor speeds, or an estimate). Call it between two `act`s; a
+    /// non-finite thrust is ignored. Controllers that plan with instantaneous thrust ignore
+    /// it.
+    fn set_rotor_thrust(&mut self, rotor: &Thrust) {
+        let _ = rotor;
+    }
+    /// For a controller that plans with lagging motors: the state and the rotor thrusts
+    /// (N) its last action was planned for (predicted through a delay, if any), which the
+    /// action modes' inverse needs (`flight::plan_to_action`). None for instantaneous
+    /// thrust.
+    fn planned_for(&self) -> Option<(State, Thrust)> {
+        None
+    }
     /// Statistics of the solves since reset.
     fn diagnostics(&self) -> &Diagnostics;
 }

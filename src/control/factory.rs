@@ -1,5 +1,7 @@
-//! Controllers by name: [`make_controller`].
+//! Controllers by name: [`make_controller`], and [`make_controller_for`] for a plant whose
+//! actuators lag or delay.
 
+use super::actuator::{Actuated, Actuators};
 use super::{Blended, Controller, ControllerName, ControllerOptions, LinearMpc, SdcNmpc, Sdre};
 use crate::error::Result;
 use crate::model::QuadParams;
@@ -8,21 +10,47 @@ use crate::model::QuadParams;
 pub const CONTROLLER_NAMES: [&str; 4] = ["mpc", "sdre", "nmpc", "blended"];
 
 /// Builds a controller by name with the per-scenario defaults of [`defaults`] and the
-/// given overrides.
+/// given overrides, for instantaneous thrust without delay (the thesis plant).
 pub fn make_controller(
     name: &str,
     scenario: &str,
     params: &QuadParams,
     overrides: &ControllerOptions,
 ) -> Result<Box<dyn Controller>> {
+    make_controller_for(name, scenario, params, &Actuators::ideal(), overrides)
+}
+
+/// [`make_controller`] for a plant with `actuators`: with a motor time constant the
+/// controller plans on the lag-augmented model (16 states, `control::actuator`); with lag
+/// or delay it runs inside [`Actuated`], which estimates the rotor thrusts and predicts
+/// through the queued commands. For ideal actuators this is [`make_controller`]'s
+/// controller itself.
+pub fn make_controller_for(
+    name: &str,
+    scenario: &str,
+    params: &QuadParams,
+    actuators: &Actuators,
+    overrides: &ControllerOptions,
+) -> Result<Box<dyn Controller>> {
     let name: ControllerName = name.parse()?;
     params.validate()?;
     overrides.validate()?;
+    actuators.validate()?;
     let options = overrides.resolve(name.as_str(), scenario)?;
-    Ok(match name {
-        ControllerName::Mpc => Box::new(LinearMpc::new(params, &options)?),
-        ControllerName::Sdre => Box::new(Sdre::new(params, &options)?),
-        ControllerName::Nmpc => Box::new(SdcNmpc::new(params, &options)?),
-        ControllerName::Blended => Box::new(Blended::new(params, &options)?),
+    let tau = actuators.motor_time_constant;
+    let controller: Box<dyn Controller> = match (name, actuators.lags()) {
+        (ControllerName::Mpc, false) => Box::new(LinearMpc::new(params, &options)?),
+        (ControllerName::Sdre, false) => Box::new(Sdre::new(params, &options)?),
+        (ControllerName::Nmpc, false) => Box::new(SdcNmpc::new(params, &options)?),
+        (ControllerName::Blended, false) => Box::new(Blended::new(params, &options)?),
+        (ControllerName::Mpc, true) => Box::new(LinearMpc::lagged(params, &options, tau)?),
+        (ControllerName::Sdre, true) => Box::new(Sdre::lagged(params, &options, tau)?),
+        (ControllerName::Nmpc, true) => Box::new(SdcNmpc::lagged(params, &options, tau)?),
+        (ControllerName::Blended, true) => Box::new(Blended::lagged(params, &options, tau)?),
+    };
+    Ok(if actuators.is_ideal() {
+        controller
+    } else {
+        Box::new(Actuated::new(controller, params, actuators))
     })
 }

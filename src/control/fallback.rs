@@ -45,6 +45,26 @@ pub fn saturate(f: &Thrust, params: &QuadParams) -> Thrust {
     })
 }
 
+/// Saturates thrusts into [0, f_max] keeping the roll and pitch moments first: thrusts
+/// already within the bounds come back unchanged (bit for bit); others are re-allocated
+/// from their collective and moments by [`crate::flight::allocate`] (roll/pitch moments,
+/// then collective, then yaw). A plain clamp of an unconstrained law that asks for more
+/// than the rotors give (all four at f_max for a climb, say) would give up the roll and
+/// pitch moments with the excess and let the attitude diverge. Non-finite entries give
+/// hover thrust as in [`saturate`].
+pub fn saturate_with_priority(f: &Thrust, params: &QuadParams) -> Thrust {
+    if f.iter()
+        .all(|v| v.is_finite() && *v >= 0.0 && *v <= params.f_max)
+    {
+        return *f;
+    }
+    if f.iter().any(|v| !v.is_finite()) {
+        return saturate(f, params);
+    }
+    let w = params.allocation() * f;
+    crate::flight::allocate(params, w[0], &nalgebra::Vector3::new(w[1], w[2], w[3]))
+}
+
 /// The saturated hover-LQR law F = F_h − K_h (x − x_ref), the fallback of every controller.
 #[derive(Clone, Debug)]
 pub struct LqrFallback {

@@ -11,6 +11,7 @@
 //! falls back to the saturated hover-LQR law (counted in [`Diagnostics`]). Every state
 //! thus gives a finite action in [0, f_max].
 
+pub mod actuator;
 pub mod blended;
 pub mod closed_loop;
 mod controller;
@@ -37,13 +38,14 @@ pub(crate) mod test_support;
 
 use nalgebra::{DMatrix, SMatrix};
 
+pub use actuator::{Actuated, Actuators, MotorModel};
 pub use blended::Blended;
 pub use closed_loop::{simulate, ClosedLoopResult};
 pub use controller::{Controller, Diagnostics, SolveStatus, SolveTimes, SOLVE_TIME_CAPACITY};
 pub use defaults::{default_weights, ControllerOptions, QpSolver, Weights, CONTROLLER_KEYWORDS};
 pub use discretize::{expm, zoh, zoh_quadrotor};
-pub use factory::{make_controller, CONTROLLER_NAMES};
-pub use fallback::{in_domain, saturate, LqrFallback, DEFAULT_PITCH_GUARD};
+pub use factory::{make_controller, make_controller_for, CONTROLLER_NAMES};
+pub use fallback::{in_domain, saturate, saturate_with_priority, LqrFallback, DEFAULT_PITCH_GUARD};
 pub use frame::{
     angle_error, reference_state, state_error, unwrap_angles, wrap_angle, wrap_angles,
     ControlFrame, DEFAULT_MAX_YAW_ERROR,

@@ -6,32 +6,53 @@
 //! that frame is used directly) and with inputs u = F − F_h. Horizons N = 40, M = 25 by default; cost and
 //! constraints as in [`super::qp`]. The Hessian is constant, so each step only updates the
 //! linear term of the reused clarabel solver.
+//!
+//! With lagging motors ([`LinearMpc::lagged`]) the model is the hover linearization
+//! augmented with the rotor thrusts (`control::actuator`): 16 states, the same inputs (the
+//! thrust commands), discretized exactly.
 
 use super::defaults::ControllerConfig;
-use super::mpc_core::MpcCore;
+use super::mpc_core::{Discretization, MpcCore};
 use super::{Controller, Diagnostics};
 use crate::error::Result;
 use crate::model::sdc::hover_linearization;
 use crate::model::{QuadParams, State, Thrust};
 use crate::scenario::Scenario;
 
-/// Linear MPC with the hover model.
-pub struct LinearMpc {
-    core: MpcCore,
+/// Linear MPC with the hover model, predicting `NX` states (12, or 16 with lagging motors).
+pub struct LinearMpc<const NX: usize = 12> {
+    core: MpcCore<NX>,
 }
 
-impl LinearMpc {
+impl LinearMpc<12> {
     /// Linear MPC with a resolved configuration.
     pub fn new(params: &QuadParams, cfg: &ControllerConfig) -> Result<Self> {
-        let mut core = MpcCore::new(params, cfg)?;
+        Self::with_model(params, cfg, Discretization::instantaneous())
+    }
+}
+
+impl LinearMpc<16> {
+    /// Linear MPC predicting with rotor thrusts that lag their commands by `tau` (s, > 0).
+    pub fn lagged(params: &QuadParams, cfg: &ControllerConfig, tau: f64) -> Result<Self> {
+        Self::with_model(params, cfg, Discretization::lagged(tau))
+    }
+}
+
+impl<const NX: usize> LinearMpc<NX> {
+    fn with_model(
+        params: &QuadParams,
+        cfg: &ControllerConfig,
+        model: Discretization<NX>,
+    ) -> Result<Self> {
+        let mut core = MpcCore::new(params, cfg, model)?;
         let (a, b) = hover_linearization(params);
-        let (ad, bd) = super::zoh_quadrotor(&a, &b, params.dt)?;
+        let (ad, bd) = core.model.apply(params, &a, &b)?;
         core.qp.set_model(&ad, &bd);
         Ok(Self { core })
     }
 }
 
-impl Controller for LinearMpc {
+impl<const NX: usize> Controller for LinearMpc<NX> {
     fn name(&self) -> &'static str {
         "mpc"
     }
@@ -42,11 +63,15 @@ impl Controller for LinearMpc {
 
     fn act(&mut self, state: &State, t: f64, reference: &dyn Scenario) -> Thrust {
         // The hover model is fixed; the domain check is the shared step's.
-        self.core.act(state, t, reference, |_, _, _, _| true)
+        self.core.act(state, t, reference, |_, _, _, _, _| true)
     }
 
     fn observe(&mut self, applied: &Thrust) {
         self.core.observe(applied);
+    }
+
+    fn set_rotor_thrust(&mut self, rotor: &Thrust) {
+        self.core.set_rotor_thrust(rotor);
     }
 
     fn diagnostics(&self) -> &Diagnostics {

@@ -6,22 +6,81 @@
 
 use std::time::Instant;
 
-use nalgebra::Vector4;
+use nalgebra::{SMatrix, SVector, Vector4};
 
 use super::defaults::ControllerConfig;
 use super::qp::{CondensedMpcQp, MpcQpSpec};
 use super::{saturate, unwrap_angles, ControlFrame, Diagnostics, LqrFallback, SolveStatus};
 use crate::error::Result;
+use crate::model::sdc::{Mat12, Mat12x4};
 use crate::model::{QuadParams, State, Thrust};
 use crate::scenario::Scenario;
 
-/// The shared state and step of the MPC controllers (see the module docs).
-pub(crate) struct MpcCore {
+/// The exact discretization of a controller's prediction model of `NX` states from the
+/// airframe's continuous 12-state (A, B): the plain zero-order hold for 12 states, the
+/// lag-augmented one ([`super::actuator::zoh_lagged`]) for 16.
+#[derive(Clone, Copy)]
+pub(crate) struct Discretization<const NX: usize> {
+    /// Motor time constant τ_m, s (0 for the 12-state model).
+    pub(crate) tau: f64,
+    /// (A, B, τ_m, Ts) → (A_d, B_d).
+    pub(crate) discretize: DiscretizeFn<NX>,
+}
+
+/// (A, B, τ_m, Ts) → (A_d, B_d) of a model of `NX` states.
+pub(crate) type DiscretizeFn<const NX: usize> =
+    fn(&Mat12, &Mat12x4, f64, f64) -> Result<(SMatrix<f64, NX, NX>, SMatrix<f64, NX, 4>)>;
+
+impl Discretization<12> {
+    /// Instantaneous thrust: the 12-state model.
+    pub(crate) fn instantaneous() -> Self {
+        Self {
+            tau: 0.0,
+            discretize: |a, b, _, ts| super::zoh_quadrotor(a, b, ts),
+        }
+    }
+}
+
+impl Discretization<16> {
+    /// Rotor thrusts lagging by `tau` (s): the 16-state model.
+    pub(crate) fn lagged(tau: f64) -> Self {
+        Self {
+            tau,
+            discretize: super::actuator::zoh_lagged,
+        }
+    }
+}
+
+impl<const NX: usize> Discretization<NX> {
+    /// (A_d, B_d) of the continuous (A, B) over Ts = `params.dt`.
+    pub(crate) fn apply(
+        &self,
+        params: &QuadParams,
+        a: &Mat12,
+        b: &Mat12x4,
+    ) -> Result<(SMatrix<f64, NX, NX>, SMatrix<f64, NX, 4>)> {
+        (self.discretize)(a, b, self.tau, params.dt)
+    }
+
+    /// The model's state for the 12-state `x` and the rotor thrust deviations `rotor`
+    /// (F − F_h, N): `x` itself for 12 states, [x; ΔF] for 16.
+    pub(crate) fn lift(x: &State, rotor: &Vector4<f64>) -> SVector<f64, NX> {
+        SVector::<f64, NX>::from_fn(|i, _| if i < 12 { x[i] } else { rotor[i - 12] })
+    }
+}
+
+/// The shared state and step of the MPC controllers (see the module docs), for a
+/// prediction model of `NX` states.
+pub(crate) struct MpcCore<const NX: usize = 12> {
     pub(crate) params: QuadParams,
-    pub(crate) qp: CondensedMpcQp,
+    pub(crate) qp: CondensedMpcQp<NX>,
+    pub(crate) model: Discretization<NX>,
     fallback: LqrFallback,
     /// Previous input u = F − F_h (N), the one really applied.
     u_prev: Vector4<f64>,
+    /// The rotor thrusts now as deviations from hover, F − F_h (N): the last 4 states of the
+    /// 16-state model (unused by the 12-state one).
+    rotor: Vector4<f64>,
     /// Reference states over the horizon, in the control frame.
     pub(crate) refs: Vec<State>,
     max_yaw_error: f64,
@@ -29,15 +88,22 @@ pub(crate) struct MpcCore {
     diag: Diagnostics,
 }
 
-impl MpcCore {
-    /// The core of a resolved configuration; the QP has no prediction model yet.
-    pub(crate) fn new(params: &QuadParams, cfg: &ControllerConfig) -> Result<Self> {
+impl<const NX: usize> MpcCore<NX> {
+    /// The core of a resolved configuration predicting with `model`; the QP has no
+    /// prediction model yet.
+    pub(crate) fn new(
+        params: &QuadParams,
+        cfg: &ControllerConfig,
+        model: Discretization<NX>,
+    ) -> Result<Self> {
         params.validate()?;
         Ok(Self {
             params: params.clone(),
             qp: build_qp(params, cfg)?,
+            model,
             fallback: LqrFallback::new(params, &cfg.weights.q, &cfg.weights.r)?,
             u_prev: Vector4::zeros(),
+            rotor: Vector4::zeros(),
             refs: Vec::with_capacity(cfg.horizon),
             max_yaw_error: cfg.max_yaw_error,
             pitch_guard: cfg.pitch_guard,
@@ -48,6 +114,7 @@ impl MpcCore {
     /// Back to a fresh episode: zero previous input, a new solver, empty diagnostics.
     pub(crate) fn reset(&mut self) {
         self.u_prev = Vector4::zeros();
+        self.rotor = Vector4::zeros();
         self.qp.reset_solver();
         self.diag.clear();
     }
@@ -56,6 +123,13 @@ impl MpcCore {
     pub(crate) fn observe(&mut self, applied: &Thrust) {
         if applied.iter().all(|v| v.is_finite()) {
             self.u_prev = applied - Thrust::repeat(self.params.hover_thrust());
+        }
+    }
+
+    /// Sets the rotor thrusts now (N); a non-finite one is ignored.
+    pub(crate) fn set_rotor_thrust(&mut self, rotor: &Thrust) {
+        if rotor.iter().all(|v| v.is_finite()) {
+            self.rotor = rotor - Thrust::repeat(self.params.hover_thrust());
         }
     }
 
@@ -71,13 +145,25 @@ impl MpcCore {
         state: &State,
         t: f64,
         reference: &dyn Scenario,
-        update_model: impl FnOnce(&QuadParams, &mut CondensedMpcQp, &State, f64) -> bool,
+        update_model: impl FnOnce(
+            &QuadParams,
+            &Discretization<NX>,
+            &mut CondensedMpcQp<NX>,
+            &State,
+            f64,
+        ) -> bool,
     ) -> Thrust {
         let start = Instant::now();
         let frame = ControlFrame::new(state, 0.0, self.max_yaw_error);
         let x_ref = frame.reference(&self.params, reference, t);
         let state = &frame.state(state);
-        if !update_model(&self.params, &mut self.qp, state, self.pitch_guard) {
+        if !update_model(
+            &self.params,
+            &self.model,
+            &mut self.qp,
+            state,
+            self.pitch_guard,
+        ) {
             let f = self.fallback.act(state, &x_ref);
             self.u_prev = f - Thrust::repeat(self.params.hover_thrust());
             self.diag.record(
@@ -95,6 +181,7 @@ impl MpcCore {
             &mut self.qp,
             &self.fallback,
             &mut self.u_prev,
+            &self.rotor,
             &self.refs,
             state,
             &x_ref,
@@ -108,9 +195,12 @@ impl MpcCore {
 /// Builds the condensed QP of a configuration (weights, horizons, thrust bounds about
 /// hover, angle limits, and the QP solver options `clarabel_every_step` and `qp_solver`);
 /// its model is set afterwards with [`CondensedMpcQp::set_model`].
-pub fn build_qp(params: &QuadParams, cfg: &ControllerConfig) -> Result<CondensedMpcQp> {
+pub fn build_qp<const NX: usize>(
+    params: &QuadParams,
+    cfg: &ControllerConfig,
+) -> Result<CondensedMpcQp<NX>> {
     let fh = params.hover_thrust();
-    let mut qp = CondensedMpcQp::new(MpcQpSpec {
+    let mut qp = CondensedMpcQp::<NX>::new(MpcQpSpec {
         n: cfg.horizon,
         m: cfg.control_horizon,
         q: cfg.weights.q,
@@ -145,11 +235,12 @@ pub(crate) fn fill_refs(
 /// domain, see [`super::in_domain`], or when the solve fails). Returns the thrust. `state`,
 /// `refs` and `x_ref_now` are in the controller's [`ControlFrame`].
 #[allow(clippy::too_many_arguments)]
-fn mpc_step(
+fn mpc_step<const NX: usize>(
     params: &QuadParams,
-    qp: &mut CondensedMpcQp,
+    qp: &mut CondensedMpcQp<NX>,
     fallback: &LqrFallback,
     u_prev: &mut Vector4<f64>,
+    rotor: &Vector4<f64>,
     refs: &[State],
     state: &State,
     x_ref_now: &State,
@@ -165,7 +256,7 @@ fn mpc_step(
         // The QP works on the absolute state; moving its angles by whole turns to within π
         // of the reference makes every predicted error the wrapped one (the hover and SDC
         // models do not depend on the angles' whole turns).
-        let x0 = unwrap_angles(state, x_ref_now);
+        let x0 = Discretization::<NX>::lift(&unwrap_angles(state, x_ref_now), rotor);
         match qp.solve(&x0, u_prev, refs) {
             Ok(sol) => {
                 status = SolveStatus::from_clarabel(sol.status);

@@ -10,9 +10,12 @@
 //! only the freezing over the horizon that approximates. The Hessian changes every step
 //! and is rebuilt in O(N M) with the block-Toeplitz recursion, then written into the reused
 //! clarabel solver with `update_P`.
+//!
+//! With lagging motors ([`SdcNmpc::lagged`]) A(x), B(x) are augmented with the rotor thrusts
+//! (`control::actuator`): 16 states, the thrust commands as inputs, discretized exactly.
 
 use super::defaults::ControllerConfig;
-use super::mpc_core::MpcCore;
+use super::mpc_core::{Discretization, MpcCore};
 use super::qp::CondensedMpcQp;
 use super::{Controller, Diagnostics};
 use crate::error::Result;
@@ -31,22 +34,34 @@ use crate::scenario::Scenario;
 /// with 0.75 its helix RMS rises from 1.10 to 1.94 cm (though its 2 crashes go).
 pub const VELOCITY_SHARE: f64 = 0.75;
 
-/// SDC-NMPC controller.
-pub struct SdcNmpc {
-    core: MpcCore,
+/// SDC-NMPC controller, predicting `NX` states (12, or 16 with lagging motors).
+pub struct SdcNmpc<const NX: usize = 12> {
+    core: MpcCore<NX>,
     /// Share of the SDC model's ω × v terms on its velocity columns.
     velocity_share: f64,
 }
 
-impl SdcNmpc {
+impl SdcNmpc<12> {
     /// SDC-NMPC with a resolved configuration.
     pub fn new(params: &QuadParams, cfg: &ControllerConfig) -> Result<Self> {
         Ok(Self {
-            core: MpcCore::new(params, cfg)?,
+            core: MpcCore::new(params, cfg, Discretization::instantaneous())?,
             velocity_share: VELOCITY_SHARE,
         })
     }
+}
 
+impl SdcNmpc<16> {
+    /// SDC-NMPC predicting with rotor thrusts that lag their commands by `tau` (s, > 0).
+    pub fn lagged(params: &QuadParams, cfg: &ControllerConfig, tau: f64) -> Result<Self> {
+        Ok(Self {
+            core: MpcCore::new(params, cfg, Discretization::lagged(tau))?,
+            velocity_share: VELOCITY_SHARE,
+        })
+    }
+}
+
+impl<const NX: usize> SdcNmpc<NX> {
     /// The same controller with `share` of the SDC model's ω × v terms on its velocity
     /// columns (1: the SDRE's split, which the blend's NMPC keeps). Clamped to [0, 1]; a
     /// NaN keeps [`VELOCITY_SHARE`].
@@ -60,9 +75,10 @@ impl SdcNmpc {
 
 /// Rebuilds the prediction model of `qp` at the (control-frame) `state`; false outside
 /// the controller's domain (see [`super::in_domain`]) or when the model cannot be built.
-fn update_model(
+fn update_model<const NX: usize>(
     params: &QuadParams,
-    qp: &mut CondensedMpcQp,
+    model: &Discretization<NX>,
+    qp: &mut CondensedMpcQp<NX>,
     state: &State,
     pitch_guard: f64,
     velocity_share: f64,
@@ -71,7 +87,7 @@ fn update_model(
         return false;
     }
     let (a, b) = sdc_matrices_split(params, state, velocity_share);
-    match super::zoh_quadrotor(&a, &b, params.dt) {
+    match model.apply(params, &a, &b) {
         Ok((ad, bd)) => {
             qp.set_model(&ad, &bd);
             true
@@ -80,7 +96,7 @@ fn update_model(
     }
 }
 
-impl Controller for SdcNmpc {
+impl<const NX: usize> Controller for SdcNmpc<NX> {
     fn name(&self) -> &'static str {
         "nmpc"
     }
@@ -91,14 +107,22 @@ impl Controller for SdcNmpc {
 
     fn act(&mut self, state: &State, t: f64, reference: &dyn Scenario) -> Thrust {
         let share = self.velocity_share;
-        self.core
-            .act(state, t, reference, |params, qp, state, pitch_guard| {
-                update_model(params, qp, state, pitch_guard, share)
-            })
+        self.core.act(
+            state,
+            t,
+            reference,
+            |params, model, qp, state, pitch_guard| {
+                update_model(params, model, qp, state, pitch_guard, share)
+            },
+        )
     }
 
     fn observe(&mut self, applied: &Thrust) {
         self.core.observe(applied);
+    }
+
+    fn set_rotor_thrust(&mut self, rotor: &Thrust) {
+        self.core.set_rotor_thrust(rotor);
     }
 
     fn diagnostics(&self) -> &Diagnostics {

@@ -115,6 +115,14 @@ impl Controller for Observed {
         self.inner.observe(applied);
     }
 
+    fn set_rotor_thrust(&mut self, rotor: &Thrust) {
+        self.inner.set_rotor_thrust(rotor);
+    }
+
+    fn planned_for(&self) -> Option<(State, Thrust)> {
+        self.inner.planned_for()
+    }
+
     fn diagnostics(&self) -> &Diagnostics {
         self.inner.diagnostics()
     }

@@ -37,11 +37,12 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, SupportedConeT,
 };
-use nalgebra::{DMatrix, DVector, SMatrix, Vector4};
+use nalgebra::{DMatrix, DVector, SMatrix, SVector, Vector4};
 
 use super::dense_cholesky::DenseCholesky;
 use super::small::{self, from_smatrix, Mat};
 use crate::error::{Error, Result};
+#[cfg(test)]
 use crate::model::sdc::{Mat12, Mat12x4};
 use crate::model::{idx, State};
 use crate::simd::with_avx2;
@@ -67,15 +68,21 @@ pub struct QpSolution {
     pub used_angle_rows: bool,
 }
 
-/// The condensed MPC problem with its model-dependent blocks and a reusable solver.
-pub struct CondensedMpcQp {
+/// The condensed MPC problem with its model-dependent blocks and a reusable solver, for a
+/// prediction model of `NX` states: the 12 of the public state (the default), or 16 with
+/// the rotor thrusts of a lagging motor model (`control::actuator`). The cost weighs the
+/// first 12 states against the reference (`MpcQpSpec::q`); further states have no weight
+/// and no reference.
+pub struct CondensedMpcQp<const NX: usize = 12> {
     /// Dimensions, weights and bounds.
     spec: MpcQpSpec,
+    /// Diagonal state weights: `spec.q`, then 0 for the states beyond the 12.
+    qd: SVector<f64, NX>,
     tol: f64,
-    a: Mat12,
-    b: Mat12x4,
-    g: Vec<Mat12x4>,
-    s: Vec<Mat12x4>,
+    a: SMatrix<f64, NX, NX>,
+    b: SMatrix<f64, NX, 4>,
+    g: Vec<SMatrix<f64, NX, 4>>,
+    s: Vec<SMatrix<f64, NX, 4>>,
     h: DMatrix<f64>,
     p_values: Vec<f64>,
     p_dirty: bool,
@@ -84,7 +91,7 @@ pub struct CondensedMpcQp {
     /// equilibration is off for it).
     jacobi: Vec<f64>,
     solver: Option<DefaultSolver<f64>>,
-    free: Vec<State>,
+    free: Vec<SVector<f64, NX>>,
     shortcut: bool,
     active_set: bool,
     /// The Cholesky factor of H; `chol_valid`: None while H changed since it was computed,
@@ -311,17 +318,22 @@ fn settings(max_iter: u32, tol: f64) -> DefaultSettings<f64> {
 }
 
 /// diag(q) x for a diagonal weight `q`.
-fn qd_times(q: &SMatrix<f64, 12, 1>, x: &Mat12x4) -> Mat12x4 {
-    Mat12x4::from_fn(|r, c| q[r] * x[(r, c)])
+fn qd_times<const NX: usize>(q: &SVector<f64, NX>, x: &SMatrix<f64, NX, 4>) -> SMatrix<f64, NX, 4> {
+    SMatrix::<f64, NX, 4>::from_fn(|r, c| q[r] * x[(r, c)])
 }
 
 with_avx2!(
     /// `g[k]` = A^k B and `sums[k]` = Σ_{l ≤ k} A^l B, k < N (the slices' length).
-    input_responses => input_responses_at(a: &Mat<12, 12>, b: &Mat<12, 4>, g: &mut [Mat12x4], sums: &mut [Mat12x4])
+    input_responses<const NX: usize> => input_responses_at(a: &Mat<NX, NX>, b: &Mat<NX, 4>, g: &mut [SMatrix<f64, NX, 4>], sums: &mut [SMatrix<f64, NX, 4>])
 );
 
 #[inline(always)]
-fn input_responses_at(a: &Mat<12, 12>, b: &Mat<12, 4>, g: &mut [Mat12x4], sums: &mut [Mat12x4]) {
+fn input_responses_at<const NX: usize>(
+    a: &Mat<NX, NX>,
+    b: &Mat<NX, 4>,
+    g: &mut [SMatrix<f64, NX, 4>],
+    sums: &mut [SMatrix<f64, NX, 4>],
+) {
     let mut power = *b;
     let mut sum = *b;
     for (k, (g, s)) in g.iter_mut().zip(sums.iter_mut()).enumerate() {
@@ -337,11 +349,15 @@ fn input_responses_at(a: &Mat<12, 12>, b: &Mat<12, 4>, g: &mut [Mat12x4], sums: 
 with_avx2!(
     /// `prefix[l]` = Σ_{l' ≤ l} `gq[l']` `g[l']` (appended), the prefix sums of the Hessian's
     /// 4 × 4 blocks G_{l'+d}ᵀ Q G_{l'} along one block diagonal d (`gq` = the Gᵀ Q from d on).
-    block_prefix_sums => block_prefix_sums_at(gq: &[Mat<4, 12>], g: &[Mat12x4], prefix: &mut Vec<Mat<4, 4>>)
+    block_prefix_sums<const NX: usize> => block_prefix_sums_at(gq: &[Mat<4, NX>], g: &[SMatrix<f64, NX, 4>], prefix: &mut Vec<Mat<4, 4>>)
 );
 
 #[inline(always)]
-fn block_prefix_sums_at(gq: &[Mat<4, 12>], g: &[Mat12x4], prefix: &mut Vec<Mat<4, 4>>) {
+fn block_prefix_sums_at<const NX: usize>(
+    gq: &[Mat<4, NX>],
+    g: &[SMatrix<f64, NX, 4>],
+    prefix: &mut Vec<Mat<4, 4>>,
+) {
     let mut acc = [[0.0; 4]; 4];
     for (a, b) in gq.iter().zip(g) {
         acc = small::add(&acc, &small::mul(a, &b.data.0));
@@ -409,24 +425,30 @@ impl MpcQpSpec {
     }
 }
 
-impl CondensedMpcQp {
-    /// Creates the QP described by `spec`.
+impl<const NX: usize> CondensedMpcQp<NX> {
+    /// Creates the QP described by `spec` (for a model of at least the 12 public states).
     pub fn new(spec: MpcQpSpec) -> Result<Self> {
         spec.validate()?;
+        if NX < 12 {
+            return Err(Error::InvalidParameter(format!(
+                "MPC model needs at least the 12 public states, got {NX}"
+            )));
+        }
         let (n, m) = (spec.n, spec.m);
         Ok(Self {
             spec,
+            qd: SVector::<f64, NX>::from_fn(|i, _| if i < 12 { spec.q[i] } else { 0.0 }),
             tol: 1e-8,
-            a: Mat12::zeros(),
-            b: Mat12x4::zeros(),
-            g: vec![Mat12x4::zeros(); n],
-            s: vec![Mat12x4::zeros(); n],
+            a: SMatrix::zeros(),
+            b: SMatrix::zeros(),
+            g: vec![SMatrix::zeros(); n],
+            s: vec![SMatrix::zeros(); n],
             h: DMatrix::zeros(4 * m, 4 * m),
             p_values: Vec::new(),
             p_dirty: true,
             jacobi: vec![1.0; 4 * m],
             solver: None,
-            free: vec![State::zeros(); n + 1],
+            free: vec![SVector::zeros(); n + 1],
             shortcut: true,
             active_set: false,
             chol: DenseCholesky::zeros(4 * m),
@@ -478,16 +500,16 @@ impl CondensedMpcQp {
     }
 
     /// Sets the discrete prediction model x⁺ = A x + B u and rebuilds the Hessian.
-    pub fn set_model(&mut self, a: &Mat12, b: &Mat12x4) {
+    pub fn set_model(&mut self, a: &SMatrix<f64, NX, NX>, b: &SMatrix<f64, NX, 4>) {
         self.a = *a;
         self.b = *b;
         let n = self.spec.n;
         let m = self.spec.m;
-        let qd = SMatrix::<f64, 12, 1>::from_column_slice(&self.spec.q);
+        let qd = self.qd;
         input_responses(&from_smatrix(a), &from_smatrix(b), &mut self.g, &mut self.s);
-        let qt = |x: &Mat12x4| -> SMatrix<f64, 4, 12> {
+        let qt = |x: &SMatrix<f64, NX, 4>| -> SMatrix<f64, 4, NX> {
             let mut t = x.transpose();
-            for c in 0..12 {
+            for c in 0..NX {
                 let w = qd[c];
                 for rr in 0..4 {
                     t[(rr, c)] *= w;
@@ -495,7 +517,7 @@ impl CondensedMpcQp {
             }
             t
         };
-        let gq: Vec<Mat<4, 12>> = self.g.iter().map(|g| from_smatrix(&qt(g))).collect();
+        let gq: Vec<Mat<4, NX>> = self.g.iter().map(|g| from_smatrix(&qt(g))).collect();
         let h = &mut self.h;
         h.as_mut_slice().fill(0.0);
         let put = |h: &mut DMatrix<f64>, i: usize, j: usize, blk: &Mat4| {
@@ -525,7 +547,7 @@ impl CondensedMpcQp {
         // with the adjoint Λ_l = [l ≥ M] Q S_{l−M} + A' Λ_{l+1}, Λ_{N+1} = 0.
         let j = m - 1;
         let at = self.a.transpose();
-        let mut lambda = Mat12x4::zeros();
+        let mut lambda = SMatrix::<f64, NX, 4>::zeros();
         for l in (1..=n).rev() {
             lambda = at * lambda;
             if l >= m {
@@ -562,7 +584,7 @@ impl CondensedMpcQp {
 
     fn linear_term(
         &mut self,
-        x0: &State,
+        x0: &SVector<f64, NX>,
         u_prev: &Vector4<f64>,
         refs: &[State],
     ) -> (DVector<f64>, f64) {
@@ -572,22 +594,23 @@ impl CondensedMpcQp {
         let mut c = 0.0;
         for k in 1..=n {
             xk = self.a * xk;
-            let e = xk - refs[k - 1];
+            let r = &refs[k - 1];
+            let e = SVector::<f64, NX>::from_fn(|i, _| if i < 12 { xk[i] - r[i] } else { xk[i] });
             self.free[k] = e;
-            for s in 0..12 {
-                c += self.spec.q[s] * e[s] * e[s];
+            for s in 0..NX {
+                c += self.qd[s] * e[s] * e[s];
             }
         }
         // f_i = Σ_{k>i} G_{k−1−i}' Q e_k = B' λ_{i+1} (i < M−1) and f_{M−1} = Σ_{k≥M} S_{k−M}' Q e_k
         // = B' Σ_{l≥M} λ_l, with the adjoint λ_l = Q e_l + A' λ_{l+1}, λ_{N+1} = 0.
         let mut f = DVector::zeros(4 * m);
         let at = self.a.transpose();
-        let mut lambda = State::zeros();
-        let mut held = State::zeros();
+        let mut lambda = SVector::<f64, NX>::zeros();
+        let mut held = SVector::<f64, NX>::zeros();
         for l in (1..=n).rev() {
             let mut qe = self.free[l];
-            for s in 0..12 {
-                qe[s] *= self.spec.q[s];
+            for s in 0..NX {
+                qe[s] *= self.qd[s];
             }
             lambda = qe + at * lambda;
             if l >= m {
@@ -611,10 +634,10 @@ impl CondensedMpcQp {
     }
 
     /// Solves the QP from state `x0` (the model's coordinates), previous input `u_prev` and
-    /// references `refs[k−1]` for x_k, k = 1..N.
+    /// references `refs[k−1]` for the first 12 states of x_k, k = 1..N.
     pub fn solve(
         &mut self,
-        x0: &State,
+        x0: &SVector<f64, NX>,
         u_prev: &Vector4<f64>,
         refs: &[State],
     ) -> Result<QpSolution> {
@@ -795,7 +818,7 @@ impl CondensedMpcQp {
     }
 
     /// Predicted states x_1..x_N for inputs `z`.
-    pub fn predict(&self, x0: &State, z: &[f64]) -> Vec<State> {
+    pub fn predict(&self, x0: &SVector<f64, NX>, z: &[f64]) -> Vec<SVector<f64, NX>> {
         let mut out = Vec::with_capacity(self.spec.n);
         let mut x = *x0;
         for k in 0..self.spec.n {
@@ -805,7 +828,7 @@ impl CondensedMpcQp {
         out
     }
 
-    fn angles_violated(&self, x0: &State, z: &[f64]) -> bool {
+    fn angles_violated(&self, x0: &SVector<f64, NX>, z: &[f64]) -> bool {
         let tol = 1e-9;
         self.predict(x0, z).iter().any(|x| {
             x[idx::PHI].abs() > self.spec.phi_max + tol
@@ -815,7 +838,7 @@ impl CondensedMpcQp {
 
     fn solve_with_angle_rows(
         &self,
-        x0: &State,
+        x0: &SVector<f64, NX>,
         q: &[f64],
     ) -> Result<(Vec<f64>, SolverStatus, u32)> {
         let nz = 4 * self.spec.m;

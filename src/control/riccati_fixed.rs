@@ -1,5 +1,6 @@
-//! The DARE and LQR gain of the quadrotor model (12 states, 4 inputs) on fixed-size arrays,
-//! which the SDRE solves at every control step.
+//! The DARE and LQR gain of the quadrotor model (4 inputs; 12 states, or 16 with the rotor
+//! thrusts of a lagging motor model) on fixed-size arrays, which the SDRE solves at every
+//! control step.
 //!
 //! The algorithm is [`super::riccati`]'s, step for step: structured doubling to a relative
 //! change ≤ 1e-13, one Newton (Hewer) polish kept only when it lowers the residual, and the
@@ -18,8 +19,6 @@ use super::small::{
 use crate::error::Result;
 use crate::simd::with_avx2;
 
-/// States of the quadrotor model.
-const N: usize = 12;
 /// Inputs (rotor thrusts).
 const M: usize = 4;
 
@@ -28,6 +27,16 @@ const M: usize = 4;
 /// positive definite): u = −K x minimizes Σ x'Qx + u'Ru. The errors are those of
 /// [`super::dare`] (non-finite input, singular R, no stabilizing solution).
 pub fn lqr_quadrotor(
+    a: &SMatrix<f64, 12, 12>,
+    b: &SMatrix<f64, 12, M>,
+    q: &SMatrix<f64, 12, 12>,
+    r: &SMatrix<f64, M, M>,
+) -> Result<(SMatrix<f64, M, 12>, SMatrix<f64, 12, 12>)> {
+    lqr_fixed(a, b, q, r)
+}
+
+/// [`lqr_quadrotor`] for a model of `N` states (the 16-state model with rotor thrusts).
+pub fn lqr_fixed<const N: usize>(
     a: &SMatrix<f64, N, N>,
     b: &SMatrix<f64, N, M>,
     q: &SMatrix<f64, N, N>,
@@ -44,11 +53,11 @@ pub fn lqr_quadrotor(
 
 with_avx2!(
     /// (K, P) of [`lqr_quadrotor`] on column-major arrays.
-    solve => lqr(a: &Mat<N, N>, b: &Mat<N, M>, q: &Mat<N, N>, r: &Mat<M, M>) -> Result<(Mat<M, N>, Mat<N, N>)>
+    solve<const N: usize> => lqr(a: &Mat<N, N>, b: &Mat<N, M>, q: &Mat<N, N>, r: &Mat<M, M>) -> Result<(Mat<M, N>, Mat<N, N>)>
 );
 
 #[inline(always)]
-fn lqr(
+fn lqr<const N: usize>(
     a: &Mat<N, N>,
     b: &Mat<N, M>,
     q: &Mat<N, N>,
@@ -112,7 +121,7 @@ fn lqr(
 
 /// (B'PB + R) and B'PA at `p`.
 #[inline(always)]
-fn gain_terms(
+fn gain_terms<const N: usize>(
     a: &Mat<N, N>,
     b: &Mat<N, M>,
     r: &Mat<M, M>,
@@ -125,14 +134,19 @@ fn gain_terms(
 
 /// K = (B'PB + R)⁻¹ B'PA; `None` when B'PB + R is singular.
 #[inline(always)]
-fn gain(a: &Mat<N, N>, b: &Mat<N, M>, r: &Mat<M, M>, p: &Mat<N, N>) -> Option<Mat<M, N>> {
+fn gain<const N: usize>(
+    a: &Mat<N, N>,
+    b: &Mat<N, M>,
+    r: &Mat<M, M>,
+    p: &Mat<N, N>,
+) -> Option<Mat<M, N>> {
     let (s, bpa) = gain_terms(a, b, r, p);
     Some(Lu::new(&s)?.solve(&bpa))
 }
 
 /// A'PA − P − A'PB(B'PB + R)⁻¹B'PA + Q (NaN where B'PB + R is singular).
 #[inline(always)]
-fn residual(
+fn residual<const N: usize>(
     a: &Mat<N, N>,
     b: &Mat<N, M>,
     q: &Mat<N, N>,
@@ -147,7 +161,7 @@ fn residual(
 
 /// One Hewer step: P₁ solves P₁ = Acl' P₁ Acl + Q + K'RK (Smith doubling), K the gain of `p`.
 #[inline(always)]
-fn hewer_step(
+fn hewer_step<const N: usize>(
     a: &Mat<N, N>,
     b: &Mat<N, M>,
     q: &Mat<N, N>,
@@ -174,7 +188,7 @@ fn hewer_step(
 
 /// Whether every eigenvalue of `m` lies strictly inside the unit circle (‖M^(2^j)‖ → 0).
 #[inline(always)]
-fn is_schur(m: &Mat<N, N>) -> bool {
+fn is_schur<const N: usize>(m: &Mat<N, N>) -> bool {
     let mut x = *m;
     for _ in 0..40 {
         let nrm = norm(&x);

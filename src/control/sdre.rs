@@ -4,32 +4,40 @@
 //! SDC factorization → ZOH over Ts → DARE (eq. 4.5)
 //! → K(x) (eq. 4.6) → F = F_h − K(x) (x − x_ref), saturated to [0, f_max]. A failed
 //! Riccati solve (or a non-finite state) falls back to the hover-LQR gain.
+//!
+//! With lagging motors ([`Sdre::lagged`]) A(x), B(x) are augmented with the rotor thrusts
+//! (`control::actuator`) and the gain K(x) (4 × 16) acts on [x − x_ref; F − F_h], the
+//! rotors' present thrust deviations included.
 
 use std::time::Instant;
 
 use super::defaults::ControllerConfig;
+use super::mpc_core::Discretization;
 use super::{
-    riccati_fixed, saturate, state_error, ControlFrame, Controller, Diagnostics, LqrFallback,
-    SolveStatus, DEFAULT_MAX_YAW_ERROR, DEFAULT_PITCH_GUARD,
+    riccati_fixed, saturate_with_priority, state_error, ControlFrame, Controller, Diagnostics,
+    LqrFallback, SolveStatus, DEFAULT_MAX_YAW_ERROR, DEFAULT_PITCH_GUARD,
 };
 use crate::error::Result;
 use crate::model::sdc::sdc_matrices;
 use crate::model::{QuadParams, State, Thrust};
 use crate::scenario::Scenario;
-use nalgebra::SMatrix;
+use nalgebra::{SMatrix, Vector4};
 
-/// SDRE controller.
-pub struct Sdre {
+/// SDRE controller on a model of `NX` states (12, or 16 with lagging motors).
+pub struct Sdre<const NX: usize = 12> {
     params: QuadParams,
-    q: SMatrix<f64, 12, 12>,
+    q: SMatrix<f64, NX, NX>,
     r: SMatrix<f64, 4, 4>,
+    model: Discretization<NX>,
+    /// The rotor thrusts now as deviations from hover, F − F_h (N) (16-state model only).
+    rotor: Vector4<f64>,
     fallback: LqrFallback,
     max_yaw_error: f64,
     pitch_guard: f64,
     diag: Diagnostics,
 }
 
-impl Sdre {
+impl Sdre<12> {
     /// SDRE with a resolved configuration (uses `cfg.weights`).
     pub fn new(params: &QuadParams, cfg: &ControllerConfig) -> Result<Self> {
         Ok(Self::with_weights(params, &cfg.weights.q, &cfg.weights.r)?
@@ -37,6 +45,35 @@ impl Sdre {
             .with_pitch_guard(cfg.pitch_guard))
     }
 
+    /// SDRE with diagonal weights `q` (12) and `r` (4) and the default yaw-error bound.
+    pub fn with_weights(params: &QuadParams, q: &[f64; 12], r: &[f64; 4]) -> Result<Self> {
+        Self::with_model(params, q, r, Discretization::instantaneous())
+    }
+}
+
+impl Sdre<16> {
+    /// SDRE with a resolved configuration planning with rotor thrusts that lag their
+    /// commands by `tau` (s, > 0).
+    pub fn lagged(params: &QuadParams, cfg: &ControllerConfig, tau: f64) -> Result<Self> {
+        Ok(
+            Self::lagged_with_weights(params, &cfg.weights.q, &cfg.weights.r, tau)?
+                .with_max_yaw_error(cfg.max_yaw_error)
+                .with_pitch_guard(cfg.pitch_guard),
+        )
+    }
+
+    /// [`Sdre::lagged`] with diagonal weights `q` (12; the rotor thrusts get none) and `r`.
+    pub fn lagged_with_weights(
+        params: &QuadParams,
+        q: &[f64; 12],
+        r: &[f64; 4],
+        tau: f64,
+    ) -> Result<Self> {
+        Self::with_model(params, q, r, Discretization::lagged(tau))
+    }
+}
+
+impl<const NX: usize> Sdre<NX> {
     /// The same controller handing over to its fallback from |θ| ≥ `pitch_guard` (rad).
     pub fn with_pitch_guard(mut self, pitch_guard: f64) -> Self {
         self.pitch_guard = pitch_guard;
@@ -50,13 +87,19 @@ impl Sdre {
         self
     }
 
-    /// SDRE with diagonal weights `q` (12) and `r` (4) and the default yaw-error bound.
-    pub fn with_weights(params: &QuadParams, q: &[f64; 12], r: &[f64; 4]) -> Result<Self> {
+    fn with_model(
+        params: &QuadParams,
+        q: &[f64; 12],
+        r: &[f64; 4],
+        model: Discretization<NX>,
+    ) -> Result<Self> {
         params.validate()?;
         Ok(Self {
             params: params.clone(),
-            q: SMatrix::from_diagonal(&(*q).into()),
+            q: SMatrix::from_fn(|i, j| if i == j && i < 12 { q[i] } else { 0.0 }),
             r: SMatrix::from_diagonal(&(*r).into()),
+            model,
+            rotor: Vector4::zeros(),
             fallback: LqrFallback::new(params, q, r)?,
             max_yaw_error: DEFAULT_MAX_YAW_ERROR,
             pitch_guard: DEFAULT_PITCH_GUARD,
@@ -64,9 +107,9 @@ impl Sdre {
         })
     }
 
-    /// The SDRE gain K(x) (4×12) at `state`; an error outside the controller's domain
+    /// The SDRE gain K(x) (4 × NX) at `state`; an error outside the controller's domain
     /// (a non-finite state or |θ| ≥ the pitch guard).
-    pub fn gain(&self, state: &State) -> Result<SMatrix<f64, 4, 12>> {
+    pub fn gain(&self, state: &State) -> Result<SMatrix<f64, 4, NX>> {
         if !super::in_domain(state, self.pitch_guard) {
             return Err(crate::error::Error::InvalidState(format!(
                 "SDRE needs a finite state with |theta| < {} rad",
@@ -74,19 +117,49 @@ impl Sdre {
             )));
         }
         let (a, b) = sdc_matrices(&self.params, state);
-        let (ad, bd) = super::zoh_quadrotor(&a, &b, self.params.dt)?;
-        let (k, _) = riccati_fixed::lqr_quadrotor(&ad, &bd, &self.q, &self.r)?;
+        let (ad, bd) = self.model.apply(&self.params, &a, &b)?;
+        let (k, _) = riccati_fixed::lqr_fixed(&ad, &bd, &self.q, &self.r)?;
         Ok(k)
     }
 }
 
-impl Controller for Sdre {
+/// Largest position error the SDRE acts on, m (see [`bounded_position_error`]).
+pub const MAX_POSITION_ERROR: f64 = 0.3;
+
+/// The state error `e` with its position part scaled down to a norm of at most
+/// [`MAX_POSITION_ERROR`] (unchanged, bit for bit, within it). The SDRE's gain is the LQR
+/// gain of the model frozen at the current state: a set point a metre away asks it for
+/// tilts and rates far outside the range where that model holds, and with its rotors
+/// saturated it overturns (`Hover-v0` starts up to ~1 m from the set point). Bounded, the
+/// quadrotor heads for the set point at the speed the gain gives a 0.3 m error and the law
+/// stays the LQR's near it. Every thesis scenario keeps its error far inside the bound.
+pub fn bounded_position_error(e: &State) -> State {
+    let n = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
+    if !(n > MAX_POSITION_ERROR) {
+        return *e;
+    }
+    let mut out = *e;
+    let s = MAX_POSITION_ERROR / n;
+    for i in 0..3 {
+        out[i] *= s;
+    }
+    out
+}
+
+impl<const NX: usize> Controller for Sdre<NX> {
     fn name(&self) -> &'static str {
         "sdre"
     }
 
     fn reset(&mut self) {
+        self.rotor = Vector4::zeros();
         self.diag.clear();
+    }
+
+    fn set_rotor_thrust(&mut self, rotor: &Thrust) {
+        if rotor.iter().all(|v| v.is_finite()) {
+            self.rotor = rotor - Thrust::repeat(self.params.hover_thrust());
+        }
     }
 
     fn act(&mut self, state: &State, t: f64, reference: &dyn Scenario) -> Thrust {
@@ -97,9 +170,16 @@ impl Controller for Sdre {
         let fh = Thrust::repeat(self.params.hover_thrust());
         let (f, status) = match self.gain(state) {
             Ok(k) => {
-                let f = fh - k * state_error(state, &x_ref);
+                let e = Discretization::<NX>::lift(
+                    &bounded_position_error(&state_error(state, &x_ref)),
+                    &self.rotor,
+                );
+                let f = fh - k * e;
                 if f.iter().all(|v| v.is_finite()) {
-                    (Some(saturate(&f, &self.params)), SolveStatus::Solved)
+                    (
+                        Some(saturate_with_priority(&f, &self.params)),
+                        SolveStatus::Solved,
+                    )
                 } else {
                     (None, SolveStatus::NonFinite)
                 }

@@ -43,14 +43,26 @@ use super::inner_loop::{attitude_to_rates, hover_action, FlightController};
 /// [`attitude_to_rates`] (exact where it converges); a_{1,2} = (φ_c, θ_c) / tilt,
 /// a_3 = c_0r / rates[2] (yaw rate as in ctbr). Every component is clipped to [−1, 1];
 /// non-finite inputs give [`hover_action`].
+///
+/// **Lagging motors.** With `rotor` = Some(F), the rotor thrusts now (N) of motors that lag
+/// their commands, `plan` is the plan's *motor command*, and the action is the one whose
+/// rate loop outputs that command over the period. The rotors' thrust, not the command,
+/// moves the body: the angular acceleration is ω̇₀ = I⁻¹ (M(F) − ω × I ω) from the present
+/// thrusts, and a lag of τ_m ≫ Ts keeps it nearly constant over the period, so the rates at
+/// the loop's k-th substep are ω + k h ω̇₀. The loop's moment demand
+/// I (K_p (c − ω_k) − K_d ω̇₀) + ω × I ω averaged over the n substeps equals the plan's
+/// moments M(plan) for the rate command
+/// c = ω + ω̇₀ h (n − 1)/2 + (α + K_d ⊙ ω̇₀) / K_p, α = I⁻¹ (M(plan) − ω × I ω). The
+/// attitude mode inverts its attitude loop for that c as below.
 pub fn plan_to_action(
     mode: ActionMode,
     limits: &CommandLimits,
     fc: &FlightController,
     plan: &Thrust,
     state: &State,
+    rotor: Option<&Thrust>,
 ) -> [f32; 4] {
-    match plan_to_action_f64(mode, limits, fc, plan, state) {
+    match plan_to_action_f64(mode, limits, fc, plan, state, rotor) {
         Some(a) => a.map(|v| v as f32),
         None => hover_action(mode, fc.params()),
     }
@@ -62,10 +74,12 @@ pub(super) fn plan_to_action_f64(
     fc: &FlightController,
     plan: &Thrust,
     state: &State,
+    rotor: Option<&Thrust>,
 ) -> Option<[f64; 4]> {
     if !(plan.iter().chain(state.iter()).all(|v| v.is_finite())) {
         return None;
     }
+    let rotor = rotor.filter(|f| f.iter().all(|v| v.is_finite()));
     let p = fc.params();
     let clip = |v: f64| v.clamp(-1.0, 1.0);
     if mode == ActionMode::Motor {
@@ -80,7 +94,56 @@ pub(super) fn plan_to_action_f64(
     let substeps = (p.dt / fc.substep()).round().max(1.0) as usize;
     let cascade = mode == ActionMode::Attitude;
     let k_rate = Vector3::from(fc.gains().rate);
-    let first = w + alpha.component_div(&k_rate);
+    let cmd = match rotor {
+        Some(f) => lagged_rate_command(fc, f, &alpha, &w, &inertia, substeps),
+        None => instantaneous_rate_command(fc, plan, &alpha, &w, &inertia, &k_rate, cascade),
+    };
+    if mode == ActionMode::Ctbr {
+        let r = &limits.rates;
+        return Some([
+            a0,
+            clip(cmd[0] / r[0]),
+            clip(cmd[1] / r[1]),
+            clip(cmd[2] / r[2]),
+        ]);
+    }
+    Some(attitude_action(fc, limits, state, &cmd, a0))
+}
+
+/// The rate command c (rad/s) of the lagging-motor inverse (see [`plan_to_action`]): the
+/// loop's mean moment demand over the period equals the plan's.
+fn lagged_rate_command(
+    fc: &FlightController,
+    rotor: &Thrust,
+    alpha: &Vector3<f64>,
+    w: &Vector3<f64>,
+    inertia: &Vector3<f64>,
+    substeps: usize,
+) -> Vector3<f64> {
+    let g = fc.gains();
+    let wrench = fc.params().allocation() * rotor;
+    let moments = Vector3::new(wrench[1], wrench[2], wrench[3]);
+    let w_dot = (moments - w.cross(&inertia.component_mul(w))).component_div(inertia);
+    let mean_offset = fc.substep() * (substeps as f64 - 1.0) / 2.0;
+    let damping = Vector3::from(g.rate_damping).component_mul(&w_dot);
+    w + w_dot * mean_offset + (alpha + damping).component_div(&Vector3::from(g.rate))
+}
+
+/// The rate command c (rad/s) of the instantaneous-thrust inverse (see [`plan_to_action`]).
+fn instantaneous_rate_command(
+    fc: &FlightController,
+    plan: &Thrust,
+    alpha: &Vector3<f64>,
+    w: &Vector3<f64>,
+    inertia: &Vector3<f64>,
+    k_rate: &Vector3<f64>,
+    cascade: bool,
+) -> Vector3<f64> {
+    let p = fc.params();
+    let w = *w;
+    let alpha = *alpha;
+    let substeps = (p.dt / fc.substep()).round().max(1.0) as usize;
+    let first = w + alpha.component_div(k_rate);
     let period = Vector3::from_fn(|i, _| {
         let k_att = if cascade && i < 2 {
             fc.gains().attitude
@@ -105,16 +168,20 @@ pub(super) fn plan_to_action_f64(
             l
         }
     });
-    let cmd = first + (period - first) * lambda.clamp(0.0, 1.0);
-    if mode == ActionMode::Ctbr {
-        let r = &limits.rates;
-        return Some([
-            a0,
-            clip(cmd[0] / r[0]),
-            clip(cmd[1] / r[1]),
-            clip(cmd[2] / r[2]),
-        ]);
-    }
+    first + (period - first) * lambda.clamp(0.0, 1.0)
+}
+
+/// The attitude-mode action for the rate command `cmd` (rad/s) and collective action `a0`:
+/// the attitude loop inverted by Newton steps (see [`plan_to_action`]).
+fn attitude_action(
+    fc: &FlightController,
+    limits: &CommandLimits,
+    state: &State,
+    cmd: &Vector3<f64>,
+    a0: f64,
+) -> [f64; 4] {
+    let clip = |v: f64| v.clamp(-1.0, 1.0);
+    let cmd = *cmd;
     let (phi, theta, psi) = (state[idx::PHI], state[idx::THETA], state[idx::PSI]);
     let q = UnitQuaternion::from_euler_angles(phi, theta, psi);
     let g = &fc.gains();
@@ -138,12 +205,12 @@ pub(super) fn plan_to_action_f64(
             _ => break, // singular or leaving the commandable range: keep the last iterate
         }
     }
-    Some([
+    [
         a0,
         clip(x[0] / limits.tilt),
         clip(x[1] / limits.tilt),
         clip(cmd[2] / limits.rates[2]),
-    ])
+    ]
 }
 
 /// The first rate command c_0 (rad/s) of one body axis whose period-average angular

@@ -285,9 +285,9 @@ fn plan_to_action_reproduces_the_plan_through_the_inner_loops() {
             (ActionMode::Ctbr, 3e-3, 1e-3),
             (ActionMode::Attitude, 2e-2, 1e-2),
         ] {
-            let a = plan_to_action_f64(mode, &limits, &fc, &plan, &x).unwrap();
+            let a = plan_to_action_f64(mode, &limits, &fc, &plan, &x, None).unwrap();
             assert!(a.iter().all(|v| v.abs() < 0.999), "{mode:?} clips: {a:?}");
-            let a32 = plan_to_action(mode, &limits, &fc, &plan, &x);
+            let a32 = plan_to_action(mode, &limits, &fc, &plan, &x, None);
             for cmd in [
                 command_of(mode, &limits, &a, p.f_max),
                 action_to_command(mode, &limits, &a32, p.f_max),
@@ -317,7 +317,7 @@ fn plan_to_action_reproduces_the_plan_through_the_inner_loops() {
         let mut bad = x;
         bad[idx::Q] = f64::NAN;
         for mode in [ActionMode::Motor, ActionMode::Ctbr, ActionMode::Attitude] {
-            let a = plan_to_action(mode, &limits, &fc, &plan, &bad);
+            let a = plan_to_action(mode, &limits, &fc, &plan, &bad, None);
             assert_eq!(a, hover_action(mode, &p));
             let cmd = action_to_command(mode, &limits, &a, p.f_max);
             let f = fc.thrust(

@@ -99,7 +99,7 @@ pub fn rollout(
         let (next, report) = if direct {
             env.step_thrust(&thrust_to_action(&thrust, config.params.f_max), thrust)
         } else {
-            env.step(&actions.action(&thrust, &snap.measurement))?
+            env.step(&actions.action_for(controller, &thrust, &snap.measurement, 1.0))?
         };
         recorder.record(&Frame {
             step: step as u64,

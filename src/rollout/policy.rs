@@ -1,6 +1,6 @@
 //! One expert acting in an environment's action space, episode after episode.
 
-use crate::control::{make_controller, Controller, ControllerOptions, Observed};
+use crate::control::{make_controller_for, Actuators, Controller, ControllerOptions, Observed};
 use crate::env::{thrust_to_action, EnvConfig, Task};
 use crate::error::Result;
 use crate::flight::{plan_to_action, ActionMode, FlightController};
@@ -27,6 +27,8 @@ pub struct ExpertPolicy {
     known_plant: bool,
     /// The plant the controller was built on.
     plant: crate::model::QuadParams,
+    /// The actuators the controller was built on.
+    plant_actuators: Actuators,
     controller: Box<dyn Controller>,
     actions: ExpertActions,
     /// (episode step counter, t) of the last call.
@@ -50,6 +52,7 @@ impl ExpertPolicy {
             config: config.clone(),
             known_plant,
             plant: config.params.clone(),
+            plant_actuators: nominal_actuators(config),
             controller: make_expert(name, config, options)?,
             actions: ExpertActions::new(config),
             last_call: None,
@@ -67,12 +70,22 @@ impl ExpertPolicy {
         state: &State,
         t: f64,
     ) -> Result<([f32; 4], Thrust)> {
-        let true_params = &episode.plant().params;
-        if self.known_plant && *true_params != self.plant {
+        let true_plant = episode.plant();
+        let true_params = &true_plant.params;
+        let true_actuators = Actuators {
+            motor_time_constant: true_plant.effects.motor_time_constant,
+            action_delay: true_plant.action_delay,
+        };
+        if self.known_plant
+            && (*true_params != self.plant || true_actuators != self.plant_actuators)
+        {
             let mut config = self.config.clone();
             config.params = true_params.clone();
+            config.physics.effects.motor_time_constant = true_actuators.motor_time_constant;
+            config.action_delay = true_actuators.action_delay;
             self.controller = make_expert(&self.name, &config, &self.options)?;
             self.plant = true_params.clone();
+            self.plant_actuators = true_actuators;
         }
         let step = episode.steps();
         let new_episode = match self.last_call {
@@ -99,7 +112,10 @@ impl ExpertPolicy {
         } else {
             plan
         };
-        let mut action = self.actions.action(&nominal_plan, state);
+        let scale = self.config.params.f_max / self.plant.f_max;
+        let mut action =
+            self.actions
+                .action_for(self.controller.as_ref(), &nominal_plan, state, scale);
         for a in &mut action {
             *a = if a.is_finite() {
                 a.clamp(-1.0, 1.0)
@@ -171,17 +187,55 @@ impl ExpertActions {
         }
     }
 
-    /// The action (each in [−1, 1]) for the planned thrusts `plan` (N) from `state`.
+    /// The action (each in [−1, 1]) for the planned thrusts `plan` (N) from `state`, for
+    /// instantaneous thrust.
     pub fn action(&self, plan: &Thrust, state: &State) -> [f32; 4] {
         match self.mode {
             ActionMode::Motor => thrust_to_action(plan, self.inner_loops.params().f_max),
-            mode => plan_to_action(mode, &self.limits, &self.inner_loops, plan, state),
+            mode => plan_to_action(mode, &self.limits, &self.inner_loops, plan, state, None),
+        }
+    }
+
+    /// The action for the plan `plan` (N, on the nominal thrust scale) that `controller`
+    /// has just made from `state`: for a controller planning with lagging motors, the
+    /// inverse at the (predicted) state and rotor thrusts it planned for
+    /// ([`Controller::planned_for`]; its thrusts times `scale` put them on the nominal scale).
+    pub fn action_for(
+        &self,
+        controller: &dyn Controller,
+        plan: &Thrust,
+        state: &State,
+        scale: f64,
+    ) -> [f32; 4] {
+        match (self.mode, controller.planned_for()) {
+            (ActionMode::Motor, _) | (_, None) => self.action(plan, state),
+            (mode, Some((x, rotor))) => {
+                let rotor = if scale != 1.0 { rotor * scale } else { rotor };
+                plan_to_action(
+                    mode,
+                    &self.limits,
+                    &self.inner_loops,
+                    plan,
+                    &x,
+                    Some(&rotor),
+                )
+            }
         }
     }
 }
 
+/// The actuators of the nominal plant of `config`: its motor time constant and action
+/// delay.
+pub fn nominal_actuators(config: &EnvConfig) -> Actuators {
+    Actuators {
+        motor_time_constant: config.physics.effects.motor_time_constant,
+        action_delay: config.action_delay,
+    }
+}
+
 /// Builds the expert `name` for the environment configuration `config`: the controller
-/// with its per-scenario defaults and `options`, behind a Kalman observer when the
+/// with its per-scenario defaults and `options`, planning with the configuration's motor
+/// lag and action delay ([`make_controller_for`]), behind a Kalman observer when the
 /// environment has sensor noise.
 pub fn make_expert(
     name: &str,
@@ -192,7 +246,13 @@ pub fn make_expert(
         Task::Track(s) => s.as_str(),
         Task::Hover => "hover",
     };
-    let controller = make_controller(name, scenario, &config.params, options)?;
+    let controller = make_controller_for(
+        name,
+        scenario,
+        &config.params,
+        &nominal_actuators(config),
+        options,
+    )?;
     Ok(match &config.noise() {
         Some(noise) => Box::new(Observed::new(
             controller,

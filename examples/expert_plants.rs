@@ -1,0 +1,98 @@
+//! Every expert on every airframe, action mode and task, flown whole inside Rust through
+//! the environment (rapier physics, the airframe's motor lag): crashes and errors.
+//!
+//! Usage: `cargo run --release --example expert_plants [experts] [airframes] [modes] [tasks]
+//! [hover seeds] [KEY=VALUE ...]`, each list comma-separated or `all`; e.g.
+//! `expert_plants nmpc cf2x ctbr hover,helix 20 motor_time_constant=0`. Tasks: `hover`
+//! (seeds 500.., Hover-v0's random starts) and the four thesis scenarios (seed 0). Extra
+//! `KEY=VALUE` pairs are env keywords (numbers, or lists as `a;b;c`).
+//! Prints per row: crashes, mean RMS (track: average of the three axes over the whole
+//! scenario; hover: final position error), worst, fallbacks.
+
+use rotorgym::control::ControllerOptions;
+use rotorgym::env::{EnvConfig, Task};
+use rotorgym::keywords::ParamValue;
+use rotorgym::rollout::rollout_expert;
+
+fn list(arg: Option<&String>, all: &[&str]) -> Vec<String> {
+    match arg {
+        Some(a) if a != "all" => a.split(',').map(str::to_string).collect(),
+        _ => all.iter().map(|s| s.to_string()).collect(),
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let experts = list(args.get(1), &["mpc", "sdre", "nmpc", "blended"]);
+    let airframes = list(args.get(2), &["thesis", "cf2x"]);
+    let modes = list(args.get(3), &["motor", "ctbr", "attitude"]);
+    let tasks = list(
+        args.get(4),
+        &["hover", "smooth", "helix", "lines", "spiral"],
+    );
+    let hover_seeds: u64 = args.get(5).map_or(20, |s| s.parse().expect("hover seeds"));
+    let extra: Vec<(String, ParamValue)> = args
+        .iter()
+        .skip(6)
+        .map(|kv| {
+            let (k, v) = kv.split_once('=').expect("KEY=VALUE");
+            let value = if v.contains(';') {
+                ParamValue::List(v.split(';').map(|x| x.parse().unwrap()).collect())
+            } else if let Ok(x) = v.parse::<f64>() {
+                ParamValue::Number(x)
+            } else {
+                ParamValue::Text(v.to_string())
+            };
+            (k.to_string(), value)
+        })
+        .collect();
+    println!("expert   airframe mode     task    crashes  mean_cm  worst_cm  fallbacks");
+    for airframe in &airframes {
+        for mode in &modes {
+            for task in &tasks {
+                let mut kw = vec![
+                    ("airframe".to_string(), ParamValue::Text(airframe.clone())),
+                    ("action_mode".to_string(), ParamValue::Text(mode.clone())),
+                ];
+                kw.extend(extra.iter().cloned());
+                let config = EnvConfig::from_overrides(Task::parse(task).unwrap(), &kw)
+                    .expect("env keywords");
+                let seeds: Vec<u64> = if task == "hover" {
+                    (500..500 + hover_seeds).collect()
+                } else {
+                    vec![0]
+                };
+                for expert in &experts {
+                    let (mut crashes, mut sum, mut worst, mut fallbacks) = (0, 0.0, 0.0f64, 0);
+                    for &seed in &seeds {
+                        let d =
+                            rollout_expert(&config, expert, &ControllerOptions::default(), seed)
+                                .expect("rollout");
+                        let err = if task == "hover" {
+                            let r = d.reference.last().unwrap();
+                            let s = d.final_state;
+                            ((s[0] - r[0]).powi(2) + (s[1] - r[1]).powi(2) + (s[2] - r[2]).powi(2))
+                                .sqrt()
+                        } else {
+                            d.rms().iter().sum::<f64>() / 3.0
+                        };
+                        if d.terminated {
+                            crashes += 1;
+                        } else {
+                            sum += err;
+                            worst = worst.max(err);
+                        }
+                        fallbacks += d.fallbacks;
+                    }
+                    let flown = (seeds.len() - crashes).max(1) as f64;
+                    println!(
+                        "{expert:8} {airframe:8} {mode:8} {task:7} {crashes:3}/{:<4} {:8.2} {:9.2} {fallbacks:9}",
+                        seeds.len(),
+                        100.0 * sum / flown,
+                        100.0 * worst
+                    );
+                }
+            }
+        }
+    }
+}
