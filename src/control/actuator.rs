@@ -173,6 +173,9 @@ impl MotorModel {
     /// The rotor thrusts (N) after one control period from `rotor` under the held command
     /// `command` (N): √F moves the exact fraction 1 − e^(−Ts/τ_m) towards √F_cmd.
     pub fn advance(&self, rotor: &Thrust, command: &Thrust) -> Thrust {
+        if !self.actuators.lags() {
+            return *command;
+        }
         self.thrust_after(rotor, command, self.keep)
     }
 

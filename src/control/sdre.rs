@@ -94,10 +94,11 @@ impl<const NX: usize> Sdre<NX> {
         model: Discretization<NX>,
     ) -> Result<Self> {
         params.validate()?;
+        let scale = input_weight_scale(params);
         Ok(Self {
             params: params.clone(),
             q: SMatrix::from_fn(|i, j| if i == j && i < 12 { q[i] } else { 0.0 }),
-            r: SMatrix::from_diagonal(&(*r).into()),
+            r: SMatrix::from_fn(|i, j| if i == j { r[i] * scale } else { 0.0 }),
             model,
             rotor: Vector4::zeros(),
             fallback: LqrFallback::new(params, q, r)?,
@@ -123,6 +124,19 @@ impl<const NX: usize> Sdre<NX> {
     }
 }
 
+/// The factor on the SDRE's input weights R for the airframe `params`: (F_h,thesis / F_h)²,
+/// with F_h = m g / 4 the hover thrust (exactly 1 on the thesis airframe).
+///
+/// R weighs the thrust deviation F − F_h in N², so the same R would let a light airframe
+/// spend its whole thrust range for a fraction of the cost the thesis airframe pays (a
+/// Crazyflie's F_h is 1/18 of the thesis quadrotor's): on the cf2x the unscaled weights
+/// gave a bang-bang law that overturned on every scenario. Scaled, R weighs the thrust
+/// deviation as a fraction of hover, as on the thesis airframe.
+pub fn input_weight_scale(params: &QuadParams) -> f64 {
+    let ratio = QuadParams::default().hover_thrust() / params.hover_thrust();
+    ratio * ratio
+}
+
 /// Largest position error the SDRE acts on, m (see [`bounded_position_error`]).
 pub const MAX_POSITION_ERROR: f64 = 0.3;
 
@@ -135,7 +149,7 @@ pub const MAX_POSITION_ERROR: f64 = 0.3;
 /// stays the LQR's near it. Every thesis scenario keeps its error far inside the bound.
 pub fn bounded_position_error(e: &State) -> State {
     let n = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
-    if !(n > MAX_POSITION_ERROR) {
+    if n.is_nan() || n <= MAX_POSITION_ERROR {
         return *e;
     }
     let mut out = *e;
