@@ -28,14 +28,14 @@ fn without_effects_the_applied_thrust_is_the_command() {
 fn rotor_speed_follows_the_closed_form_first_order_response() {
     // ω̇ = (ω_cmd − ω)/τ with F = k_f ω²: ω(t) = ω_cmd + (ω_0 − ω_cmd) e^(−t/τ), so
     // √F(t) = √F_cmd + (√F_h − √F_cmd) e^(−t/τ) from hover, whatever k_f is. The thrust the
-    // world reports is the mean of F over the period's substeps.
+    // world reports is the exact mean of F(t) over the period: with e(t) = √F(t) − √F_cmd,
+    // F̄ = F_cmd + 2 √F_cmd e(t₀) τ (1 − e^(−dt/τ))/dt + e(t₀)² τ (1 − e^(−2dt/τ))/(2 dt).
     let tau = 0.05;
     let (params, mut w) = world(PlantEffects {
         motor_time_constant: tau,
         ..Default::default()
     });
-    let substeps = PhysicsConfig::default().substeps;
-    let h_sub = params.dt / substeps as f64;
+    let dt = params.dt;
     let root = |t: f64, cmd: f64| {
         let (s0, s1) = (params.hover_thrust().sqrt(), cmd.sqrt());
         s1 + (s0 - s1) * (-t / tau).exp()
@@ -44,10 +44,11 @@ fn rotor_speed_follows_the_closed_form_first_order_response() {
     for k in 0..40 {
         w.step(&[cmd]);
         for r in 0..4 {
-            let mean: f64 = (1..=substeps)
-                .map(|j| root((k * substeps + j) as f64 * h_sub, cmd[r]).powi(2))
-                .sum::<f64>()
-                / substeps as f64;
+            let c = cmd[r].sqrt();
+            let e = root(k as f64 * dt, cmd[r]) - c;
+            let mean = c * c
+                + 2.0 * c * e * tau * (1.0 - (-dt / tau).exp()) / dt
+                + e * e * tau * (1.0 - (-2.0 * dt / tau).exp()) / (2.0 * dt);
             let got = w.applied_thrust(0)[r];
             assert!(
                 (got - mean).abs() < 1e-12,

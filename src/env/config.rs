@@ -147,6 +147,25 @@ impl EnvConfig {
         })
     }
 
+    /// The substeps the plant's own time scales call for in the configured action mode
+    /// ([`crate::physics::substeps`]): [`motor_substeps`] of the nominal plant in `motor`
+    /// mode, [`inner_loop_substeps`] with the inner-loop gains and motor time constant in
+    /// `ctbr` and `attitude`. Used whenever `substeps=` is not given.
+    ///
+    /// [`motor_substeps`]: crate::physics::substeps::motor_substeps
+    /// [`inner_loop_substeps`]: crate::physics::substeps::inner_loop_substeps
+    pub fn default_substeps(&self) -> usize {
+        use crate::physics::substeps::{inner_loop_substeps, motor_substeps};
+        match self.action.mode {
+            ActionMode::Motor => motor_substeps(&self.params),
+            _ => inner_loop_substeps(
+                &self.params,
+                &self.action.gains,
+                self.physics.effects.motor_time_constant,
+            ),
+        }
+    }
+
     /// The sensor noise, `None` when off.
     pub fn noise(&self) -> Option<SensorNoise> {
         (self.sensor_noise > 0.0).then(|| SensorNoise::scaled(self.sensor_noise))

@@ -209,12 +209,11 @@ impl EnvConfig {
         for (key, value) in overrides {
             config.apply(key, value)?;
         }
-        // The inner loops of ctbr and attitude run at the substep rate: unless substeps are
-        // given, those modes take the preset's closed-loop substeps.
-        if config.action.mode != crate::flight::ActionMode::Motor
-            && !overrides.iter().any(|(k, _)| k == "substeps")
-        {
-            config.physics.substeps = crate::model::airframe(airframe)?.inner_loop_substeps;
+        // Unless substeps are given, they follow the plant as configured (preset or hand
+        // built): the rotational response time in `motor` mode; in ctbr and attitude, whose
+        // inner loops run at the substep rate, the rate loop through the motors as well.
+        if !overrides.iter().any(|(k, _)| k == "substeps") {
+            config.physics.substeps = config.default_substeps();
         }
         config.validate()?;
         Ok(config)

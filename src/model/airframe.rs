@@ -18,11 +18,12 @@ pub struct Airframe {
     pub params: QuadParams,
     /// Rotor-speed time constant τ_m of the preset, s (0 = instantaneous motors).
     pub motor_time_constant: f64,
-    /// rapier steps per control period that keep the physics within 1 cm and 0.5° of the
-    /// analytic model over the standard manoeuvres (README substep tables).
+    /// rapier steps per control period in `motor` mode, from the plant's rotational
+    /// response time ([`crate::physics::substeps::motor_substeps`]).
     pub substeps: usize,
     /// rapier steps per control period in the `ctbr` and `attitude` modes, whose inner
-    /// loops run at the substep rate (README substep tables, closed loop).
+    /// loops run at the substep rate, from the rate loop's frequency through the motors
+    /// ([`crate::physics::substeps::inner_loop_substeps`]).
     pub inner_loop_substeps: usize,
     /// rapier solver iterations per step.
     pub solver_iterations: usize,
@@ -60,7 +61,7 @@ const THESIS_SOURCES: &[(&str, &str)] = &[
     ),
     (
         "substeps",
-        "measured (README substep table, thesis airframe)",
+        "the plant's time scales (physics::substeps; README, physics accuracy)",
     ),
     ("gains, limits", "chosen here (README, action modes)"),
 ];
@@ -83,7 +84,10 @@ const CF2X_SOURCES: &[(&str, &str)] = &[
         "frame",
         "0.092 m motor-to-motor diagonal span plus props, 0.03 m tall (assumed collider)",
     ),
-    ("substeps", "measured (README substep table, cf2x airframe)"),
+    (
+        "substeps",
+        "the plant's time scales (physics::substeps; README, physics accuracy)",
+    ),
     (
         "gains, limits",
         "chosen here for τ_m = 0.15 s (README, action modes)",
@@ -97,13 +101,13 @@ const CF2X_KM_RPM: f64 = 7.94e-12;
 /// The preset `name` (`"thesis"` or `"cf2x"`).
 pub fn airframe(name: &str) -> Result<Airframe> {
     match name {
-        "thesis" => Ok(Airframe {
+        "thesis" => Ok(with_substeps(Airframe {
             name: "thesis",
             description: "the ideal quadrotor of the thesis (0.482 kg, plus layout)",
             params: QuadParams::default(),
             motor_time_constant: 0.0,
-            substeps: 2,
-            inner_loop_substeps: 4,
+            substeps: 0,
+            inner_loop_substeps: 0,
             solver_iterations: 2,
             gains: InnerLoopGains {
                 rate: [20.0, 20.0, 10.0],
@@ -117,12 +121,12 @@ pub fn airframe(name: &str) -> Result<Airframe> {
                 tilt: 0.8,
             },
             sources: THESIS_SOURCES,
-        }),
+        })),
         "cf2x" => {
             let rpm_per_rad_s = 60.0 / (2.0 * std::f64::consts::PI);
             let mass = 0.027;
             let gravity = 9.81;
-            Ok(Airframe {
+            Ok(with_substeps(Airframe {
                 name: "cf2x",
                 description: "Bitcraze Crazyflie 2.x (27 g, X layout)",
                 params: QuadParams {
@@ -139,8 +143,8 @@ pub fn airframe(name: &str) -> Result<Airframe> {
                     rotor_radius: 0.0231,
                 },
                 motor_time_constant: 0.15,
-                substeps: 4,
-                inner_loop_substeps: 4,
+                substeps: 0,
+                inner_loop_substeps: 0,
                 solver_iterations: 2,
                 gains: InnerLoopGains {
                     rate: [30.0, 30.0, 15.0],
@@ -152,9 +156,19 @@ pub fn airframe(name: &str) -> Result<Airframe> {
                     tilt: 0.5,
                 },
                 sources: CF2X_SOURCES,
-            })
+            }))
         }
         other => Err(crate::keywords::unknown("airframe", other, &AIRFRAME_NAMES)),
+    }
+}
+
+/// `a` with its substeps set by the rule of [`crate::physics::substeps`].
+fn with_substeps(a: Airframe) -> Airframe {
+    use crate::physics::substeps::{inner_loop_substeps, motor_substeps};
+    Airframe {
+        substeps: motor_substeps(&a.params),
+        inner_loop_substeps: inner_loop_substeps(&a.params, &a.gains, a.motor_time_constant),
+        ..a
     }
 }
 
@@ -171,7 +185,12 @@ mod tests {
             a.limits.validate().unwrap();
             assert!(!a.sources.is_empty());
         }
-        assert_eq!(airframe("thesis").unwrap().params, QuadParams::default());
+        let thesis = airframe("thesis").unwrap();
+        assert_eq!(thesis.params, QuadParams::default());
+        // The substep rule gives the thesis airframe the figures its results were made with.
+        assert_eq!((thesis.substeps, thesis.inner_loop_substeps), (2, 4));
+        let cf2x = airframe("cf2x").unwrap();
+        assert_eq!((cf2x.substeps, cf2x.inner_loop_substeps), (4, 4));
         let cf = airframe("cf2x").unwrap().params;
         assert!((cf.yaw_coeff - 0.025127).abs() < 1e-5, "{}", cf.yaw_coeff);
         assert!((cf.f_max - 0.149).abs() < 5e-4, "{}", cf.f_max);

@@ -1,14 +1,18 @@
 //! Manoeuvres used to validate the rapier physics against the analytic model (fine-step
 //! RK4): open-loop ones, each an initial state and a thrust schedule F(t) held per control
 //! period ([`compare`]), and closed-loop ones, each an initial state and a rate or attitude
-//! command schedule tracked by the inner loops at every substep ([`compare_closed_loop`]).
+//! command schedule tracked by the inner loops at every substep ([`compare_closed_loop`]),
+//! and seeded random open-loop ones with the motor lag of the plant ([`random_maneuver`],
+//! [`compare_random`]).
 
 use ::nalgebra::{UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 use crate::error::{Error, Result};
 use crate::flight::{FlightController, InnerLoopGains, LoopMemory, RotorCommand};
 use crate::model::state::{body_rates, body_to_world, idx};
-use crate::model::{rk4_integrate, QuadParams, State, Thrust};
+use crate::model::{derivative, rk4_integrate, QuadParams, State, Thrust};
 
 use super::{PhysicsConfig, PlantEffects, QuadWorld};
 
@@ -196,9 +200,11 @@ pub fn closed_loop_maneuvers() -> Vec<ClosedLoopManeuver> {
 /// manoeuvre's commands. The reference repeats exactly what the world does at each of the
 /// `config.substeps` substeps h = dt / substeps of a control period: it evaluates the same
 /// inner loops (its own fresh [`LoopMemory`]) at the reference's attitude and body rates,
-/// moves each rotor's √F toward √F_cmd by the fraction 1 − e^{−h/τ_m} of the motor model,
-/// and holds the resulting thrusts over the substep, integrated by `rk4_substeps` RK4 steps
-/// of the analytic model. The only difference left is rapier's integrator.
+/// holds their command over the substep, and lets each rotor's √F follow it in continuous
+/// time by the exact solution of the motor model (evaluated at every stage time of
+/// `rk4_substeps` RK4 steps of the analytic model). The inner loops are sampled at the
+/// substep rate in both, so the only difference left is rapier's integrator (and how the
+/// world holds the lagged thrust over a substep).
 ///
 /// The reference models the motor lag only: any other effect of `effects` (drag, ground
 /// effect, wind, turbulence) is refused.
@@ -238,9 +244,9 @@ pub fn compare_closed_loop(
     world.set_flight_controller(Some(controller.clone()));
     world.set_state(0, &maneuver.initial);
 
-    let lag = effects.lag_fraction(h);
+    let tau = effects.motor_time_constant;
     let mut memory = LoopMemory::default();
-    let mut thrust = Thrust::repeat(params.hover_thrust());
+    let mut speed = Thrust::repeat(params.hover_thrust().sqrt());
     let mut x = maneuver.initial;
     let steps = (duration / params.dt).round() as usize;
     for k in 0..steps {
@@ -251,17 +257,240 @@ pub fn compare_closed_loop(
                 UnitQuaternion::from_euler_angles(x[idx::PHI], x[idx::THETA], x[idx::PSI]);
             let rates = body_rates(&x);
             let command_n = controller.thrust(&command, &attitude, &rates, &mut memory);
-            if lag == 1.0 {
-                thrust = command_n;
-            } else {
-                for i in 0..4 {
-                    let s = thrust[i].max(0.0).sqrt();
-                    let s = s + (command_n[i].max(0.0).sqrt() - s) * lag;
-                    thrust[i] = s * s;
-                }
-            }
-            x = rk4_integrate(params, &x, &thrust, h, rk4_substeps);
+            let target = command_n.map(|f| f.max(0.0).sqrt());
+            x = rk4_with_motors(
+                params,
+                &x,
+                &command_n,
+                &speed,
+                &target,
+                tau,
+                h,
+                rk4_substeps,
+            );
+            speed = motor_speed(&speed, &target, tau, h);
         }
+    }
+    Ok(state_error(&world.state(0), &x))
+}
+
+/// Rotor √F (√N) at `t` (s) after starting at `start` under the constant command √F =
+/// `target`: the exact solution √F(t) = target + (start − target) e^{−t/τ_m} of the motor
+/// model ω̇ = (ω_cmd − ω)/τ_m (`tau` = τ_m in s; 0 = instantaneous).
+fn motor_speed(start: &Thrust, target: &Thrust, tau: f64, t: f64) -> Thrust {
+    if tau == 0.0 {
+        *target
+    } else {
+        target + (start - target) * (-t / tau).exp()
+    }
+}
+
+/// Integrates the analytic model over `duration` (s) with `rk4_substeps` RK4 steps while the
+/// rotors follow the exact motor response from √F = `start` toward `target`
+/// ([`motor_speed`]), evaluated at every stage time; F = (√F)².
+///
+/// Without motor lag (`tau` = 0) the thrust is `command` itself, held ([`rk4_integrate`]).
+#[allow(clippy::too_many_arguments)]
+fn rk4_with_motors(
+    params: &QuadParams,
+    x: &State,
+    command: &Thrust,
+    start: &Thrust,
+    target: &Thrust,
+    tau: f64,
+    duration: f64,
+    rk4_substeps: usize,
+) -> State {
+    if tau == 0.0 {
+        return rk4_integrate(params, x, command, duration, rk4_substeps);
+    }
+    let thrust_at = |t: f64| {
+        let s = motor_speed(start, target, tau, t);
+        s.component_mul(&s)
+    };
+    let h = duration / rk4_substeps as f64;
+    let mut x = *x;
+    for j in 0..rk4_substeps {
+        let t = j as f64 * h;
+        let (f0, f1, f2) = (thrust_at(t), thrust_at(t + h / 2.0), thrust_at(t + h));
+        let k1 = derivative(params, &x, &f0);
+        let k2 = derivative(params, &(x + k1 * (h / 2.0)), &f1);
+        let k3 = derivative(params, &(x + k2 * (h / 2.0)), &f1);
+        let k4 = derivative(params, &(x + k3 * h), &f2);
+        x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
+    }
+    x
+}
+
+/// Start altitude of a [`random_maneuver`], m: high enough that no draw reaches the ground
+/// within 1.5 s (a body tilted 1.2 rad keeps 36 % of its lift and falls about 7 m).
+pub const RANDOM_START_ALTITUDE: f64 = 20.0;
+/// Largest initial speed of a [`random_maneuver`], m/s.
+pub const RANDOM_MAX_SPEED: f64 = 0.5;
+/// Largest initial roll and pitch rate of a [`random_maneuver`], rad/s.
+pub const RANDOM_MAX_TILT_RATE: f64 = 0.5;
+/// Largest initial yaw rate of a [`random_maneuver`], rad/s.
+pub const RANDOM_MAX_YAW_RATE: f64 = 2.0;
+/// Largest thrust step of each rotor of a [`random_maneuver`], as a fraction of hover.
+pub const RANDOM_THRUST_STEP: f64 = 0.03;
+/// How long a [`random_maneuver`] holds each thrust step, s.
+pub const RANDOM_HOLD: f64 = 0.1;
+
+/// A seeded random open-loop manoeuvre: an initial state and the rotor thrust commands held
+/// during each control period.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RandomManeuver {
+    /// The seed it was drawn from.
+    pub seed: u64,
+    /// Initial public state.
+    pub initial: State,
+    /// Rotor thrust commands (N) held during control period `k`.
+    pub commands: Vec<Thrust>,
+}
+
+/// Largest tilt (angle between z_body and the world's z, rad) a [`random_maneuver`] may
+/// reach: it keeps the pitch angle, and so the Euler-angle reference, far from ±π/2.
+pub const RANDOM_MAX_TILT: f64 = 1.2;
+
+/// Draws a random open-loop manoeuvre of `duration` (s) for the plant `params` from `seed`
+/// (deterministic: the same seed gives the same manoeuvre on every machine).
+///
+/// The start is [`RANDOM_START_ALTITUDE`] up within ±0.5 m horizontally, level, with any yaw; a body
+/// velocity of uniform direction and a magnitude uniform in [0, [`RANDOM_MAX_SPEED`]]; roll
+/// and pitch rates uniform in ±[`RANDOM_MAX_TILT_RATE`] and a yaw rate uniform in
+/// ±[`RANDOM_MAX_YAW_RATE`]. Every [`RANDOM_HOLD`] seconds each rotor's thrust command
+/// jumps to hover × (1 + δ) with δ uniform in ±[`RANDOM_THRUST_STEP`], independently per
+/// rotor, so the thrust differences excite roll, pitch and yaw at the plant's own
+/// angular-acceleration scale (about d m g / (4 I) per unit δ).
+///
+/// Held random steps make the rates a random walk, which can tumble a small airframe within
+/// a second; a draw whose analytic-model trajectory tilts beyond [`RANDOM_MAX_TILT`] is
+/// discarded and the next one taken from the same stream.
+pub fn random_maneuver(params: &QuadParams, seed: u64, duration: f64) -> RandomManeuver {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    loop {
+        let m = draw_random_maneuver(params, seed, duration, &mut rng);
+        if max_tilt(params, &m) <= RANDOM_MAX_TILT {
+            return m;
+        }
+    }
+}
+
+/// Largest tilt (rad) of the analytic model (RK4, 4 steps per control period) flying `m`
+/// with ideal motors, sampled at every control period.
+fn max_tilt(params: &QuadParams, m: &RandomManeuver) -> f64 {
+    let mut x = m.initial;
+    let mut tilt = 0.0f64;
+    for f in &m.commands {
+        x = rk4_integrate(params, &x, f, params.dt, 4);
+        let c = x[idx::PHI].cos() * x[idx::THETA].cos();
+        tilt = tilt.max(c.clamp(-1.0, 1.0).acos());
+        if !tilt.is_finite() {
+            return f64::INFINITY;
+        }
+    }
+    tilt
+}
+
+fn draw_random_maneuver(
+    params: &QuadParams,
+    seed: u64,
+    duration: f64,
+    rng: &mut ChaCha8Rng,
+) -> RandomManeuver {
+    let mut u = |a: f64| rng.random_range(-a..=a);
+    let position = [u(0.5), u(0.5), -RANDOM_START_ALTITUDE];
+    let yaw = u(std::f64::consts::PI);
+    let direction = loop {
+        let d = Vector3::new(u(1.0), u(1.0), u(1.0));
+        let n = d.norm();
+        if n > 1e-3 && n <= 1.0 {
+            break d / n;
+        }
+    };
+    let velocity = direction * (0.5 * RANDOM_MAX_SPEED + u(0.5 * RANDOM_MAX_SPEED));
+    let rates = [
+        u(RANDOM_MAX_TILT_RATE),
+        u(RANDOM_MAX_TILT_RATE),
+        u(RANDOM_MAX_YAW_RATE),
+    ];
+    let initial = state([
+        position[0],
+        position[1],
+        position[2],
+        0.0,
+        0.0,
+        yaw,
+        velocity.x,
+        velocity.y,
+        velocity.z,
+        rates[0],
+        rates[1],
+        rates[2],
+    ]);
+    let steps = (duration / params.dt).round() as usize;
+    let hold = ((RANDOM_HOLD / params.dt).round() as usize).max(1);
+    let hover = params.hover_thrust();
+    let mut commands = Vec::with_capacity(steps);
+    let mut f = Thrust::repeat(hover);
+    for k in 0..steps {
+        if k % hold == 0 {
+            f = Thrust::from_fn(|_, _| hover * (1.0 + u(RANDOM_THRUST_STEP)));
+        }
+        commands.push(f);
+    }
+    RandomManeuver {
+        seed,
+        initial,
+        commands,
+    }
+}
+
+/// Runs a [`RandomManeuver`] in rapier with `config` and the motor lag
+/// `motor_time_constant` (s; 0 = none), and in the analytic model with `rk4_substeps` RK4
+/// steps per control period; returns (position error m, attitude error rad) at the end.
+///
+/// The reference integrates the motor model of DESIGN §8 in continuous time, independently
+/// of how the physics discretizes it: over each control period with command F_cmd, each
+/// rotor's √F follows the exact solution √F(t) = √F_cmd + (√F₀ − √F_cmd) e^{−t/τ_m} of
+/// ω̇ = (ω_cmd − ω)/τ_m, evaluated at every RK4 stage time (the rotors start at hover, as
+/// in the world). Any plant effect of `config` other than the motor lag is replaced by
+/// `motor_time_constant` alone.
+pub fn compare_random(
+    params: &QuadParams,
+    maneuver: &RandomManeuver,
+    motor_time_constant: f64,
+    config: &PhysicsConfig,
+    rk4_substeps: usize,
+) -> Result<(f64, f64)> {
+    if rk4_substeps == 0 {
+        return Err(Error::InvalidParameter(
+            "compare_random: rk4_substeps must be at least 1".into(),
+        ));
+    }
+    let effects = PlantEffects {
+        motor_time_constant,
+        ..PlantEffects::default()
+    };
+    let config = PhysicsConfig { effects, ..*config };
+    let mut world = QuadWorld::new(params, &config, 1)?;
+    world.set_state(0, &maneuver.initial);
+    let mut x = maneuver.initial;
+    let mut speed = Thrust::repeat(params.hover_thrust().sqrt());
+    for command in &maneuver.commands {
+        world.step(std::slice::from_ref(command));
+        let target = command.map(|f| f.max(0.0).sqrt());
+        x = rk4_with_motors(
+            params,
+            &x,
+            command,
+            &speed,
+            &target,
+            motor_time_constant,
+            params.dt,
+            rk4_substeps,
+        );
+        speed = motor_speed(&speed, &target, motor_time_constant, params.dt);
     }
     Ok(state_error(&world.state(0), &x))
 }

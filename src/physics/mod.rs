@@ -6,6 +6,7 @@ pub mod aero;
 pub mod convert;
 mod effects;
 pub mod maneuvers;
+pub mod substeps;
 pub mod turbulence;
 mod world;
 

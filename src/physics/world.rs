@@ -118,8 +118,11 @@ struct BodyPlant {
     allocation: Matrix4<f64>,
     /// True thrust bound over the nominal one: commands are fractions of the bound.
     thrust_scale: f64,
-    /// Fraction of the way the rotor speed moves toward its command in one substep.
+    /// Fraction of the way the rotor speed moves toward its command in one substep,
+    /// 1 − e^{−h/τ_m} (1 without motor lag).
     lag: f64,
+    /// Weights of the exact substep mean of the lagged thrust ([`MotorMean`]).
+    motor_mean: MotorMean,
     /// Gust axes (u, v, w) → world NED.
     gust_axes: Matrix3<f64>,
     /// Frozen-turbulence airspeed of the Dryden filters, m/s.
@@ -138,6 +141,7 @@ impl BodyPlant {
             allocation: params.allocation(),
             thrust_scale: params.f_max / nominal_f_max,
             lag: e.lag_fraction(h),
+            motor_mean: MotorMean::new(e.motor_time_constant, h),
             gust_axes: wind_axes(&e.wind),
             gust_airspeed: turbulence_airspeed(&e.wind),
             aero: e.drag > 0.0
@@ -148,6 +152,42 @@ impl BodyPlant {
             params: params.clone(),
             effects: *effects,
         }
+    }
+}
+
+/// The exact mean over one substep of a lagged rotor's thrust.
+///
+/// Over a substep of length h with command √F_cmd = c, the motor model ω̇ = (ω_cmd − ω)/τ_m
+/// moves √F from s₀ as √F(t) = c + e₀ e^{−t/τ_m} with e₀ = s₀ − c, so the thrust
+/// F(t) = c² + 2 c e₀ e^{−t/τ_m} + e₀² e^{−2t/τ_m} averages to
+/// F̄ = c² + 2 c e₀ w₁ + e₀² w₂ with w₁ = (1 − e^{−h/τ_m}) τ_m/h and
+/// w₂ = (1 − e^{−2h/τ_m}) τ_m/(2h). Holding F̄ over the substep gives the body the exact
+/// impulse of the lagged thrust; holding the thrust at the end of the substep, as before,
+/// led it by half a substep (a first-order error).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct MotorMean {
+    w1: f64,
+    w2: f64,
+}
+
+impl MotorMean {
+    /// The weights for time constant `tau` (s; 0 = no lag) and substep `h` (s).
+    fn new(tau: f64, h: f64) -> Self {
+        if tau == 0.0 {
+            return Self { w1: 0.0, w2: 0.0 };
+        }
+        let x = h / tau;
+        // 1 − e^{−x} and 1 − e^{−2x} without cancellation for small x.
+        Self {
+            w1: -(-x).exp_m1() / x,
+            w2: -(-2.0 * x).exp_m1() / (2.0 * x),
+        }
+    }
+
+    /// Mean thrust (N) over the substep of a rotor at √F = `start` commanded to √F = `target`.
+    fn mean(&self, start: f64, target: f64) -> f64 {
+        let e = start - target;
+        target * target + e * (2.0 * target * self.w1 + e * self.w2)
     }
 }
 
@@ -459,18 +499,22 @@ impl QuadWorld {
             nominal
         };
         let held = matches!(command, RotorCommand::Thrust(_));
-        let thrust = &mut quad.rotor_thrust;
-        if plant.lag == 1.0 {
-            *thrust = command_n;
+        let mut thrust = if plant.lag == 1.0 {
+            quad.rotor_thrust = command_n;
+            command_n
         } else {
-            // First-order rotor speed: √F follows √F_cmd (ω ∝ √F for any k_f).
+            // First-order rotor speed: √F follows √F_cmd (ω ∝ √F for any k_f). The rotors
+            // end the substep at the exact solution; the body gets the substep's mean thrust.
+            let mut mean = Thrust::zeros();
             for k in 0..4 {
-                let s = thrust[k].max(0.0).sqrt();
-                let s = s + (command_n[k].max(0.0).sqrt() - s) * plant.lag;
-                thrust[k] = s * s;
+                let s = quad.rotor_thrust[k].max(0.0).sqrt();
+                let target = command_n[k].max(0.0).sqrt();
+                mean[k] = plant.motor_mean.mean(s, target);
+                let s = s + (target - s) * plant.lag;
+                quad.rotor_thrust[k] = s * s;
             }
-        }
-        let mut thrust = *thrust;
+            mean
+        };
         // Hot path: stay in rapier's own vector types (no conversion per rotor).
         let body = &mut self.world.bodies[quad.body];
         let rotation = *body.rotation();
