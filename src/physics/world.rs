@@ -50,7 +50,9 @@ pub const MAX_SOLVER_ITERATIONS: usize = 20;
 /// `solver_iterations` inside a step integrates positions again with the forces of that
 /// step, at a fraction of the cost of a full step. The README's substep table measures
 /// both; the default (2 substeps × 2 solver iterations) keeps every standard manoeuvre
-/// within 1 cm and 0.5° of the fine-step RK4 model after 1.5 s.
+/// within 1 cm and 0.5° of the fine-step RK4 model after 1.5 s for the thesis airframe.
+/// Environments take their substeps from the plant's own time scales
+/// ([`super::substeps`]) unless `substeps=` is given.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PhysicsConfig {
     /// rapier steps per control period (1..=[`MAX_SUBSTEPS`]).
