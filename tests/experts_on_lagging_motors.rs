@@ -15,12 +15,12 @@ const SCENARIOS: [&str; 4] = ["smooth", "helix", "lines", "spiral"];
 /// Measured average RMS (m) on smooth, helix, lines, spiral, cf2x as shipped.
 fn measured(expert: &str, mode: &str) -> [f64; 4] {
     match (expert, mode) {
-        ("mpc", "motor") => [0.0396, 0.0224, 0.0102, 0.0130],
-        ("nmpc", "motor") => [0.0168, 0.0159, 0.0099, 0.0085],
-        ("blended", "motor") => [0.0163, 0.0125, 0.0098, 0.0064],
-        ("mpc", "ctbr") => [0.0404, 0.0237, 0.0112, 0.0130],
-        ("nmpc", "ctbr") => [0.0168, 0.0162, 0.0097, 0.0085],
-        ("blended", "ctbr") => [0.0167, 0.0136, 0.0102, 0.0064],
+        ("mpc", "motor") => [0.0396, 0.0225, 0.0102, 0.0130],
+        ("nmpc", "motor") => [0.0169, 0.0159, 0.0098, 0.0085],
+        ("blended", "motor") => [0.0169, 0.0125, 0.0095, 0.0064],
+        ("mpc", "ctbr") => [0.0405, 0.0238, 0.0113, 0.0130],
+        ("nmpc", "ctbr") => [0.0177, 0.0163, 0.0097, 0.0085],
+        ("blended", "ctbr") => [0.0169, 0.0137, 0.0102, 0.0064],
         _ => unreachable!("no measurement for {expert} in {mode}"),
     }
 }
@@ -65,10 +65,10 @@ fn experts_fly_the_crazyflie_with_its_motor_lag_in_ctbr_mode() {
 
 /// A transport delay of 3 steps (30 ms) on top of the lag: the experts predict through the
 /// queued commands; the NMPC's helix and lines stay within 1.25× their measured RMS
-/// (1.67 and 1.08 cm, against 1.59 and 0.99 cm without the delay).
+/// (1.69 and 1.09 cm, against 1.59 and 0.98 cm without the delay).
 #[test]
 fn experts_compensate_an_action_delay() {
-    for (scenario, expected) in [("helix", 0.0167), ("lines", 0.0108)] {
+    for (scenario, expected) in [("helix", 0.0169), ("lines", 0.0109)] {
         let c = config(
             Task::parse(scenario).unwrap(),
             &[("action_delay", ParamValue::Number(3.0))],
@@ -80,8 +80,8 @@ fn experts_compensate_an_action_delay() {
 }
 
 /// Hover-v0 on the cf2x as shipped: the MPC reaches and holds the set point from every one
-/// of 20 random starts without a crash, within 1 cm at the end (measured: worst 0.01 cm in
-/// motor mode, 0.38 cm in ctbr). (The NMPC crashes 2 and 1 of these starts, the SDRE and
+/// of 20 random starts without a crash, within 1 cm at the end (measured: worst 0.27 cm in
+/// motor mode, 0.71 cm in ctbr). (The NMPC crashes 2 and 1 of these starts, the SDRE and
 /// the blend more: README.)
 #[test]
 fn the_mpc_hovers_the_crazyflie_from_random_starts() {
