@@ -86,7 +86,7 @@ fn main() {
                     }
                     let flown = (seeds.len() - crashes).max(1) as f64;
                     println!(
-                        "{expert:8} {airframe:8} {mode:8} {task:7} {crashes:3}/{:<4} {:8.2} {:9.2} {fallbacks:9}",
+                        "{expert:8} {airframe:8} {mode:8} {task:7} {crashes:3}/{:<4} {:8.2} {:9.3} {fallbacks:9}",
                         seeds.len(),
                         100.0 * sum / flown,
                         100.0 * worst

@@ -6,9 +6,10 @@
 //! `lines` within 0.54–0.71 s in motor mode.
 
 use rotorgym::control::ControllerOptions;
+use rotorgym::env::Episode;
 use rotorgym::env::{EnvConfig, Task};
 use rotorgym::keywords::ParamValue;
-use rotorgym::rollout::rollout_expert;
+use rotorgym::rollout::{make_expert, rollout_expert, ExpertPolicy};
 
 const SCENARIOS: [&str; 4] = ["smooth", "helix", "lines", "spiral"];
 
@@ -21,6 +22,9 @@ fn measured(expert: &str, mode: &str) -> [f64; 4] {
         ("mpc", "ctbr") => [0.0405, 0.0238, 0.0113, 0.0130],
         ("nmpc", "ctbr") => [0.0177, 0.0163, 0.0097, 0.0085],
         ("blended", "ctbr") => [0.0169, 0.0137, 0.0102, 0.0064],
+        ("mpc", "attitude") => [0.0544, 0.0352, 0.0151, 0.0130],
+        ("nmpc", "attitude") => [0.0311, 0.0234, 0.0133, 0.0085],
+        ("blended", "attitude") => [0.0303, 0.0210, 0.0126, 0.0064],
         _ => unreachable!("no measurement for {expert} in {mode}"),
     }
 }
@@ -63,6 +67,11 @@ fn experts_fly_the_crazyflie_with_its_motor_lag_in_ctbr_mode() {
     check_mode("ctbr");
 }
 
+#[test]
+fn experts_fly_the_crazyflie_with_its_motor_lag_in_attitude_mode() {
+    check_mode("attitude");
+}
+
 /// A transport delay of 3 steps (30 ms) on top of the lag: the experts predict through the
 /// queued commands; the NMPC's helix and lines stay within 1.25× their measured RMS
 /// (1.69 and 1.09 cm, against 1.59 and 0.98 cm without the delay).
@@ -79,30 +88,70 @@ fn experts_compensate_an_action_delay() {
     }
 }
 
-/// Hover-v0 on the cf2x as shipped: the MPC reaches and holds the set point from every one
-/// of 20 random starts without a crash, within 1 cm at the end (measured: worst 0.27 cm in
-/// motor mode, 0.71 cm in ctbr). (The NMPC crashes 2 and 1 of these starts, the SDRE and
-/// the blend more: README.)
+/// The final position error (m) of one Hover-v0 episode, or None when it crashed.
+fn hover_error(config: &EnvConfig, expert: &str, seed: u64) -> Option<f64> {
+    let d = rollout_expert(config, expert, &ControllerOptions::default(), seed).unwrap();
+    let r = d.reference.last().unwrap();
+    let s = d.final_state;
+    (!d.terminated)
+        .then(|| ((s[0] - r[0]).powi(2) + (s[1] - r[1]).powi(2) + (s[2] - r[2]).powi(2)).sqrt())
+}
+
+/// Hover-v0 on the cf2x as shipped, seeds 500–519: the MPC reaches and holds the set point
+/// from every start in motor and ctbr modes (measured worst final errors 0.27 and 0.71 cm;
+/// the NMPC, the SDRE and the blend crash from some of these starts there, README), and in
+/// attitude mode, whose tilt-limited loop keeps every expert upright, all four experts do
+/// (worst 0.009 cm).
 #[test]
-fn the_mpc_hovers_the_crazyflie_from_random_starts() {
-    for mode in ["motor", "ctbr"] {
+fn experts_hover_the_crazyflie_from_random_starts() {
+    let cases: [(&str, &[&str], f64); 3] = [
+        ("motor", &["mpc"], 0.0027),
+        ("ctbr", &["mpc"], 0.0071),
+        ("attitude", &["mpc", "sdre", "nmpc", "blended"], 0.00009),
+    ];
+    for (mode, experts, worst) in cases {
         let c = config(
             Task::Hover,
             &[("action_mode", ParamValue::Text(mode.into()))],
         );
-        for expert in ["mpc"] {
+        for expert in experts {
             for seed in 500..520 {
-                let d = rollout_expert(&c, expert, &ControllerOptions::default(), seed).unwrap();
-                assert!(!d.terminated, "{expert} {mode} seed {seed} crashed");
-                let r = d.reference.last().unwrap();
-                let s = d.final_state;
-                let err =
-                    ((s[0] - r[0]).powi(2) + (s[1] - r[1]).powi(2) + (s[2] - r[2]).powi(2)).sqrt();
+                let err = hover_error(&c, expert, seed);
+                assert!(err.is_some(), "{expert} {mode} seed {seed} crashed");
+                let err = err.unwrap();
                 assert!(
-                    err < 0.01,
+                    err <= 1.25 * worst,
                     "{expert} {mode} seed {seed}: final error {err} m"
                 );
             }
         }
     }
+}
+
+/// A privileged expert (`known_plant`) plans with the episode's true motor time constant
+/// and delay: on an episode whose plant fixes τ_m = 0.05 s and a 2-step delay, its plan is
+/// bit for bit that of an expert built for that plant, and differs from the nominal
+/// expert's (τ_m = 0.15 s, no delay).
+#[test]
+fn a_privileged_expert_plans_with_the_true_motor_lag_and_delay() {
+    let nominal = config(Task::parse("helix").unwrap(), &[]);
+    let mut episode = Episode::new(nominal.clone(), 0).unwrap();
+    let fixed = vec![
+        ("motor_time_constant".to_string(), ParamValue::Number(0.05)),
+        ("action_delay".to_string(), ParamValue::Number(2.0)),
+    ];
+    let mut x = episode.reset_with_plant(Some(0), None, &fixed).unwrap();
+    x[3] = 0.05; // a small roll, so the plans differ in every rotor
+    let options = ControllerOptions::default();
+    let mut privileged = ExpertPolicy::new("nmpc", &nominal, &options, true).unwrap();
+    let mut plain = ExpertPolicy::new("nmpc", &nominal, &options, false).unwrap();
+    let (_, plan) = privileged.act(&episode, &x, 0.0).unwrap();
+    let (_, nominal_plan) = plain.act(&episode, &x, 0.0).unwrap();
+    let mut true_config = nominal.clone();
+    true_config.physics.effects.motor_time_constant = 0.05;
+    true_config.action_delay = 2;
+    let mut reference = make_expert("nmpc", &true_config, &options).unwrap();
+    let expected = reference.act(&x, 0.0, episode.reference());
+    assert_eq!(plan, expected);
+    assert_ne!(plan, nominal_plan);
 }

@@ -22,7 +22,7 @@
 //! the state and the rotor thrusts through those queued commands with the nonlinear model
 //! ([`MotorModel::predict`]) and plan from the predicted state at t + d Ts.
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{SMatrix, SVector, Vector4};
 
 use super::small::Mat;
 use super::Controller;
@@ -40,8 +40,6 @@ pub const LAGGED_STATES: usize = 16;
 pub type Mat16 = SMatrix<f64, LAGGED_STATES, LAGGED_STATES>;
 /// 16 × 4 input matrix of the lag-augmented model.
 pub type Mat16x4 = SMatrix<f64, LAGGED_STATES, 4>;
-/// A state of the lag-augmented model.
-pub type State16 = SVector<f64, LAGGED_STATES>;
 
 /// The actuators an expert plans with: the rotor-speed time constant and the transport
 /// delay of the action.
@@ -129,15 +127,88 @@ fn small_expm_20(m: &Mat<20, 20>) -> Option<Mat<20, 20>> {
     super::small::expm(m)
 }
 
-/// The lag-augmented state [x; F − F_h] of a 12-state `x` and rotor thrusts `rotor` (N).
-pub fn lagged_state(x: &State, rotor: &Thrust, hover_thrust: f64) -> State16 {
-    State16::from_fn(|i, _| {
-        if i < 12 {
-            x[i]
-        } else {
-            rotor[i - 12] - hover_thrust
+/// The exact discretization of a controller's prediction model of `NX` states from the
+/// airframe's continuous 12-state (A, B): the plain zero-order hold for 12 states, the
+/// lag-augmented one ([`zoh_lagged`]) for 16.
+#[derive(Clone, Copy)]
+pub(crate) struct Discretization<const NX: usize> {
+    /// Motor time constant τ_m, s (0 for the 12-state model).
+    pub(crate) tau: f64,
+    /// (A, B, τ_m, Ts) → (A_d, B_d).
+    pub(crate) discretize: DiscretizeFn<NX>,
+}
+
+/// (A, B, τ_m, Ts) → (A_d, B_d) of a model of `NX` states.
+pub(crate) type DiscretizeFn<const NX: usize> =
+    fn(&Mat12, &Mat12x4, f64, f64) -> Result<(SMatrix<f64, NX, NX>, SMatrix<f64, NX, 4>)>;
+
+impl Discretization<12> {
+    /// Instantaneous thrust: the 12-state model.
+    pub(crate) fn instantaneous() -> Self {
+        Self {
+            tau: 0.0,
+            discretize: |a, b, _, ts| super::zoh_quadrotor(a, b, ts),
         }
-    })
+    }
+}
+
+impl Discretization<16> {
+    /// Rotor thrusts lagging by `tau` (s): the 16-state model.
+    pub(crate) fn lagged(tau: f64) -> Self {
+        Self {
+            tau,
+            discretize: zoh_lagged,
+        }
+    }
+}
+
+impl<const NX: usize> Discretization<NX> {
+    /// (A_d, B_d) of the continuous (A, B) over Ts = `params.dt`.
+    pub(crate) fn apply(
+        &self,
+        params: &QuadParams,
+        a: &Mat12,
+        b: &Mat12x4,
+    ) -> Result<(SMatrix<f64, NX, NX>, SMatrix<f64, NX, 4>)> {
+        (self.discretize)(a, b, self.tau, params.dt)
+    }
+}
+
+/// The rotor thrusts a controller planning with lagging motors takes as its last four
+/// states, as deviations from hover F − F_h (N); zero (hover, where the plant's rotors
+/// start) until set.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct RotorDeviation {
+    hover: f64,
+    deviation: Vector4<f64>,
+}
+
+impl RotorDeviation {
+    /// Hover rotors of the airframe `params`.
+    pub(crate) fn new(params: &QuadParams) -> Self {
+        Self {
+            hover: params.hover_thrust(),
+            deviation: Vector4::zeros(),
+        }
+    }
+
+    /// Back to hover.
+    pub(crate) fn reset(&mut self) {
+        self.deviation = Vector4::zeros();
+    }
+
+    /// Sets the rotor thrusts now (N); a non-finite one is ignored.
+    pub(crate) fn set(&mut self, rotor: &Thrust) {
+        if rotor.iter().all(|v| v.is_finite()) {
+            self.deviation = rotor - Thrust::repeat(self.hover);
+        }
+    }
+
+    /// The state of a model of `NX` states for the 12-state `x`: `x` itself for 12 states,
+    /// [x; F − F_h] for 16.
+    pub(crate) fn lift<const NX: usize>(&self, x: &State) -> SVector<f64, NX> {
+        SVector::<f64, NX>::from_fn(|i, _| if i < 12 { x[i] } else { self.deviation[i - 12] })
+    }
 }
 
 /// The nonlinear actuator model of one airframe, for the experts' estimate of the rotor
@@ -285,16 +356,6 @@ impl Actuated {
             planned_for: None,
         }
     }
-
-    /// The rotor-thrust estimate now, N.
-    pub fn rotor_thrust(&self) -> &Thrust {
-        &self.rotor
-    }
-
-    /// The commands issued that have not acted yet, oldest first, N.
-    pub fn queue(&self) -> impl Iterator<Item = &Thrust> {
-        self.queue.iter()
-    }
 }
 
 impl Controller for Actuated {
@@ -423,7 +484,9 @@ mod tests {
         let dfs = Thrust::new(1e-4, -2e-4, 3e-4, 0.5e-4);
         let du = Thrust::new(-1e-4, 2e-4, 1e-4, -3e-4);
         let (x1, f1) = model.step(&x, &(f0 + dfs), &(f0 + du), 50);
-        let z1 = ad * lagged_state(&x, &(f0 + dfs), p.hover_thrust()) + bd * du;
+        let mut rotor = RotorDeviation::new(&p);
+        rotor.set(&(f0 + dfs));
+        let z1 = ad * rotor.lift::<16>(&x) + bd * du;
         let scale = dfs.amax().max(du.amax());
         for i in 0..16 {
             let nonlinear = if i < 12 {
@@ -523,5 +586,39 @@ mod tests {
         // Without lag the thrust is the command at once.
         let ideal = MotorModel::new(&p, &Actuators::ideal());
         assert_eq!(ideal.advance(&f0, &queue[0]), queue[0]);
+    }
+
+    /// A measured rotor thrust replaces the estimate at the next `act` (the inner controller
+    /// plans from it); without one the estimate follows the commands through the exact lag.
+    #[test]
+    fn measured_rotor_thrusts_replace_the_estimate() {
+        let p = cf2x();
+        let act = Actuators {
+            motor_time_constant: 0.15,
+            action_delay: 0,
+        };
+        let cfg = crate::control::ControllerOptions::default()
+            .resolve("mpc", "hover")
+            .unwrap();
+        let inner = crate::control::LinearMpc::lagged(&p, &cfg, 0.15).unwrap();
+        let mut c = Actuated::new(Box::new(inner), &p, &act);
+        let reference = crate::control::test_support::Circle::standard();
+        let mut x = State::zeros();
+        x[idx::Z] = -1.0;
+        let hover = Thrust::repeat(p.hover_thrust());
+        let first = c.act(&x, 0.0, &reference);
+        assert_eq!(c.planned_for().unwrap().1, hover);
+        // Unmeasured, the next plan starts from the exact lag of the first command.
+        c.act(&x, 0.01, &reference);
+        let model = MotorModel::new(&p, &act);
+        assert_eq!(c.planned_for().unwrap().1, model.advance(&hover, &first));
+        let measured = Thrust::new(0.05, 0.06, 0.07, 0.08);
+        c.set_rotor_thrust(&measured);
+        c.set_rotor_thrust(&Thrust::repeat(f64::NAN)); // ignored
+        c.act(&x, 0.02, &reference);
+        assert_eq!(c.planned_for().unwrap().1, measured);
+        c.reset();
+        c.act(&x, 0.0, &reference);
+        assert_eq!(c.planned_for().unwrap().1, hover);
     }
 }

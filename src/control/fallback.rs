@@ -45,6 +45,20 @@ pub fn saturate(f: &Thrust, params: &QuadParams) -> Thrust {
     })
 }
 
+/// The factor on the input weights R of the laws F = F_h − K (x − x_ref) (the SDRE and
+/// the hover-LQR fallback) for the airframe `params`: (F_h,thesis / F_h)²,
+/// with F_h = m g / 4 the hover thrust (exactly 1 on the thesis airframe).
+///
+/// R weighs the thrust deviation F − F_h in N², so the same R would let a light airframe
+/// spend its whole thrust range for a fraction of the cost the thesis airframe pays (a
+/// Crazyflie's F_h is 1/18 of the thesis quadrotor's): on the cf2x the unscaled weights
+/// gave a bang-bang law that overturned on every scenario. Scaled, R weighs the thrust
+/// deviation as a fraction of hover, as on the thesis airframe.
+pub fn input_weight_scale(params: &QuadParams) -> f64 {
+    let ratio = QuadParams::default().hover_thrust() / params.hover_thrust();
+    ratio * ratio
+}
+
 /// Saturates thrusts into [0, f_max] keeping the roll and pitch moments first: thrusts
 /// already within the bounds come back unchanged (bit for bit); others are re-allocated
 /// from their collective and moments by [`crate::flight::allocate`] (roll/pitch moments,
@@ -65,7 +79,8 @@ pub fn saturate_with_priority(f: &Thrust, params: &QuadParams) -> Thrust {
     crate::flight::allocate(params, w[0], &nalgebra::Vector3::new(w[1], w[2], w[3]))
 }
 
-/// The saturated hover-LQR law F = F_h − K_h (x − x_ref), the fallback of every controller.
+/// The saturated hover-LQR law F = F_h − K_h (x − x_ref), the fallback of every controller,
+/// saturated with roll/pitch priority ([`saturate_with_priority`]).
 #[derive(Clone, Debug)]
 pub struct LqrFallback {
     k: SMatrix<f64, 4, 12>,
@@ -73,15 +88,18 @@ pub struct LqrFallback {
 }
 
 impl LqrFallback {
-    /// LQR on the ZOH hover model with diagonal weights `q` (12) and `r` (4).
+    /// LQR on the ZOH hover model with diagonal weights `q` (12) and `r` (4), the latter
+    /// scaled to the airframe by [`input_weight_scale`].
     pub fn new(params: &QuadParams, q: &[f64; 12], r: &[f64; 4]) -> Result<Self> {
+        let scale = input_weight_scale(params);
+        let r = r.map(|w| w * scale);
         let (a, b) = hover_linearization(params);
         let (ad, bd) = zoh_quadrotor(&a, &b, params.dt)?;
         let (k, _) = lqr_quadrotor(
             &ad,
             &bd,
             &SMatrix::from_diagonal(&(*q).into()),
-            &SMatrix::from_diagonal(&(*r).into()),
+            &SMatrix::from_diagonal(&r.into()),
         )?;
         Ok(Self {
             k,
@@ -95,7 +113,7 @@ impl LqrFallback {
         if e.iter().any(|v| !v.is_finite()) {
             return saturate(&Thrust::repeat(self.params.hover_thrust()), &self.params);
         }
-        saturate(
+        saturate_with_priority(
             &(Thrust::repeat(self.params.hover_thrust()) - self.k * e),
             &self.params,
         )

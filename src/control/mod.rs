@@ -45,7 +45,10 @@ pub use controller::{Controller, Diagnostics, SolveStatus, SolveTimes, SOLVE_TIM
 pub use defaults::{default_weights, ControllerOptions, QpSolver, Weights, CONTROLLER_KEYWORDS};
 pub use discretize::{expm, zoh, zoh_quadrotor};
 pub use factory::{make_controller, make_controller_for, CONTROLLER_NAMES};
-pub use fallback::{in_domain, saturate, saturate_with_priority, LqrFallback, DEFAULT_PITCH_GUARD};
+pub use fallback::{
+    in_domain, input_weight_scale, saturate, saturate_with_priority, LqrFallback,
+    DEFAULT_PITCH_GUARD,
+};
 pub use frame::{
     angle_error, reference_state, state_error, unwrap_angles, wrap_angle, wrap_angles,
     ControlFrame, DEFAULT_MAX_YAW_ERROR,

@@ -11,8 +11,9 @@
 //! augmented with the rotor thrusts (`control::actuator`): 16 states, the same inputs (the
 //! thrust commands), discretized exactly.
 
+use super::actuator::Discretization;
 use super::defaults::ControllerConfig;
-use super::mpc_core::{Discretization, MpcCore};
+use super::mpc_core::MpcCore;
 use super::{Controller, Diagnostics};
 use crate::error::Result;
 use crate::model::sdc::hover_linearization;

@@ -6,68 +6,15 @@
 
 use std::time::Instant;
 
-use nalgebra::{SMatrix, SVector, Vector4};
+use nalgebra::Vector4;
 
+use super::actuator::{Discretization, RotorDeviation};
 use super::defaults::ControllerConfig;
 use super::qp::{CondensedMpcQp, MpcQpSpec};
 use super::{saturate, unwrap_angles, ControlFrame, Diagnostics, LqrFallback, SolveStatus};
 use crate::error::Result;
-use crate::model::sdc::{Mat12, Mat12x4};
 use crate::model::{QuadParams, State, Thrust};
 use crate::scenario::Scenario;
-
-/// The exact discretization of a controller's prediction model of `NX` states from the
-/// airframe's continuous 12-state (A, B): the plain zero-order hold for 12 states, the
-/// lag-augmented one ([`super::actuator::zoh_lagged`]) for 16.
-#[derive(Clone, Copy)]
-pub(crate) struct Discretization<const NX: usize> {
-    /// Motor time constant τ_m, s (0 for the 12-state model).
-    pub(crate) tau: f64,
-    /// (A, B, τ_m, Ts) → (A_d, B_d).
-    pub(crate) discretize: DiscretizeFn<NX>,
-}
-
-/// (A, B, τ_m, Ts) → (A_d, B_d) of a model of `NX` states.
-pub(crate) type DiscretizeFn<const NX: usize> =
-    fn(&Mat12, &Mat12x4, f64, f64) -> Result<(SMatrix<f64, NX, NX>, SMatrix<f64, NX, 4>)>;
-
-impl Discretization<12> {
-    /// Instantaneous thrust: the 12-state model.
-    pub(crate) fn instantaneous() -> Self {
-        Self {
-            tau: 0.0,
-            discretize: |a, b, _, ts| super::zoh_quadrotor(a, b, ts),
-        }
-    }
-}
-
-impl Discretization<16> {
-    /// Rotor thrusts lagging by `tau` (s): the 16-state model.
-    pub(crate) fn lagged(tau: f64) -> Self {
-        Self {
-            tau,
-            discretize: super::actuator::zoh_lagged,
-        }
-    }
-}
-
-impl<const NX: usize> Discretization<NX> {
-    /// (A_d, B_d) of the continuous (A, B) over Ts = `params.dt`.
-    pub(crate) fn apply(
-        &self,
-        params: &QuadParams,
-        a: &Mat12,
-        b: &Mat12x4,
-    ) -> Result<(SMatrix<f64, NX, NX>, SMatrix<f64, NX, 4>)> {
-        (self.discretize)(a, b, self.tau, params.dt)
-    }
-
-    /// The model's state for the 12-state `x` and the rotor thrust deviations `rotor`
-    /// (F − F_h, N): `x` itself for 12 states, [x; ΔF] for 16.
-    pub(crate) fn lift(x: &State, rotor: &Vector4<f64>) -> SVector<f64, NX> {
-        SVector::<f64, NX>::from_fn(|i, _| if i < 12 { x[i] } else { rotor[i - 12] })
-    }
-}
 
 /// The shared state and step of the MPC controllers (see the module docs), for a
 /// prediction model of `NX` states.
@@ -78,9 +25,9 @@ pub(crate) struct MpcCore<const NX: usize = 12> {
     fallback: LqrFallback,
     /// Previous input u = F − F_h (N), the one really applied.
     u_prev: Vector4<f64>,
-    /// The rotor thrusts now as deviations from hover, F − F_h (N): the last 4 states of the
-    /// 16-state model (unused by the 12-state one).
-    rotor: Vector4<f64>,
+    /// The rotor thrusts now: the last 4 states of the 16-state model (unused by the
+    /// 12-state one).
+    rotor: RotorDeviation,
     /// Reference states over the horizon, in the control frame.
     pub(crate) refs: Vec<State>,
     max_yaw_error: f64,
@@ -103,7 +50,7 @@ impl<const NX: usize> MpcCore<NX> {
             model,
             fallback: LqrFallback::new(params, &cfg.weights.q, &cfg.weights.r)?,
             u_prev: Vector4::zeros(),
-            rotor: Vector4::zeros(),
+            rotor: RotorDeviation::new(params),
             refs: Vec::with_capacity(cfg.horizon),
             max_yaw_error: cfg.max_yaw_error,
             pitch_guard: cfg.pitch_guard,
@@ -114,7 +61,7 @@ impl<const NX: usize> MpcCore<NX> {
     /// Back to a fresh episode: zero previous input, a new solver, empty diagnostics.
     pub(crate) fn reset(&mut self) {
         self.u_prev = Vector4::zeros();
-        self.rotor = Vector4::zeros();
+        self.rotor.reset();
         self.qp.reset_solver();
         self.diag.clear();
     }
@@ -128,9 +75,7 @@ impl<const NX: usize> MpcCore<NX> {
 
     /// Sets the rotor thrusts now (N); a non-finite one is ignored.
     pub(crate) fn set_rotor_thrust(&mut self, rotor: &Thrust) {
-        if rotor.iter().all(|v| v.is_finite()) {
-            self.rotor = rotor - Thrust::repeat(self.params.hover_thrust());
-        }
+        self.rotor.set(rotor);
     }
 
     pub(crate) fn diagnostics(&self) -> &Diagnostics {
@@ -240,7 +185,7 @@ fn mpc_step<const NX: usize>(
     qp: &mut CondensedMpcQp<NX>,
     fallback: &LqrFallback,
     u_prev: &mut Vector4<f64>,
-    rotor: &Vector4<f64>,
+    rotor: &RotorDeviation,
     refs: &[State],
     state: &State,
     x_ref_now: &State,
@@ -256,7 +201,7 @@ fn mpc_step<const NX: usize>(
         // The QP works on the absolute state; moving its angles by whole turns to within π
         // of the reference makes every predicted error the wrapped one (the hover and SDC
         // models do not depend on the angles' whole turns).
-        let x0 = Discretization::<NX>::lift(&unwrap_angles(state, x_ref_now), rotor);
+        let x0 = rotor.lift::<NX>(&unwrap_angles(state, x_ref_now));
         match qp.solve(&x0, u_prev, refs) {
             Ok(sol) => {
                 status = SolveStatus::from_clarabel(sol.status);

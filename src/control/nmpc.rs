@@ -14,8 +14,9 @@
 //! With lagging motors ([`SdcNmpc::lagged`]) A(x), B(x) are augmented with the rotor thrusts
 //! (`control::actuator`): 16 states, the thrust commands as inputs, discretized exactly.
 
+use super::actuator::Discretization;
 use super::defaults::ControllerConfig;
-use super::mpc_core::{Discretization, MpcCore};
+use super::mpc_core::MpcCore;
 use super::qp::CondensedMpcQp;
 use super::{Controller, Diagnostics};
 use crate::error::Result;

@@ -594,8 +594,11 @@ impl<const NX: usize> CondensedMpcQp<NX> {
         let mut c = 0.0;
         for k in 1..=n {
             xk = self.a * xk;
-            let r = &refs[k - 1];
-            let e = SVector::<f64, NX>::from_fn(|i, _| if i < 12 { xk[i] - r[i] } else { xk[i] });
+            // The states beyond the 12 have no reference (and no weight).
+            let mut e = xk;
+            for (ei, ri) in e.iter_mut().zip(refs[k - 1].iter()) {
+                *ei -= ri;
+            }
             self.free[k] = e;
             for s in 0..NX {
                 c += self.qd[s] * e[s] * e[s];

@@ -11,8 +11,8 @@
 
 use std::time::Instant;
 
+use super::actuator::{Discretization, RotorDeviation};
 use super::defaults::ControllerConfig;
-use super::mpc_core::Discretization;
 use super::{
     riccati_fixed, saturate_with_priority, state_error, ControlFrame, Controller, Diagnostics,
     LqrFallback, SolveStatus, DEFAULT_MAX_YAW_ERROR, DEFAULT_PITCH_GUARD,
@@ -21,7 +21,7 @@ use crate::error::Result;
 use crate::model::sdc::sdc_matrices;
 use crate::model::{QuadParams, State, Thrust};
 use crate::scenario::Scenario;
-use nalgebra::{SMatrix, Vector4};
+use nalgebra::SMatrix;
 
 /// SDRE controller on a model of `NX` states (12, or 16 with lagging motors).
 pub struct Sdre<const NX: usize = 12> {
@@ -29,8 +29,8 @@ pub struct Sdre<const NX: usize = 12> {
     q: SMatrix<f64, NX, NX>,
     r: SMatrix<f64, 4, 4>,
     model: Discretization<NX>,
-    /// The rotor thrusts now as deviations from hover, F − F_h (N) (16-state model only).
-    rotor: Vector4<f64>,
+    /// The rotor thrusts now (16-state model only).
+    rotor: RotorDeviation,
     fallback: LqrFallback,
     max_yaw_error: f64,
     pitch_guard: f64,
@@ -94,13 +94,13 @@ impl<const NX: usize> Sdre<NX> {
         model: Discretization<NX>,
     ) -> Result<Self> {
         params.validate()?;
-        let scale = input_weight_scale(params);
+        let scale = super::fallback::input_weight_scale(params);
         Ok(Self {
             params: params.clone(),
             q: SMatrix::from_fn(|i, j| if i == j && i < 12 { q[i] } else { 0.0 }),
             r: SMatrix::from_fn(|i, j| if i == j { r[i] * scale } else { 0.0 }),
             model,
-            rotor: Vector4::zeros(),
+            rotor: RotorDeviation::new(params),
             fallback: LqrFallback::new(params, q, r)?,
             max_yaw_error: DEFAULT_MAX_YAW_ERROR,
             pitch_guard: DEFAULT_PITCH_GUARD,
@@ -122,19 +122,6 @@ impl<const NX: usize> Sdre<NX> {
         let (k, _) = riccati_fixed::lqr_fixed(&ad, &bd, &self.q, &self.r)?;
         Ok(k)
     }
-}
-
-/// The factor on the SDRE's input weights R for the airframe `params`: (F_h,thesis / F_h)²,
-/// with F_h = m g / 4 the hover thrust (exactly 1 on the thesis airframe).
-///
-/// R weighs the thrust deviation F − F_h in N², so the same R would let a light airframe
-/// spend its whole thrust range for a fraction of the cost the thesis airframe pays (a
-/// Crazyflie's F_h is 1/18 of the thesis quadrotor's): on the cf2x the unscaled weights
-/// gave a bang-bang law that overturned on every scenario. Scaled, R weighs the thrust
-/// deviation as a fraction of hover, as on the thesis airframe.
-pub fn input_weight_scale(params: &QuadParams) -> f64 {
-    let ratio = QuadParams::default().hover_thrust() / params.hover_thrust();
-    ratio * ratio
 }
 
 /// Largest position error the SDRE acts on, m (see [`bounded_position_error`]).
@@ -166,14 +153,12 @@ impl<const NX: usize> Controller for Sdre<NX> {
     }
 
     fn reset(&mut self) {
-        self.rotor = Vector4::zeros();
+        self.rotor.reset();
         self.diag.clear();
     }
 
     fn set_rotor_thrust(&mut self, rotor: &Thrust) {
-        if rotor.iter().all(|v| v.is_finite()) {
-            self.rotor = rotor - Thrust::repeat(self.params.hover_thrust());
-        }
+        self.rotor.set(rotor);
     }
 
     fn act(&mut self, state: &State, t: f64, reference: &dyn Scenario) -> Thrust {
@@ -184,10 +169,9 @@ impl<const NX: usize> Controller for Sdre<NX> {
         let fh = Thrust::repeat(self.params.hover_thrust());
         let (f, status) = match self.gain(state) {
             Ok(k) => {
-                let e = Discretization::<NX>::lift(
-                    &bounded_position_error(&state_error(state, &x_ref)),
-                    &self.rotor,
-                );
+                let e = self
+                    .rotor
+                    .lift::<NX>(&bounded_position_error(&state_error(state, &x_ref)));
                 let f = fh - k * e;
                 if f.iter().all(|v| v.is_finite()) {
                     (

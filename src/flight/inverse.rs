@@ -93,10 +93,9 @@ pub(super) fn plan_to_action_f64(
     let alpha = (moments - w.cross(&inertia.component_mul(&w))).component_div(&inertia);
     let substeps = (p.dt / fc.substep()).round().max(1.0) as usize;
     let cascade = mode == ActionMode::Attitude;
-    let k_rate = Vector3::from(fc.gains().rate);
     let cmd = match rotor {
         Some(f) => lagged_rate_command(fc, f, &alpha, &w, &inertia, substeps),
-        None => instantaneous_rate_command(fc, plan, &alpha, &w, &inertia, &k_rate, cascade),
+        None => instantaneous_rate_command(fc, plan, &alpha, &w, &inertia, substeps, cascade),
     };
     if mode == ActionMode::Ctbr {
         let r = &limits.rates;
@@ -136,14 +135,13 @@ fn instantaneous_rate_command(
     alpha: &Vector3<f64>,
     w: &Vector3<f64>,
     inertia: &Vector3<f64>,
-    k_rate: &Vector3<f64>,
+    substeps: usize,
     cascade: bool,
 ) -> Vector3<f64> {
     let p = fc.params();
-    let w = *w;
-    let alpha = *alpha;
-    let substeps = (p.dt / fc.substep()).round().max(1.0) as usize;
-    let first = w + alpha.component_div(k_rate);
+    let (w, alpha) = (*w, *alpha);
+    let k_rate = Vector3::from(fc.gains().rate);
+    let first = w + alpha.component_div(&k_rate);
     let period = Vector3::from_fn(|i, _| {
         let k_att = if cascade && i < 2 {
             fc.gains().attitude

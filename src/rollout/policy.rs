@@ -1,6 +1,7 @@
 //! One expert acting in an environment's action space, episode after episode.
 
 use crate::control::{make_controller_for, Actuators, Controller, ControllerOptions, Observed};
+use crate::env::plant::Plant;
 use crate::env::{thrust_to_action, EnvConfig, Task};
 use crate::error::Result;
 use crate::flight::{plan_to_action, ActionMode, FlightController};
@@ -72,10 +73,7 @@ impl ExpertPolicy {
     ) -> Result<([f32; 4], Thrust)> {
         let true_plant = episode.plant();
         let true_params = &true_plant.params;
-        let true_actuators = Actuators {
-            motor_time_constant: true_plant.effects.motor_time_constant,
-            action_delay: true_plant.action_delay,
-        };
+        let true_actuators = actuators_of(true_plant);
         if self.known_plant
             && (*true_params != self.plant || true_actuators != self.plant_actuators)
         {
@@ -224,13 +222,17 @@ impl ExpertActions {
     }
 }
 
-/// The actuators of the nominal plant of `config`: its motor time constant and action
-/// delay.
-pub fn nominal_actuators(config: &EnvConfig) -> Actuators {
+/// The actuators of `plant`: its motor time constant and action delay.
+pub fn actuators_of(plant: &Plant) -> Actuators {
     Actuators {
-        motor_time_constant: config.physics.effects.motor_time_constant,
-        action_delay: config.action_delay,
+        motor_time_constant: plant.effects.motor_time_constant,
+        action_delay: plant.action_delay,
     }
+}
+
+/// The actuators of the nominal plant of `config`.
+fn nominal_actuators(config: &EnvConfig) -> Actuators {
+    actuators_of(&config.nominal_plant())
 }
 
 /// Builds the expert `name` for the environment configuration `config`: the controller
