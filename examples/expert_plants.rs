@@ -5,14 +5,18 @@
 //! [hover seeds] [KEY=VALUE ...]`, each list comma-separated or `all`; e.g.
 //! `expert_plants nmpc cf2x ctbr hover,helix 20 motor_time_constant=0`. Tasks: `hover`
 //! (seeds 500.., Hover-v0's random starts) and the four thesis scenarios (seed 0). Extra
-//! `KEY=VALUE` pairs are env keywords (numbers, or lists as `a;b;c`).
+//! `KEY=VALUE` pairs are env keywords (numbers, or lists as `a;b;c`); `expert.KEY=VALUE`
+//! pairs are expert options (`ControllerOptions` keywords, e.g. `expert.r=1`);
+//! `randomize=mass:0.2/inertia:0.2/f_max:0.2` randomizes the plant, and `known_plant=0|1`
+//! flies the expert as `rotorgym.experts.make(name, env, known_plant=...)` does (planning
+//! on the nominal or on each episode's true plant, told the applied rotor thrusts).
 //! Prints per row: crashes, mean RMS (track: average of the three axes over the whole
 //! scenario; hover: final position error), worst, fallbacks.
 
 use rotorgym::control::ControllerOptions;
 use rotorgym::env::{EnvConfig, Task};
 use rotorgym::keywords::ParamValue;
-use rotorgym::rollout::rollout_expert;
+use rotorgym::rollout::{rollout_expert, rollout_policy};
 
 fn list(arg: Option<&String>, all: &[&str]) -> Vec<String> {
     match arg {
@@ -31,12 +35,21 @@ fn main() {
         &["hover", "smooth", "helix", "lines", "spiral"],
     );
     let hover_seeds: u64 = args.get(5).map_or(20, |s| s.parse().expect("hover seeds"));
-    let extra: Vec<(String, ParamValue)> = args
+    let pairs: Vec<(String, ParamValue)> = args
         .iter()
         .skip(6)
         .map(|kv| {
             let (k, v) = kv.split_once('=').expect("KEY=VALUE");
-            let value = if v.contains(';') {
+            let value = if v.contains(':') {
+                ParamValue::Table(
+                    v.split('/')
+                        .map(|entry| {
+                            let (name, h) = entry.split_once(':').expect("name:value");
+                            (name.to_string(), ParamValue::Number(h.parse().unwrap()))
+                        })
+                        .collect(),
+                )
+            } else if v.contains(';') {
                 ParamValue::List(v.split(';').map(|x| x.parse().unwrap()).collect())
             } else if let Ok(x) = v.parse::<f64>() {
                 ParamValue::Number(x)
@@ -46,6 +59,16 @@ fn main() {
             (k.to_string(), value)
         })
         .collect();
+    let mut options = ControllerOptions::default();
+    let mut extra = Vec::new();
+    let mut known_plant = None;
+    for (k, v) in pairs {
+        match k.strip_prefix("expert.") {
+            Some(key) => options.apply(key, &v).expect("expert option"),
+            None if k == "known_plant" => known_plant = Some(v.boolean(&k).expect("0 or 1")),
+            None => extra.push((k, v)),
+        }
+    }
     println!("expert   airframe mode     task    crashes  mean_cm  worst_cm  fallbacks");
     for airframe in &airframes {
         for mode in &modes {
@@ -66,8 +89,11 @@ fn main() {
                     let (mut crashes, mut sum, mut worst, mut fallbacks) = (0, 0.0, 0.0f64, 0);
                     for &seed in &seeds {
                         let d =
-                            rollout_expert(&config, expert, &ControllerOptions::default(), seed)
-                                .expect("rollout");
+                            match known_plant {
+                            None => rollout_expert(&config, expert, &options, seed),
+                            Some(known) => rollout_policy(&config, expert, &options, known, seed),
+                        }
+                        .expect("rollout");
                         let err = if task == "hover" {
                             let r = d.reference.last().unwrap();
                             let s = d.final_state;

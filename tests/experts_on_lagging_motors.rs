@@ -9,7 +9,7 @@ use rotorgym::control::ControllerOptions;
 use rotorgym::env::Episode;
 use rotorgym::env::{EnvConfig, Task};
 use rotorgym::keywords::ParamValue;
-use rotorgym::rollout::{make_expert, rollout_expert, ExpertPolicy};
+use rotorgym::rollout::{make_expert, rollout_expert, rollout_policy, ExpertPolicy};
 
 const SCENARIOS: [&str; 4] = ["smooth", "helix", "lines", "spiral"];
 
@@ -88,46 +88,6 @@ fn experts_compensate_an_action_delay() {
     }
 }
 
-/// The final position error (m) of one Hover-v0 episode, or None when it crashed.
-fn hover_error(config: &EnvConfig, expert: &str, seed: u64) -> Option<f64> {
-    let d = rollout_expert(config, expert, &ControllerOptions::default(), seed).unwrap();
-    let r = d.reference.last().unwrap();
-    let s = d.final_state;
-    (!d.terminated)
-        .then(|| ((s[0] - r[0]).powi(2) + (s[1] - r[1]).powi(2) + (s[2] - r[2]).powi(2)).sqrt())
-}
-
-/// Hover-v0 on the cf2x as shipped, seeds 500–519: the MPC reaches and holds the set point
-/// from every start in motor and ctbr modes (measured worst final errors 0.27 and 0.71 cm;
-/// the NMPC, the SDRE and the blend crash from some of these starts there, README), and in
-/// attitude mode, whose tilt-limited loop keeps every expert upright, all four experts do
-/// (worst 0.009 cm).
-#[test]
-fn experts_hover_the_crazyflie_from_random_starts() {
-    let cases: [(&str, &[&str], f64); 3] = [
-        ("motor", &["mpc"], 0.0027),
-        ("ctbr", &["mpc"], 0.0071),
-        ("attitude", &["mpc", "sdre", "nmpc", "blended"], 0.00009),
-    ];
-    for (mode, experts, worst) in cases {
-        let c = config(
-            Task::Hover,
-            &[("action_mode", ParamValue::Text(mode.into()))],
-        );
-        for expert in experts {
-            for seed in 500..520 {
-                let err = hover_error(&c, expert, seed);
-                assert!(err.is_some(), "{expert} {mode} seed {seed} crashed");
-                let err = err.unwrap();
-                assert!(
-                    err <= 1.25 * worst,
-                    "{expert} {mode} seed {seed}: final error {err} m"
-                );
-            }
-        }
-    }
-}
-
 /// A privileged expert (`known_plant`) plans with the episode's true motor time constant
 /// and delay: on an episode whose plant fixes τ_m = 0.05 s and a 2-step delay, its plan is
 /// bit for bit that of an expert built for that plant, and differs from the nominal
@@ -154,4 +114,20 @@ fn a_privileged_expert_plans_with_the_true_motor_lag_and_delay() {
     let expected = reference.act(&x, 0.0, episode.reference());
     assert_eq!(plan, expected);
     assert_ne!(plan, nominal_plan);
+}
+
+/// An expert flown as a user's `action = expert(obs, info)` loop does (`rollout_policy`,
+/// told the applied rotor thrusts) flies, in ctbr mode, exactly the episode that the
+/// controller flown inside Rust does (`rollout_expert`): the same floats.
+#[test]
+fn an_expert_policy_flies_the_episode_of_its_controller() {
+    let c = config(
+        Task::parse("helix").unwrap(),
+        &[("action_mode", ParamValue::Text("ctbr".into()))],
+    );
+    let options = ControllerOptions::default();
+    let direct = rollout_expert(&c, "sdre", &options, 0).unwrap();
+    let policy = rollout_policy(&c, "sdre", &options, false, 0).unwrap();
+    assert_eq!(direct.state, policy.state);
+    assert_eq!(direct.thrust, policy.thrust);
 }

@@ -20,6 +20,12 @@
 //! | SDRE, blend (SDRE part) | 1000 / 10 / 10 / 1 | 0.1 (on F − F_h) | — |
 //! | blend | | | Table 6.1 |
 //!
+//! The `hover` task (set-point regulation from starts up to ~1.7 m away) weighs roll,
+//! pitch and their rates 10× more ([`HOVER_Q`]) and limits the MPCs' predicted tilt to
+//! [`HOVER_MAX_TILT`]; the SDRE planning with lagging motors takes 10× its input weight
+//! ([`LAGGED_SDRE_INPUT_WEIGHT_FACTOR`]). The thesis scenarios on the ideal plant keep
+//! the table above.
+//!
 //! Why: with Q = q I the thesis weighs a 1 m position error like a 1 rad attitude error or
 //! a 1 rad/s rate error, so the controllers trade position accuracy for quiet attitude and
 //! lag the reference by tens of centimetres (our first runs with the thesis values gave
@@ -75,9 +81,9 @@ pub struct ControllerOptions {
     pub clarabel_every_step: Option<bool>,
     /// Solver of the MPCs' constrained QPs (default [`QpSolver::Clarabel`]).
     pub qp_solver: Option<QpSolver>,
-    /// Roll limit on predicted states, rad (default π).
+    /// Roll limit on predicted states, rad (default π; [`HOVER_MAX_TILT`] in `hover`).
     pub max_roll: Option<f64>,
-    /// Pitch limit on predicted states, rad (default π/2).
+    /// Pitch limit on predicted states, rad (default π/2; [`HOVER_MAX_TILT`] in `hover`).
     pub max_pitch: Option<f64>,
     /// Bound on the yaw error the controllers act on, rad (default
     /// [`super::DEFAULT_MAX_YAW_ERROR`]; see [`super::ControlFrame`]).
@@ -249,6 +255,7 @@ impl ControllerOptions {
                 "control horizon M = {control_horizon} exceeds the prediction horizon N = {horizon}"
             )));
         }
+        let tilt = (scenario == "hover").then_some(HOVER_MAX_TILT);
         Ok(ControllerConfig {
             weights,
             sdre_weights,
@@ -258,8 +265,10 @@ impl ControllerOptions {
             max_iter: self.max_iter.unwrap_or(100),
             clarabel_every_step: self.clarabel_every_step.unwrap_or(false),
             qp_solver: self.qp_solver.unwrap_or_default(),
-            max_roll: self.max_roll.unwrap_or(std::f64::consts::PI),
-            max_pitch: self.max_pitch.unwrap_or(std::f64::consts::FRAC_PI_2),
+            max_roll: self.max_roll.unwrap_or(tilt.unwrap_or(std::f64::consts::PI)),
+            max_pitch: self
+                .max_pitch
+                .unwrap_or(tilt.unwrap_or(std::f64::consts::FRAC_PI_2)),
             max_yaw_error: self.max_yaw_error.unwrap_or(super::DEFAULT_MAX_YAW_ERROR),
             pitch_guard: self.pitch_guard.unwrap_or(super::DEFAULT_PITCH_GUARD),
         })
@@ -288,6 +297,7 @@ pub fn default_weights(controller: &str, scenario: &str) -> Result<Weights> {
         other => return Err(Error::UnknownScenario(other.to_string())),
     };
     let _ = s;
+    let q = if scenario == "hover" { HOVER_Q } else { TUNED_Q };
     let r = match controller {
         "mpc" | "nmpc" | "blended" => 0.05,
         "sdre" => 0.1,
@@ -297,16 +307,38 @@ pub fn default_weights(controller: &str, scenario: &str) -> Result<Weights> {
             )))
         }
     };
-    Ok(Weights {
-        q: TUNED_Q,
-        r: [r; 4],
-    })
+    Ok(Weights { q, r: [r; 4] })
 }
 
 /// Tuned state weights: position 1000, attitude 10, velocity 10, rates 1.
 pub const TUNED_Q: [f64; 12] = [
     1000.0, 1000.0, 1000.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 1.0, 1.0, 1.0,
 ];
+
+/// State weights of the `hover` task (every controller): [`TUNED_Q`] with roll and pitch
+/// 100 and the roll and pitch rates 10. `Hover-v0` starts up to ~1.7 m from its set point,
+/// tilted up to 0.3 rad and turning at up to 0.5 rad/s, where the tracking weights (tuned
+/// for errors of centimetres) saturate the rotors and drive the SDRE into a growing
+/// roll/pitch oscillation: `examples/expert_plants.rs all all motor,ctbr hover 100` gives
+/// SDRE 21, NMPC 19, blend 32 crashes of 100 on the thesis airframe with [`TUNED_Q`],
+/// none with these weights and [`HOVER_MAX_TILT`].
+pub const HOVER_Q: [f64; 12] = [
+    1000.0, 1000.0, 1000.0, 100.0, 100.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 1.0,
+];
+
+/// Roll and pitch limit on the MPCs' predicted states in the `hover` task, rad (elsewhere
+/// π and π/2, no limit): from a start a metre away the NMPC otherwise plans a roll past
+/// 1 rad and overturns.
+pub const HOVER_MAX_TILT: f64 = 0.5;
+
+/// Factor on the SDRE's default input weight when it plans with lagging motors (the
+/// 16-state model; not when `r` or `r_diag` is given). With cheap inputs the lag-augmented
+/// LQR overdrives the commands to hurry slow rotors, saturates them at the corners of
+/// `lines` and loses the attitude (the Crazyflie, τ_m = 0.15 s, crashes `lines` at 3.3 s).
+/// Measured on the Crazyflie in motor mode, average RMS cm smooth / helix / lines /
+/// spiral: 5.61 / 3.54 / crash / 2.34 at 1×, 5.25 / 4.07 / 3.76 / 2.65 at 10× (without
+/// lag the same SDRE flies 3.43 / 3.07 / 2.30 / 2.07).
+pub const LAGGED_SDRE_INPUT_WEIGHT_FACTOR: f64 = 10.0;
 
 /// Thesis Table 7.2 scalar weights (q, r) of `controller` on `scenario`, the starting
 /// point of the tuning; use them with [`ControllerOptions::q`] and [`ControllerOptions::r`].

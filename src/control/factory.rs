@@ -36,7 +36,17 @@ pub fn make_controller_for(
     params.validate()?;
     overrides.validate()?;
     actuators.validate()?;
-    let options = overrides.resolve(name.as_str(), scenario)?;
+    let mut options = overrides.resolve(name.as_str(), scenario)?;
+    if name == ControllerName::Sdre
+        && actuators.lags()
+        && overrides.r.is_none()
+        && overrides.r_diag.is_none()
+    {
+        options.weights.r = options
+            .weights
+            .r
+            .map(|r| r * super::defaults::LAGGED_SDRE_INPUT_WEIGHT_FACTOR);
+    }
     let tau = actuators.motor_time_constant;
     let controller: Box<dyn Controller> = match (name, actuators.lags()) {
         (ControllerName::Mpc, false) => Box::new(LinearMpc::new(params, &options)?),

@@ -131,6 +131,45 @@ pub fn rollout(
     Ok(data)
 }
 
+/// One episode of `config` (seeded by `seed`) flown by an [`ExpertPolicy`] through the
+/// environment's action path, told the rotor thrusts applied over each step: what a user's
+/// `action = expert(obs, info)` loop does. With `known_plant` the expert plans on each
+/// episode's true (randomized) plant, otherwise on the nominal one. Solve times are not
+/// recorded (zero).
+pub fn rollout_policy(
+    config: &EnvConfig,
+    name: &str,
+    options: &ControllerOptions,
+    known_plant: bool,
+    seed: u64,
+) -> Result<RolloutData> {
+    let mut policy = ExpertPolicy::new(name, config, options, known_plant)?;
+    let mut env = Env::new(config.clone(), seed)?;
+    let mut snap = env.reset(Some(seed), None);
+    let mut data = RolloutData::default();
+    let mut applied = None;
+    for _ in 0..env.episode().max_steps() {
+        let (action, _) = policy.act_applied(env.episode(), &snap.measurement, snap.t, applied)?;
+        let (next, report) = env.step(&action)?;
+        data.t.push(snap.t);
+        data.state.push(snap.state);
+        data.reference.push(snap.reference);
+        data.thrust.push(next.thrust);
+        data.reward.push(report.reward);
+        data.solve_time.push(0.0);
+        applied = Some(next.thrust);
+        snap = next;
+        if report.terminated {
+            data.terminated = true;
+            data.termination = report.cause.map(|c| c.as_str());
+            break;
+        }
+    }
+    data.final_state = snap.state;
+    data.fallbacks = policy.controller().diagnostics().fallback_count;
+    Ok(data)
+}
+
 /// [`rollout`] with the expert built by name and no recording.
 pub fn rollout_expert(
     config: &EnvConfig,
