@@ -132,6 +132,24 @@ def json_object(text: str) -> dict[str, Any]:
     return value
 
 
+def merged_env_kwargs(
+    json_kwargs: dict[str, Any], pairs: list[tuple[str, Any]], airframe: str | None, action_mode: str | None
+) -> dict[str, Any]:
+    """The environment keywords of ``--env-kwargs JSON``, ``--env KEY=VALUE ...``,
+    ``--airframe`` and ``--action-mode`` together; one keyword given two different values
+    is refused (``ValueError``)."""
+    out: dict[str, Any] = {}
+    named = [(k, v, "--env-kwargs") for k, v in json_kwargs.items()] + [(k, v, "--env") for k, v in pairs]
+    named += [(k, v, f"--{k.replace('_', '-')}") for k, v in (("airframe", airframe), ("action_mode", action_mode))
+              if v is not None]
+    source: dict[str, str] = {}
+    for key, value, where in named:
+        if key in out and out[key] != value:
+            raise ValueError(f"{key} is {out[key]!r} by {source[key]} and {value!r} by {where}")
+        out[key], source[key] = value, where
+    return out
+
+
 def dataset_destination(out: str | None, dataset_id: str | None, default_id: str) -> tuple[str, str | None]:
     """``(dataset id, data path)`` for ``dataset --out OUT [--id ID]``.
 
@@ -231,24 +249,28 @@ def main(argv: list[str] | None = None) -> int:
                    help="episodes flown at a time in the native vector env, labelled by the batched expert "
                         "on every core (same episodes, same floats; default 1)")
     d.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
-    for p in (t, f):
+    for p in (t, f, d):
+        p.add_argument("--airframe", choices=tuple(_native.AIRFRAMES), default=None,
+                       help="airframe preset (default thesis; cf2x is the Crazyflie 2.x with its motor lag)")
         p.add_argument("--action-mode", choices=ACTION_MODES, default=None,
                        help="action mode of the environment (default motor); the experts' planned thrusts "
                             "are turned into the mode's action")
         p.add_argument("--env", nargs="+", type=env_keyword, default=[], metavar="KEY=VALUE",
                        help="environment keywords, values as JSON or plain strings (e.g. airframe=cf2x drag=0.1)")
     args = parser.parse_args(argv)
+    try:
+        env_kwargs = merged_env_kwargs(getattr(args, "env_kwargs", {}), args.env, args.airframe, args.action_mode)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     if args.command == "dataset":
         try:
             dataset(args.expert, args.scenario, args.episodes, args.out, args.dataset_id, args.seed,
-                    args.env_kwargs, args.expert_options, args.data_format, args.progress, args.num_envs)
+                    env_kwargs, args.expert_options, args.data_format, args.progress, args.num_envs)
         except (ImportError, ValueError, TypeError, RuntimeError) as e:
             print(f"error: {e}", file=sys.stderr)
             return 2
         return 0
-    env_kwargs = dict(args.env)
-    if args.action_mode is not None:
-        env_kwargs["action_mode"] = args.action_mode
     try:
         if args.command == "table":
             table(args.controllers, args.scenarios, args.seed, args.markdown, **env_kwargs)

@@ -53,7 +53,9 @@ description, ``ref_min_score`` (mean return of uniform random actions over
 ``score_episodes`` episodes on seeds ``seed + k``) and ``ref_max_score`` (the expert's mean
 return over the recorded episodes; in DAgger mode over ``score_episodes`` expert episodes on
 seeds ``seed + k``), so ``minari.get_normalized_score`` works; and a ``rotorgym`` entry
-with the package version, task, scenario, environment keywords, expert and its options,
+with the package version, task, scenario, environment keywords, the airframe and action
+mode flown (the expert is built for that plant: its lag and delay, its action mode), expert
+and its options,
 seeds, the DAgger flag and policy name, and the info layout.
 
 Minari is an optional dependency: ``pip install 'rotorgym[datasets]'`` (``minari[arrow]``).
@@ -640,6 +642,8 @@ def write(
                         "task": "hover" if scenario == "hover" else "track",
                         "scenario": scenario,
                         "env_kwargs": user_kwargs,
+                        "airframe": str(kwargs.get("airframe", "thesis")),
+                        "action_mode": env.unwrapped.action_mode,
                         "expert": expert,
                         "expert_options": options,
                         "seed": seed,

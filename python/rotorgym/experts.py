@@ -18,7 +18,9 @@ fallback law acts). With sensor noise in the environment the expert sees only
 Episodes and the applied input: the expert resets itself at the first step of every episode,
 and within an episode takes ``info["thrust"]`` (or :meth:`Expert.observe`) as the input that
 was applied, so that under DAgger its previous input and observer follow the student's
-actions. Every state gives a finite action in the action space; what the controller cannot
+actions. On lagging motors (``motor_time_constant`` > 0) it also takes ``info["rotor_speed"]``
+(thrusts F = k_f omega^2) as the rotors' state it plans from, in place of its own estimate,
+which under DAgger would echo its own commands instead of the student's. Every state gives a finite action in the action space; what the controller cannot
 act on goes through its fallback (saturated hover LQR), counted in ``diagnostics``.
 
 On a native vector env (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``
@@ -70,14 +72,18 @@ class Expert:
         At the first step of an episode (after ``env.reset()``) the expert starts afresh by
         itself, as :meth:`reset` would. Within an episode it takes ``info["thrust"]`` (the
         rotor thrusts really applied over the last step, e.g. a student's action under
-        DAgger) as its previous input and as its observer's input; ask it once per step.
+        DAgger) as its previous input and as its observer's input, and on lagging motors
+        ``info["rotor_speed"]`` as the rotor thrusts it plans from; ask it once per step.
         Any state gives a finite action: one the controller cannot act on (NaN or inf,
         |theta| beyond its guard) takes the fallback law, counted in :attr:`diagnostics`."""
         state = np.asarray(info.get("measurement", info["state"]), dtype=np.float64)
         applied = info.get("thrust")
         if applied is not None:
             applied = np.asarray(applied, dtype=np.float64)
-        action, _thrust = self._native.act(self._env._native, state, float(info["t"]), applied)
+        speed = info.get("rotor_speed")
+        if speed is not None:
+            speed = np.asarray(speed, dtype=np.float64)
+        action, _thrust = self._native.act(self._env._native, state, float(info["t"]), applied, speed)
         return action
 
     def observe(self, applied_thrust: np.ndarray) -> None:
@@ -90,6 +96,13 @@ class Expert:
         """Forget the previous input, the state estimate and the diagnostics (done by itself
         at the first step of every episode)."""
         self._native.reset()
+
+    @property
+    def planned_rotor_thrust(self) -> np.ndarray | None:
+        """The rotor thrusts (N) the last action was planned from, for an expert planning
+        with lagging motors (measured, ``info["rotor_speed"]``, or its own estimate); None
+        otherwise or before the first action."""
+        return self._native.planned_rotor_thrust
 
     @property
     def last_solve_time(self) -> float:
@@ -127,8 +140,9 @@ class BatchExpert:
         (``info["measurement"]`` with sensor noise on) at ``info["t"]``.
 
         As :meth:`Expert.__call__`, env by env: each env's expert starts afresh at that env's
-        episode start (autoresets included) and takes ``info["thrust"]`` as the input that
-        was applied over the last step. Ask it once per step."""
+        episode start (autoresets included), takes ``info["thrust"]`` as the input that
+        was applied over the last step and, on lagging motors, ``info["rotor_speed"]`` as
+        the rotor thrusts it plans from. Ask it once per step."""
         return self.act(info)[0]
 
     def act(self, info: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
@@ -138,7 +152,10 @@ class BatchExpert:
         applied = info.get("thrust")
         if applied is not None:
             applied = np.ascontiguousarray(applied, dtype=np.float64)
-        return self._native.act(self._venv._native, state, t, applied)
+        speed = info.get("rotor_speed")
+        if speed is not None:
+            speed = np.ascontiguousarray(speed, dtype=np.float64)
+        return self._native.act(self._venv._native, state, t, applied, speed)
 
     def observe(self, applied_thrust: np.ndarray) -> None:
         """Report the rotor thrusts (N, 4; newtons) applied since the last action, for an

@@ -83,9 +83,11 @@ impl NativeBatchExpert {
 
     /// (actions (N, 4) float32 in [−1, 1], planned thrusts (N, 4) in N) for the (measured)
     /// states (N, 12) at times t (N,) of `env`'s current episodes; `applied` (N, 4) holds
-    /// the rotor thrusts applied over the last step (`info["thrust"]`). Any state values
-    /// give finite actions; only wrong shapes raise `ValueError`.
-    #[pyo3(signature = (env, state, t, applied=None))]
+    /// the rotor thrusts applied over the last step (`info["thrust"]`) and `rotor_speed`
+    /// (N, 4) the rotor speeds now (`info["rotor_speed"]`, rad/s: on lagging motors the
+    /// experts plan from them). Any state values give finite actions; only wrong shapes
+    /// raise `ValueError`.
+    #[pyo3(signature = (env, state, t, applied=None, rotor_speed=None))]
     fn act<'py>(
         &mut self,
         py: Python<'py>,
@@ -93,6 +95,7 @@ impl NativeBatchExpert {
         state: PyReadonlyArray2<'py, f64>,
         t: PyReadonlyArray1<'py, f64>,
         applied: Option<PyReadonlyArray2<'py, f64>>,
+        rotor_speed: Option<PyReadonlyArray2<'py, f64>>,
     ) -> PyResult<ActionsAndPlans<'py>> {
         let n = self.experts().num_envs();
         let state = rows(&state, 12, n, "state")?;
@@ -100,6 +103,10 @@ impl NativeBatchExpert {
         let applied = applied
             .as_ref()
             .map(|a| rows(a, 4, n, "applied"))
+            .transpose()?;
+        let rotor_speed = rotor_speed
+            .as_ref()
+            .map(|a| rows(a, 4, n, "rotor_speed"))
             .transpose()?;
         let mut action = vec![0.0f32; n * 4];
         let mut plan = vec![0.0f64; n * 4];
@@ -111,6 +118,7 @@ impl NativeBatchExpert {
                 state: &state,
                 t: &t,
                 applied: applied.as_deref(),
+                rotor_speed: rotor_speed.as_deref(),
             };
             let mut out = BatchActions {
                 action: &mut action,

@@ -70,6 +70,18 @@ pub(super) fn any_state(values: &PyReadonlyArray1<'_, f64>) -> PyResult<State> {
     Ok(State::from_iterator(v.iter().copied()))
 }
 
+/// Four values of `what`.
+fn four(what: &str, values: &PyReadonlyArray1<'_, f64>) -> PyResult<[f64; 4]> {
+    let v = values.as_array();
+    if v.len() != 4 {
+        return Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "expected 4 {what}, got {}",
+            v.len()
+        )));
+    }
+    Ok([v[0], v[1], v[2], v[3]])
+}
+
 /// Four rotor thrusts, N.
 pub(super) fn thrust_from(values: &PyReadonlyArray1<'_, f64>) -> PyResult<Thrust> {
     let v = values.as_array();
@@ -139,10 +151,11 @@ impl NativeExpert {
 
     /// (action in [−1, 1]⁴ as float32, thrust in N) for the (measured) `state` at `t`,
     /// tracking the reference of `env`'s current episode; `applied` is the rotor thrust
-    /// (N) applied over the last step (`info["thrust"]`). Any 12 floats give a finite
-    /// action (a state the controller cannot act on takes the fallback law); only a state
-    /// of the wrong length raises `ValueError`.
-    #[pyo3(signature = (env, state, t, applied=None))]
+    /// (N) applied over the last step (`info["thrust"]`) and `rotor_speed` the rotor speeds
+    /// now (rad/s, `info["rotor_speed"]`: on lagging motors the expert plans from them).
+    /// Any 12 floats give a finite action (a state the controller cannot act on takes the
+    /// fallback law); only a state or speeds of the wrong length raise `ValueError`.
+    #[pyo3(signature = (env, state, t, applied=None, rotor_speed=None))]
     fn act<'py>(
         &mut self,
         py: Python<'py>,
@@ -150,11 +163,18 @@ impl NativeExpert {
         state: PyReadonlyArray1<'py, f64>,
         t: f64,
         applied: Option<PyReadonlyArray1<'py, f64>>,
+        rotor_speed: Option<PyReadonlyArray1<'py, f64>>,
     ) -> PyResult<ActionAndThrust<'py>> {
         let state = any_state(&state)?;
         let applied = applied.map(|a| thrust_from(&a)).transpose()?;
-        let (action, thrust) = self
-            .policy()
+        let rotor_speed = rotor_speed
+            .map(|w| four("rotor speeds (rad/s)", &w))
+            .transpose()?;
+        let mut policy = self.policy();
+        if let Some(w) = rotor_speed {
+            policy.measure_rotor_speed(&w);
+        }
+        let (action, thrust) = policy
             .act_applied(env.inner.episode(), &state, t, applied)
             .map_err(to_py_err)?;
         Ok((
@@ -180,6 +200,19 @@ impl NativeExpert {
     #[getter]
     fn name(&self) -> &'static str {
         self.controller().name()
+    }
+
+    /// The rotor thrusts (N, on the plant the expert plans on) its last action was planned
+    /// from, for an expert planning with lagging motors (measured, or its own estimate);
+    /// None otherwise or before the first action.
+    #[getter]
+    fn planned_rotor_thrust<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        let guard = self.controller();
+        guard
+            .0
+            .controller()
+            .planned_for()
+            .map(|(_, rotor)| PyArray1::from_slice(py, rotor.as_slice()))
     }
 
     /// Wall time of the last solve, s.

@@ -35,6 +35,10 @@ pub struct BatchStates<'a> {
     /// `None` to keep what each expert was told by [`BatchExpert::observe`] or, failing
     /// that, its own last output.
     pub applied: Option<&'a [f64]>,
+    /// Rotor speeds now (rad/s, `num_envs × 4`; `info["rotor_speed"]`), or `None`: on a
+    /// plant with lagging motors each expert plans from them (see
+    /// [`ExpertPolicy::measure_rotor_speed`]).
+    pub rotor_speed: Option<&'a [f64]>,
 }
 
 /// Outputs of one [`BatchExpert::act`] call, row-major per environment.
@@ -97,6 +101,9 @@ impl BatchExpert {
         if let Some(applied) = states.applied {
             rows("applied thrusts", applied.len(), n, 4)?;
         }
+        if let Some(speed) = states.rotor_speed {
+            rows("rotor speeds", speed.len(), n, 4)?;
+        }
         rows("actions", out.action.len(), n, 4)?;
         rows("plans", out.plan.len(), n, 4)?;
         let episodes: Vec<&Episode> = env.episodes().collect();
@@ -111,6 +118,10 @@ impl BatchExpert {
                 let applied = states
                     .applied
                     .map(|a| Thrust::from_column_slice(&a[i * 4..(i + 1) * 4]));
+                if let Some(speed) = states.rotor_speed {
+                    let w = &speed[i * 4..(i + 1) * 4];
+                    policy.measure_rotor_speed(&[w[0], w[1], w[2], w[3]]);
+                }
                 let (a, p) = policy.act_applied(episode, &state, states.t[i], applied)?;
                 action.copy_from_slice(&a);
                 plan.copy_from_slice(p.as_slice());

@@ -21,6 +21,13 @@ use crate::model::{State, Thrust};
 /// by [`ExpertPolicy::observe`] or passed to [`ExpertPolicy::act_applied`]; under DAgger a
 /// student's) replaces the expert's own last output as its previous input and as its
 /// observer's prediction input (see [`Controller::observe`]). Ask it once per step.
+///
+/// **Measured rotor speeds.** On a plant with lagging motors the rotor speeds reported by
+/// [`ExpertPolicy::measure_rotor_speed`] (`info["rotor_speed"]`), turned into thrusts with
+/// the episode's thrust coefficient (F = k_f ω²), replace the controller's own estimate of
+/// the rotor thrusts ([`Controller::set_rotor_thrust`]): under DAgger it plans from the
+/// plant's rotors, not from the echo of its own commands. At an episode's first step the
+/// rotors are at the hover the controller starts from, and the report is not used.
 pub struct ExpertPolicy {
     name: String,
     options: ControllerOptions,
@@ -36,6 +43,8 @@ pub struct ExpertPolicy {
     last_call: Option<(u64, f64)>,
     /// Applied thrust (N, the episode's plant) reported since the last call.
     applied: Option<Thrust>,
+    /// Rotor speeds (rad/s, now) reported since the last call.
+    rotor_speed: Option<[f64; 4]>,
 }
 
 impl ExpertPolicy {
@@ -58,6 +67,7 @@ impl ExpertPolicy {
             actions: ExpertActions::new(config),
             last_call: None,
             applied: None,
+            rotor_speed: None,
         })
     }
 
@@ -91,15 +101,27 @@ impl ExpertPolicy {
             Some((last_step, last_t)) => step == 0 || step < last_step || t < last_t,
         };
         let applied = self.applied.take();
+        let rotor_speed = self.rotor_speed.take();
+        // Thrusts of the episode's plant in the newtons of the plant the controller plans
+        // on (the action is the fraction of the true plant's f_max).
+        let to_planning = self.plant.f_max / true_params.f_max;
+        let planning = |f: Thrust| {
+            if to_planning != 1.0 {
+                f * to_planning
+            } else {
+                f
+            }
+        };
         if new_episode {
             // Nothing has been applied in this episode yet.
             self.controller.reset();
         } else if let Some(f) = applied {
-            // The applied thrust in the newtons of the plant the controller plans on (the
-            // action is the fraction of the true plant's f_max).
-            let scale = self.plant.f_max / true_params.f_max;
-            self.controller
-                .observe(&if scale != 1.0 { f * scale } else { f });
+            self.controller.observe(&planning(f));
+        }
+        let kf = true_params.thrust_coefficient;
+        if let Some(w) = rotor_speed.filter(|_| step > 0 && true_actuators.lags() && kf > 0.0) {
+            let rotor = Thrust::from_fn(|i, _| kf * w[i] * w[i]);
+            self.controller.set_rotor_thrust(&planning(rotor));
         }
         self.last_call = Some((step, t));
         let plan = self.controller.act(state, t, episode.reference());
@@ -149,11 +171,22 @@ impl ExpertPolicy {
         }
     }
 
+    /// Reports the rotor speeds (rad/s) measured now, at the state of the next action
+    /// (`info["rotor_speed"]`); on a plant with lagging motors the next action within the
+    /// episode plans from them (see the type's documentation). Non-finite speeds are
+    /// ignored.
+    pub fn measure_rotor_speed(&mut self, omega: &[f64; 4]) {
+        if omega.iter().all(|v| v.is_finite()) {
+            self.rotor_speed = Some(*omega);
+        }
+    }
+
     /// Forgets the previous input, the estimate and the diagnostics.
     pub fn reset(&mut self) {
         self.controller.reset();
         self.last_call = None;
         self.applied = None;
+        self.rotor_speed = None;
     }
 
     /// The controller.

@@ -62,6 +62,15 @@ def test_batch_expert_equals_single_experts_under_a_student(name):
     _labels_match_single_experts(name, "rotorgym/Track-v0", 140, scenario="random")
 
 
+@pytest.mark.parametrize("name", rotorgym.experts.NAMES)
+def test_batch_expert_equals_single_experts_on_the_crazyflie(name):
+    """The lag-augmented experts (cf2x, motor lag 0.15 s, ctbr) under a student: each env's
+    label equals a single expert's, the measured rotor speeds (info["rotor_speed"]) they
+    plan from included."""
+    _labels_match_single_experts(name, "rotorgym/Track-v0", 140, scenario="random", airframe="cf2x",
+                                 action_mode="ctbr")
+
+
 def test_batch_expert_with_sensor_noise_uses_each_envs_measurement():
     venv = gym.make_vec("rotorgym/Hover-v0", num_envs=2, vectorization_mode="vector_entry_point", sensor_noise=1.0)
     _, info = venv.reset(seed=3)

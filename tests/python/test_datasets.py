@@ -275,3 +275,36 @@ def test_batched_dagger_labels_the_states_the_policy_visits(root):
     assert_episodes_equal(ds, direct, keys)
     with pytest.raises(ValueError, match="num_envs"):
         datasets.write("rotorgym/never-v0", expert="sdre", episodes=1, progress=False, data_path=root, num_envs=0)
+
+
+def test_cli_airframe_and_action_mode_build_the_expert_for_that_plant(tmp_path):
+    """``--airframe cf2x --action-mode ctbr``: the dataset records them (environment spec and
+    the 'rotorgym' metadata) and holds the lag-modelling NMPC's episodes on that plant, as
+    the expert flown directly there gives them."""
+    kwargs = {"airframe": "cf2x", "action_mode": "ctbr"}
+    subprocess.run(
+        [sys.executable, "-m", "rotorgym", "dataset", "--expert", "nmpc", "--scenario", "hover", "--episodes", "1",
+         "--seed", "5", "--out", str(tmp_path), "--airframe", "cf2x", "--action-mode", "ctbr",
+         "--env", "sensor_noise=0.0", "--no-progress"],
+        capture_output=True, text=True, check=True,
+    )
+    ds = datasets.load("rotorgym/hover-nmpc-v0", data_path=tmp_path)
+    meta = ds.storage.metadata["rotorgym"]
+    assert meta["airframe"] == "cf2x" and meta["action_mode"] == "ctbr"
+    assert meta["env_kwargs"] == {**kwargs, "sensor_noise": 0.0}
+    assert ds.recover_environment().unwrapped.action_mode == "ctbr"
+    keys = {"state", "t", "reference", "thrust", "quaternion", "reward_terms", "rotor_speed"}
+    direct = fly("rotorgym/Hover-v0", kwargs, "nmpc", 5, 1)
+    assert_episodes_equal(ds, direct, keys)
+    # The default plant is recorded too.
+    ds = datasets.write("rotorgym/defaults-v0", expert="sdre", scenario="hover", episodes=1, progress=False,
+                        data_path=tmp_path, score_episodes=1)
+    assert (ds.storage.metadata["rotorgym"]["airframe"], ds.storage.metadata["rotorgym"]["action_mode"]) == (
+        "thesis", "motor")
+    # One keyword given two values is refused.
+    run = subprocess.run(
+        [sys.executable, "-m", "rotorgym", "dataset", "--episodes", "1", "--out", str(tmp_path / "x"),
+         "--airframe", "cf2x", "--env-kwargs", '{"airframe": "thesis"}'],
+        capture_output=True, text=True,
+    )
+    assert run.returncode == 2 and "airframe is 'thesis' by --env-kwargs and 'cf2x' by --airframe" in run.stderr
