@@ -4,6 +4,7 @@
     python examples/distill.py --seed 0 --out distill_student.pt \
         --json docs/distill_metrics.json --csv docs/distill_rounds.csv --plot docs/distill_paths.png
     python examples/distill.py --quick        # a small smoke run (about a minute)
+    python examples/distill.py --airframe cf2x --action-mode ctbr --json docs/distill_metrics_cf2x_ctbr.json
 
 The student is an MLP (34 -> 64 -> 64 -> 4, tanh; inputs normalized by the mean and std of
 the aggregated dataset, clipped to 10 std; output clipped to the action box) that regresses
@@ -855,6 +856,9 @@ def main() -> None:
     parser.add_argument("--csv", type=Path, default=None)
     parser.add_argument("--plot", type=Path, default=None)
     parser.add_argument("--md", type=Path, default=None, help="README material (markdown)")
+    parser.add_argument("--airframe", default=None, help="airframe preset of every env (thesis, the default, or cf2x)")
+    parser.add_argument("--action-mode", choices=("motor", "ctbr", "attitude"), default=None,
+                        help="action mode of every env (default motor); the teacher acts in it")
     args = parser.parse_args()
     command_start = time.perf_counter()
     overrides = dict(QUICK) if args.quick else {}
@@ -864,8 +868,11 @@ def main() -> None:
             overrides[name] = v
     if args.hidden is not None:
         overrides["hidden"] = tuple(args.hidden)
+    plant = {k: v for k, v in (("airframe", args.airframe), ("action_mode", args.action_mode)) if v is not None}
+    if plant:
+        overrides["env_kwargs"] = plant
     cfg = Config(seed=args.seed, **overrides)
-    print(f"{ENV_ID} scenario=random, teacher {cfg.expert}: {cfg.num_envs} envs x {cfg.steps} steps per round, "
+    print(f"{ENV_ID} scenario=random {cfg.env_kwargs or ''}, teacher {cfg.expert}: {cfg.num_envs} envs x {cfg.steps} steps per round, "
           f"BC + {cfg.dagger_iters} DAgger iterations (beta0 {cfg.beta0}), MLP {cfg.hidden}, "
           f"{cfg.threads} torch thread(s); seed {cfg.seed}", flush=True)
     res = train(cfg, log=lambda s: print(s, flush=True))

@@ -139,6 +139,21 @@ def make_config(task: str, **overrides) -> Config:
     return Config(**{"task": task, **TASKS[task], **overrides})
 
 
+def plant_kwargs(airframe: str | None = None, action_mode: str | None = None, randomize: float | None = None) -> dict:
+    """Environment keywords of ``--airframe``, ``--action-mode`` and ``--randomize H`` (mass,
+    inertia and f_max each drawn from nominal x (1 + U(-H, H)) at every reset)."""
+    out: dict = {}
+    if airframe is not None:
+        out["airframe"] = airframe
+    if action_mode is not None:
+        out["action_mode"] = action_mode
+    if randomize is not None:
+        if not 0.0 <= randomize < 1.0:
+            raise ValueError(f"randomize must be in [0, 1), got {randomize}")
+        out["randomize"] = {"mass": randomize, "inertia": randomize, "f_max": randomize}
+    return out
+
+
 def env_id(task: str) -> str:
     return "rotorgym/Hover-v0" if task == "hover" else "rotorgym/Track-v0"
 
@@ -765,8 +780,17 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=None, help="torch threads (default 1)")
     parser.add_argument("--num-envs", type=int, default=None)
     parser.add_argument("--no-stop", action="store_true", help="keep training after the criterion is met")
+    parser.add_argument("--airframe", default=None, help="airframe preset (thesis, the default, or cf2x)")
+    parser.add_argument("--action-mode", choices=("motor", "ctbr", "attitude"), default=None,
+                        help="action mode (default motor)")
+    parser.add_argument("--randomize", type=float, nargs="?", const=0.2, default=None, metavar="H",
+                        help="a new plant every episode, in training and evaluation: mass, inertia and f_max "
+                             "drawn from nominal x (1 + U(-H, H)) (H = 0.2, +-20 %%, when given without a value)")
     args = parser.parse_args()
     overrides = {}
+    plant = plant_kwargs(args.airframe, args.action_mode, args.randomize)
+    if plant:
+        overrides["env_kwargs"] = {**TASKS[args.task].get("env_kwargs", {}), **plant}
     if args.max_steps is not None:
         overrides["max_steps"] = args.max_steps
     if args.threads is not None:

@@ -138,3 +138,21 @@ def test_track_reaches_the_criterion_within_its_step_budget(tf):
     confirm = tf.evaluate_track_random(res.agent, cfg, 20)
     assert confirm["crash_rate"] == 0.0
     assert confirm["rms_max_m"] <= 0.05
+
+
+def test_plant_flags_train_on_the_randomized_crazyflie(tf):
+    """--airframe cf2x --action-mode ctbr --randomize: the keywords reach the training and the
+    evaluation envs (each episode a new plant), and such a run is a function of its seed."""
+    plant = tf.plant_kwargs("cf2x", "ctbr", 0.2)
+    assert plant == {"airframe": "cf2x", "action_mode": "ctbr",
+                     "randomize": {"mass": 0.2, "inertia": 0.2, "f_max": 0.2}}
+    assert tf.plant_kwargs() == {}
+    with pytest.raises(ValueError, match="randomize"):
+        tf.plant_kwargs(randomize=1.5)
+    cfg = small(tf, env_kwargs=plant)
+    assert tf.eval_kwargs(cfg) == plant
+    runs = [tf.train(small(tf, env_kwargs=plant, seed=s), evaluate_during=False, log=lambda s: None) for s in (2, 2)]
+    a, b = (r.agent.state_dict() for r in runs)
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    ev = tf.evaluate_hover(runs[0].agent, cfg, episodes=2)
+    assert math.isfinite(ev["eval_return"])
