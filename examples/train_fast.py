@@ -5,6 +5,12 @@
         --csv docs/train_fast_hover.csv --plot docs/train_fast_hover.png
     python examples/train_fast.py --task track --seed 0 --no-stop --max-steps 12000000 \
         --csv docs/train_fast_track.csv --plot docs/train_fast_track.png
+    python examples/train_fast.py --task hover --seed 0 --airframe cf2x --action-mode ctbr --randomize \
+        --csv docs/train_fast_hover_cf2x_ctbr.csv --plot docs/train_fast_hover_cf2x_ctbr.png
+
+``--airframe``, ``--action-mode`` and ``--randomize [H]`` (mass, inertia and f_max drawn from
+nominal x (1 + U(-H, H)) at every reset, H = 0.2 by default) set the plant of the training
+and of the evaluation envs alike (each evaluation episode draws its own plant too).
 
 One compact PPO (clipped surrogate, GAE(0.95), gamma 0.99, a Gaussian policy with a
 state-independent log-std whose samples are clipped to the action box, separate 64x64 tanh
