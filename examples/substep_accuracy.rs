@@ -9,10 +9,9 @@
 use std::time::Instant;
 
 use nalgebra::Vector3;
+use rotorgym::airframe::{airframe, Airframe, AIRFRAME_NAMES};
 use rotorgym::flight::{FlightController, RotorCommand};
-use rotorgym::model::{
-    airframe, idx, state::hover_state, Airframe, QuadParams, RotorLayout, AIRFRAME_NAMES,
-};
+use rotorgym::model::{idx, state::hover_state, QuadParams, RotorLayout};
 use rotorgym::physics::maneuvers::{
     closed_loop_maneuvers, compare, compare_closed_loop, standard_maneuvers, ClosedLoopManeuver,
 };

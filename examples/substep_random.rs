@@ -5,7 +5,8 @@
 //! substeps; `*` marks the substeps the rule of `physics::substeps` picks in `motor` mode.
 //!
 //! `cargo run --release --example substep_random [seeds]` (default 32: the tests' seeds).
-use rotorgym::model::{airframe, QuadParams, RotorLayout};
+use rotorgym::airframe::airframe;
+use rotorgym::model::{QuadParams, RotorLayout};
 use rotorgym::physics::maneuvers::{compare_random, random_maneuver};
 use rotorgym::physics::substeps::motor_substeps;
 use rotorgym::physics::PhysicsConfig;

@@ -2,14 +2,15 @@
 //!
 //! A quadrotor gym-environment backend. The quadrotor is a rapier3d rigid body
 //! ([`physics`]); the analytic 6-DoF model of the thesis ([`model`]) is the controllers'
-//! prediction model and the reference the physics is validated against. [`scenario`] holds
-//! the reference trajectories, [`env`](mod@env) the Gymnasium-style reset/step, and [`control`] the
+//! prediction model and the reference the physics is validated against. [`airframe`] holds
+//! the airframe presets, [`scenario`] the reference trajectories, [`env`](mod@env) the Gymnasium-style reset/step, and [`control`] the
 //! expert controllers.
 //!
 //! Conventions (fixed): SI units; world frame NED (z down, gravity +g along z, ground at
 //! z = 0); body frame FRD; rotors in plus configuration. The public state is
 //! `[x, y, z, phi, theta, psi, u, v, w, p, q, r]` (see [`model::state`]).
 
+pub mod airframe;
 pub mod control;
 pub mod env;
 pub mod error;

@@ -1,9 +1,10 @@
 //! Airframes, rotor layouts, action delay and attitude reporting at the environment level.
 
 use nalgebra::{UnitQuaternion, Vector3};
+use rotorgym::airframe::{airframe, AIRFRAME_NAMES};
 use rotorgym::env::{Env, EnvConfig, ParamValue, Task};
 use rotorgym::model::state::{body_to_world, hover_state, idx};
-use rotorgym::model::{airframe, QuadParams, RotorLayout, State, AIRFRAME_NAMES};
+use rotorgym::model::{QuadParams, RotorLayout, State};
 use rotorgym::physics::maneuvers::{compare, standard_maneuvers};
 use rotorgym::physics::PhysicsConfig;
 use rotorgym::scenario::ScenarioName;

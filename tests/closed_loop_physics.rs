@@ -3,8 +3,9 @@
 //! gains and motor lag, so only rapier's integrator differs from the fine-step RK4 reference.
 //! Run in release mode: `cargo test --release --test closed_loop_physics`.
 
+use rotorgym::airframe::{airframe, Airframe, AIRFRAME_NAMES};
 use rotorgym::flight::RotorCommand;
-use rotorgym::model::{airframe, Airframe, QuadParams, RotorLayout, AIRFRAME_NAMES};
+use rotorgym::model::{QuadParams, RotorLayout};
 use rotorgym::physics::maneuvers::{
     closed_loop_maneuvers, compare, compare_closed_loop, standard_maneuvers, ClosedLoopManeuver,
 };

@@ -1,9 +1,10 @@
 //! rapier physics against the analytic 6-DoF model (fine-step RK4).
 
 use nalgebra::Vector3;
+use rotorgym::airframe::{airframe, AIRFRAME_NAMES};
 use rotorgym::env::{EnvConfig, ParamValue, Task};
 use rotorgym::model::state::{hover_state, idx};
-use rotorgym::model::{airframe, QuadParams, RotorLayout, State, Thrust, AIRFRAME_NAMES};
+use rotorgym::model::{QuadParams, RotorLayout, State, Thrust};
 use rotorgym::physics::maneuvers::{
     closed_loop_maneuvers, compare, compare_closed_loop, compare_random, random_maneuver,
     standard_maneuvers,

@@ -62,7 +62,7 @@ fn rotor_speed_follows_the_closed_form_first_order_response() {
 
 #[test]
 fn cf2x_rotor_speed_is_reported_in_rad_per_s() {
-    let a = rotorgym::model::airframe("cf2x").unwrap();
+    let a = rotorgym::airframe::airframe("cf2x").unwrap();
     let config = PhysicsConfig {
         substeps: a.substeps,
         effects: PlantEffects {

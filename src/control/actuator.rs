@@ -124,7 +124,7 @@ with_avx2!(
 
 #[inline(always)]
 fn small_expm_20(m: &Mat<20, 20>) -> Option<Mat<20, 20>> {
-    super::small::expm(m)
+    super::expm::expm_fixed(m)
 }
 
 /// The exact discretization of a controller's prediction model of `NX` states from the
@@ -433,7 +433,7 @@ mod tests {
     use crate::model::sdc::{hover_linearization, sdc_matrices};
 
     fn cf2x() -> QuadParams {
-        crate::model::airframe("cf2x").unwrap().params
+        crate::airframe::airframe("cf2x").unwrap().params
     }
 
     /// The continuous lag-augmented model at (x, F) against central finite differences of

@@ -1,72 +1,15 @@
 //! Zero-order-hold discretization by the matrix exponential.
 //!
 //! For ẋ = A x + B u with u held over a period Ts, exp([[A, B], [0, 0]] Ts) =
-//! [[A_d, B_d], [0, I]]. The exponential uses scaling and squaring with a Taylor series:
-//! the argument is scaled by 2^−s until its 1-norm is ≤ 1/4, the series is summed until
-//! the next term is below 1e-18 of the sum, and the result is squared s times.
+//! [[A_d, B_d], [0, I]], the exponential of [`super::expm`].
 
 use nalgebra::DMatrix;
 
+use super::expm::{expm, expm_fixed};
 use super::small::Mat;
 use crate::error::{Error, Result};
 use crate::model::sdc::{Mat12, Mat12x4};
 use crate::simd::with_avx2;
-
-/// The exponential's parameters, shared with the fixed-size [`super::small::expm`]: the
-/// argument is scaled to a 1-norm of at most `EXPM_SCALED_NORM`, at most
-/// `EXPM_MAX_SQUARINGS` squarings are accepted, and the series stops after `EXPM_TERMS`
-/// terms or at a term below `EXPM_TOL` of the sum.
-pub(super) const EXPM_SCALED_NORM: f64 = 0.25;
-pub(super) const EXPM_MAX_SQUARINGS: u32 = 1000;
-pub(super) const EXPM_TERMS: usize = 40;
-pub(super) const EXPM_TOL: f64 = 1e-18;
-
-/// Squarings that bring a matrix of 1-norm `norm1` to [`EXPM_SCALED_NORM`].
-pub(super) fn expm_squarings(norm1: f64) -> u32 {
-    if norm1 > EXPM_SCALED_NORM {
-        (norm1 / EXPM_SCALED_NORM).log2().ceil() as u32
-    } else {
-        0
-    }
-}
-
-/// Matrix exponential of a square matrix.
-pub fn expm(m: &DMatrix<f64>) -> Result<DMatrix<f64>> {
-    let n = m.nrows();
-    if m.ncols() != n {
-        return Err(Error::InvalidParameter(format!(
-            "expm: matrix must be square, got {}x{}",
-            m.nrows(),
-            m.ncols()
-        )));
-    }
-    if m.iter().any(|v| !v.is_finite()) {
-        return Err(Error::Numerical(
-            "expm: matrix has non-finite entries".into(),
-        ));
-    }
-    let norm1 = (0..n)
-        .map(|j| m.column(j).iter().map(|v| v.abs()).sum::<f64>())
-        .fold(0.0, f64::max);
-    let s = expm_squarings(norm1);
-    if s > EXPM_MAX_SQUARINGS {
-        return Err(Error::Numerical("expm: matrix norm too large".into()));
-    }
-    let x = m * 2f64.powi(-(s as i32));
-    let mut sum = DMatrix::<f64>::identity(n, n);
-    let mut term = DMatrix::<f64>::identity(n, n);
-    for k in 1..EXPM_TERMS {
-        term = &term * &x / k as f64;
-        sum += &term;
-        if term.norm() <= EXPM_TOL * sum.norm() {
-            break;
-        }
-    }
-    for _ in 0..s {
-        sum = &sum * &sum;
-    }
-    Ok(sum)
-}
 
 /// ZOH discretization of (A, B) over `ts` seconds: returns (A_d, B_d).
 pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, ts: f64) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
@@ -98,7 +41,7 @@ pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, ts: f64) -> Result<(DMatrix<f64>,
 
 /// [`zoh`] of the quadrotor's 12-state, 4-input model (A, B) over `ts` seconds, on the
 /// fixed-size matrices the controllers take: the same algorithm on a 16 × 16 array
-/// ([`super::small::expm`]), without allocation, equal to [`zoh`] to rounding.
+/// ([`super::expm::expm_fixed`]), without allocation, equal to [`zoh`] to rounding.
 pub fn zoh_quadrotor(a: &Mat12, b: &Mat12x4, ts: f64) -> Result<(Mat12, Mat12x4)> {
     if !(ts.is_finite() && ts > 0.0) {
         return Err(Error::InvalidParameter(format!(
@@ -132,7 +75,7 @@ with_avx2!(
 
 #[inline(always)]
 fn small_expm_16(m: &Mat<16, 16>) -> Option<Mat<16, 16>> {
-    super::small::expm(m)
+    expm_fixed(m)
 }
 
 #[cfg(test)]
@@ -185,16 +128,5 @@ mod tests {
         let bd_ref = fixture_matrix(&fx["B_d"]);
         assert!((&ad - &ad_ref).amax() < 1e-12, "{}", (&ad - &ad_ref).amax());
         assert!((&bd - &bd_ref).amax() < 1e-12, "{}", (&bd - &bd_ref).amax());
-    }
-
-    #[test]
-    fn expm_of_rotation_generator() {
-        let t = 2.7_f64;
-        let m = DMatrix::from_row_slice(2, 2, &[0.0, -t, t, 0.0]);
-        let e = expm(&m).unwrap();
-        let exact = DMatrix::from_row_slice(2, 2, &[t.cos(), -t.sin(), t.sin(), t.cos()]);
-        assert!((e - exact).amax() < 1e-14);
-        let nan = DMatrix::from_element(1, 1, f64::NAN);
-        assert!(expm(&nan).is_err());
     }
 }

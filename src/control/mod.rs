@@ -18,6 +18,7 @@ mod controller;
 pub mod defaults;
 pub mod dense_cholesky;
 pub mod discretize;
+pub mod expm;
 mod factory;
 mod fallback;
 mod frame;
@@ -43,7 +44,8 @@ pub use blended::Blended;
 pub use closed_loop::{simulate, ClosedLoopResult};
 pub use controller::{Controller, Diagnostics, SolveStatus, SolveTimes, SOLVE_TIME_CAPACITY};
 pub use defaults::{default_weights, ControllerOptions, QpSolver, Weights, CONTROLLER_KEYWORDS};
-pub use discretize::{expm, zoh, zoh_quadrotor};
+pub use discretize::{zoh, zoh_quadrotor};
+pub use expm::expm;
 pub use factory::{make_controller, make_controller_for, CONTROLLER_NAMES};
 pub use fallback::{
     in_domain, input_weight_scale, saturate, saturate_with_priority, LqrFallback,

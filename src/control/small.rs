@@ -1,6 +1,6 @@
 //! Small fixed-size dense matrices for the per-step linear algebra of the SDRE and the NMPC
 //! model update (12 states, 4 inputs): products, transposes, an LU solve with partial
-//! pivoting and the matrix exponential, on plain column-major arrays.
+//! pivoting, on plain column-major arrays (the exponential of these is [`super::expm`]).
 //!
 //! Every function is `#[inline(always)]` plain arithmetic: callers put a whole solve inside
 //! one [`crate::simd::with_avx2`] function, so the loops over a column vectorize with AVX2
@@ -8,8 +8,6 @@
 //! so the AVX2 and baseline builds give the same bits.
 
 use nalgebra::{ArrayStorage, SMatrix};
-
-use super::discretize::{expm_squarings, EXPM_MAX_SQUARINGS, EXPM_TERMS, EXPM_TOL};
 
 /// An R × C matrix stored column by column: `m[j][i]` is row i of column j (nalgebra's
 /// storage order, so conversion is a copy).
@@ -176,37 +174,6 @@ impl<const N: usize> Lu<N> {
     }
 }
 
-/// e^M by scaling and squaring of the Taylor series (the algorithm and parameters of
-/// [`super::discretize::expm`]); `None` for a non-finite M or too large a norm.
-#[inline(always)]
-pub(crate) fn expm<const N: usize>(m: &Mat<N, N>) -> Option<Mat<N, N>> {
-    if m.as_flattened().iter().any(|v| !v.is_finite()) {
-        return None;
-    }
-    let norm1 = m
-        .iter()
-        .map(|col| col.iter().map(|v| v.abs()).sum::<f64>())
-        .fold(0.0, f64::max);
-    let squarings = expm_squarings(norm1);
-    if squarings > EXPM_MAX_SQUARINGS {
-        return None;
-    }
-    let x = scale(m, 2f64.powi(-(squarings as i32)));
-    let mut sum = identity::<N>();
-    let mut term = identity::<N>();
-    for k in 1..EXPM_TERMS {
-        term = scale(&mul(&term, &x), 1.0 / k as f64);
-        sum = add(&sum, &term);
-        if norm(&term) <= EXPM_TOL * norm(&sum) {
-            break;
-        }
-    }
-    for _ in 0..squarings {
-        sum = mul(&sum, &sum);
-    }
-    Some(sum)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -253,26 +220,5 @@ mod tests {
         let mut nan = identity::<4>();
         nan[0][0] = f64::NAN;
         assert!(Lu::new(&nan).is_none());
-    }
-
-    #[test]
-    fn exponential_matches_the_dynamic_one_and_the_closed_form() {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        for scale_ in [0.01, 0.3, 3.0] {
-            let m: Mat<16, 16> = scale(&random(&mut rng), scale_);
-            let e = expm(&m).unwrap();
-            let reference = super::super::expm(&dynamic(&m)).unwrap();
-            assert!(
-                max_diff(&e, &reference) < 1e-12 * reference.norm(),
-                "scale {scale_}"
-            );
-        }
-        // A rotation generator: e^(θ J) = [[cos θ, −sin θ], [sin θ, cos θ]].
-        let theta: f64 = 2.5;
-        let e = expm(&[[0.0, theta], [-theta, 0.0]]).unwrap();
-        let (s, c) = theta.sin_cos();
-        assert!((e[0][0] - c).abs() < 1e-14 && (e[0][1] - s).abs() < 1e-14);
-        assert!((e[1][0] + s).abs() < 1e-14 && (e[1][1] - c).abs() < 1e-14);
-        assert!(expm(&[[f64::INFINITY]]).is_none());
     }
 }

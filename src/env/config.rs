@@ -2,38 +2,20 @@
 
 use rand::SeedableRng;
 
+use crate::airframe::airframe;
 use crate::error::{Error, Result};
 use crate::flight::{ActionMode, CommandLimits, InnerLoopGains};
 use crate::model::state::idx;
-use crate::model::{airframe, QuadParams};
+use crate::model::QuadParams;
 use crate::physics::PhysicsConfig;
-use crate::scenario::{RandomLimits, ScenarioName};
+use crate::scenario::RandomLimits;
 
 use super::plant::Plant;
 use super::randomize::Randomization;
 
 use super::reward::RewardWeights;
+use super::task::Task;
 use super::termination::FlightVolume;
-
-/// What the quadrotor is asked to do.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Task {
-    /// Track a scenario's reference trajectory from its start; truncated at its end.
-    Track(ScenarioName),
-    /// Reach and hold a random set point from a random start; truncated after 5 s.
-    Hover,
-}
-
-impl Task {
-    /// Parses `"hover"` or a scenario name.
-    pub fn parse(name: &str) -> Result<Self> {
-        if name == "hover" {
-            Ok(Self::Hover)
-        } else {
-            Ok(Self::Track(name.parse()?))
-        }
-    }
-}
 
 /// Standard deviations of the additive Gaussian sensor noise on the measured state
 /// (off by default). The noisy measurement replaces the true state in the observation and
@@ -218,7 +200,7 @@ impl EnvConfig {
         let v = &self.volume;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
         for _ in 0..16 {
-            let (reference, start) = super::episode::draw_reference(self, &mut rng);
+            let (reference, start) = self.task.draw(&self.random_limits, &mut rng);
             let inside = |p: &nalgebra::Vector3<f64>| {
                 p.x.abs() <= v.half_width && p.y.abs() <= v.half_width && -p.z <= v.ceiling
             };

@@ -14,11 +14,11 @@ use crate::keywords::ParamValue;
 use crate::model::state::{body_rates, body_to_world, idx, position, State};
 use crate::model::Thrust;
 use crate::physics::BodyReading;
-use crate::scenario::{self, sample_hover, RefPoint, Scenario};
+use crate::scenario::{RefPoint, Scenario};
 
 use std::sync::Arc;
 
-use super::config::{EnvConfig, SensorNoise, Task};
+use super::config::{EnvConfig, SensorNoise};
 use super::observation::{write_observation, OBS_DIM};
 use super::plant::Plant;
 use super::randomize::Randomization;
@@ -118,27 +118,6 @@ pub fn action_to_thrust(action: &[f32; 4], f_max: f64) -> Thrust {
     Thrust::from_fn(|i, _| (f64::from(action[i].clamp(-1.0, 1.0)) + 1.0) * 0.5 * f_max)
 }
 
-/// The configuration's task: its reference and start drawn from `rng` (a `random`
-/// reference within the configuration's limits).
-pub(crate) fn draw_reference(
-    config: &EnvConfig,
-    rng: &mut ChaCha8Rng,
-) -> (Box<dyn Scenario>, State) {
-    match &config.task {
-        Task::Track(name) => {
-            let r = scenario::make_within(*name, rng, &config.random_limits);
-            let mut s = State::zeros();
-            s.fixed_rows_mut::<3>(idx::X)
-                .copy_from(&r.reference(0.0).position);
-            (r, s)
-        }
-        Task::Hover => {
-            let (task, start) = sample_hover(rng);
-            (Box::new(task), start)
-        }
-    }
-}
-
 /// Rotor thrust (N) → normalized action, the inverse of [`action_to_thrust`] on [0, F_max].
 pub fn thrust_to_action(thrust: &Thrust, f_max: f64) -> [f32; 4] {
     std::array::from_fn(|i| ((2.0 * thrust[i] / f_max - 1.0).clamp(-1.0, 1.0)) as f32)
@@ -182,7 +161,7 @@ impl Episode {
         let plant = config.nominal_plant();
         let randomization = config.randomization.clone();
         let (mut rng, noise_rng) = seeded(seed);
-        let reference = draw_reference(&config, &mut rng).0;
+        let reference = config.task.draw(&config.random_limits, &mut rng).0;
         Self {
             noise: config.noise(),
             config,
@@ -225,7 +204,7 @@ impl Episode {
         if let Some(seed) = seed {
             (rng, noise_rng) = seeded(seed);
         }
-        let (reference, start) = draw_reference(&self.config, &mut rng);
+        let (reference, start) = self.config.task.draw(&self.config.random_limits, &mut rng);
         let nominal = self.config.nominal_plant();
         let mut plant = self.randomization.draw(&nominal, &mut rng);
         if !fixed.is_empty() {

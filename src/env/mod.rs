@@ -11,12 +11,14 @@ pub mod randomize;
 pub mod recording;
 pub mod reward;
 mod single;
+pub mod task;
 pub mod termination;
 
 pub use batch::{BatchBuffers, BatchEnv, BatchOutput};
-pub use config::{EnvConfig, SensorNoise, Task};
+pub use config::{EnvConfig, SensorNoise};
 pub use episode::{action_to_thrust, thrust_to_action, Episode, Snapshot, StepReport};
 pub use observation::OBS_DIM;
 pub use overrides::ParamValue;
 pub use recording::EnvRecording;
 pub use single::Env;
+pub use task::Task;

@@ -5,7 +5,8 @@ use super::allocation::*;
 use super::command::*;
 use super::inner_loop::*;
 use super::inverse::*;
-use crate::model::{airframe, idx, rk4_step, QuadParams, RotorLayout, State, Thrust};
+use crate::airframe::airframe;
+use crate::model::{idx, rk4_step, QuadParams, RotorLayout, State, Thrust};
 use nalgebra::{UnitQuaternion, Vector3, Vector4};
 use rand::{Rng, SeedableRng};
 

@@ -105,50 +105,36 @@ pub fn inner_loop_substeps(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::airframe;
 
-    #[test]
-    fn the_thesis_airframe_keeps_2_substeps_in_motor_mode_and_4_with_inner_loops() {
-        let a = airframe("thesis").unwrap();
-        assert_eq!(motor_substeps(&a.params), 2);
-        assert_eq!(inner_loop_substeps(&a.params, &a.gains, 0.0), 4);
-        let x = QuadParams {
-            layout: crate::model::RotorLayout::X,
-            ..a.params.clone()
-        };
-        assert_eq!(motor_substeps(&x), 2);
-        assert_eq!(inner_loop_substeps(&x, &a.gains, 0.0), 4);
-    }
+    // The presets' figures (2 and 4 substeps for the thesis airframe, 4 and 4 for the cf2x)
+    // are tested with the presets, in `crate::airframe`.
 
     #[test]
     fn rotational_time_and_loop_frequency_follow_the_plant() {
-        let thesis = airframe("thesis").unwrap();
-        let cf = airframe("cf2x").unwrap();
-        // √(I / (d m g / 4)): 0.145 s for the thesis airframe, 0.073 s for the cf2x.
-        assert!((rotational_time(&thesis.params) - 0.1454).abs() < 1e-3);
-        assert!((rotational_time(&cf.params) - 0.0730).abs() < 1e-3);
-        assert_eq!(motor_substeps(&cf.params), 4);
-        assert_eq!(
-            inner_loop_substeps(&cf.params, &cf.gains, cf.motor_time_constant),
-            4
-        );
+        let thesis = QuadParams::default();
+        // √(I / (d m g / 4)): 0.145 s for the thesis airframe.
+        assert!((rotational_time(&thesis) - 0.1454).abs() < 1e-3);
+        assert_eq!(motor_substeps(&thesis), 2);
+        let x = QuadParams {
+            layout: crate::model::RotorLayout::X,
+            ..thesis.clone()
+        };
+        assert_eq!(motor_substeps(&x), 2);
         // No lag: the loop's pole K_p/(1 + K_d); complex roots: √(K_p/τ).
         assert!((rate_loop_frequency(20.0, 0.0, 0.0) - 20.0).abs() < 1e-12);
         assert!((rate_loop_frequency(30.0, 2.0, 0.15) - 200f64.sqrt()).abs() < 1e-12);
         // A fast motor keeps the slower real root, close to K_p/(1 + K_d).
         assert!((rate_loop_frequency(20.0, 0.0, 1e-4) - 20.0).abs() < 0.1);
-        // A faster, lagged loop needs more substeps: thesis gains through τ_m = 0.03 s.
-        assert_eq!(inner_loop_substeps(&thesis.params, &thesis.gains, 0.03), 5);
         // Degenerate values stay within 1..=MAX_SUBSTEPS.
         let tiny = QuadParams {
             inertia: [1e-12, 1e-12, 1.5e-12],
-            ..thesis.params.clone()
+            ..thesis.clone()
         };
         assert_eq!(motor_substeps(&tiny), MAX_SUBSTEPS);
         // A sluggish airframe keeps the thesis airframe's step.
         let heavy = QuadParams {
             inertia: [0.05, 0.05, 0.1],
-            ..thesis.params.clone()
+            ..thesis.clone()
         };
         assert!(rotational_time(&heavy) / STEPS_PER_ROTATIONAL_TIME > 0.01);
         assert_eq!(motor_substeps(&heavy), 2);

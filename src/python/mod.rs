@@ -105,8 +105,8 @@ pub(crate) fn snapshot_items<'py>(
 /// The airframe presets as a dict: name → {description, parameters, sources}.
 fn airframes(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let out = PyDict::new(py);
-    for name in crate::model::AIRFRAME_NAMES {
-        let a = crate::model::airframe(name).map_err(to_py_err)?;
+    for name in crate::airframe::AIRFRAME_NAMES {
+        let a = crate::airframe::airframe(name).map_err(to_py_err)?;
         let p = &a.params;
         let fields = PyDict::new(py);
         fields.set_item("mass", p.mass)?;

@@ -1,11 +1,15 @@
 //! Airframe presets (`airframe="thesis"` or `"cf2x"`): physical parameters, motor time
 //! constant, physics substeps and the inner-loop defaults of each, with the source of every
 //! value. Any field can still be overridden by keyword.
+//!
+//! The presets stand above the model, the physics and the flight controller: they fill in
+//! each one's plain parameters (`QuadParams`, the substep rule, `InnerLoopGains`,
+//! `CommandLimits`), and none of those imports them.
 
 use crate::error::Result;
 use crate::flight::{CommandLimits, InnerLoopGains};
-
-use super::params::{QuadParams, RotorLayout};
+use crate::model::{QuadParams, RotorLayout};
+use crate::physics::substeps::{inner_loop_substeps, motor_substeps};
 
 /// A named airframe preset.
 #[derive(Clone, Debug, PartialEq)]
@@ -164,7 +168,6 @@ pub fn airframe(name: &str) -> Result<Airframe> {
 
 /// `a` with its substeps set by the rule of [`crate::physics::substeps`].
 fn with_substeps(a: Airframe) -> Airframe {
-    use crate::physics::substeps::{inner_loop_substeps, motor_substeps};
     Airframe {
         substeps: motor_substeps(&a.params),
         inner_loop_substeps: inner_loop_substeps(&a.params, &a.gains, a.motor_time_constant),
@@ -202,5 +205,28 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("cf2x"));
+    }
+
+    #[test]
+    fn substeps_follow_the_presets_time_scales() {
+        use crate::physics::substeps::rotational_time;
+        let thesis = airframe("thesis").unwrap();
+        assert_eq!(inner_loop_substeps(&thesis.params, &thesis.gains, 0.0), 4);
+        let x = QuadParams {
+            layout: RotorLayout::X,
+            ..thesis.params.clone()
+        };
+        assert_eq!(motor_substeps(&x), 2);
+        assert_eq!(inner_loop_substeps(&x, &thesis.gains, 0.0), 4);
+        // A faster, lagged loop needs more substeps: thesis gains through τ_m = 0.03 s.
+        assert_eq!(inner_loop_substeps(&thesis.params, &thesis.gains, 0.03), 5);
+        let cf = airframe("cf2x").unwrap();
+        // √(I / (d m g / 4)): 0.073 s for the cf2x.
+        assert!((rotational_time(&cf.params) - 0.0730).abs() < 1e-3);
+        assert_eq!(motor_substeps(&cf.params), 4);
+        assert_eq!(
+            inner_loop_substeps(&cf.params, &cf.gains, cf.motor_time_constant),
+            4
+        );
     }
 }
