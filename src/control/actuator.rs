@@ -24,8 +24,8 @@
 
 use nalgebra::{SMatrix, SVector, Vector4};
 
-use super::small::Mat;
-use super::Controller;
+use super::controller::Controller;
+use super::linalg::small::Mat;
 use crate::error::{Error, Result};
 use crate::model::sdc::{Mat12, Mat12x4};
 use crate::model::{derivative, QuadParams, State, Thrust};
@@ -124,7 +124,7 @@ with_avx2!(
 
 #[inline(always)]
 fn small_expm_20(m: &Mat<20, 20>) -> Option<Mat<20, 20>> {
-    super::expm::expm_fixed(m)
+    super::linalg::expm::expm_fixed(m)
 }
 
 /// The exact discretization of a controller's prediction model of `NX` states from the
@@ -147,7 +147,7 @@ impl Discretization<12> {
     pub(crate) fn instantaneous() -> Self {
         Self {
             tau: 0.0,
-            discretize: |a, b, _, ts| super::zoh_quadrotor(a, b, ts),
+            discretize: |a, b, _, ts| super::linalg::zoh_quadrotor(a, b, ts),
         }
     }
 }

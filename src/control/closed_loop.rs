@@ -6,7 +6,7 @@
 //! early if the state becomes non-finite or |θ| reaches π/2. Position errors are sampled at
 //! the control instants t_k = k Ts, k = 0 … round(duration / Ts) − 1.
 
-use super::Controller;
+use super::controller::Controller;
 use crate::model::state::hover_state;
 use crate::model::{idx, rk4_integrate, QuadParams, Thrust};
 use crate::scenario::Scenario;

@@ -200,3 +200,37 @@ pub trait Controller: Send {
     /// Statistics of the solves since reset.
     fn diagnostics(&self) -> &Diagnostics;
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solve_time_record_is_bounded_and_keeps_the_latest() {
+        let mut r = SolveTimes::with_capacity(4);
+        assert!(r.is_empty());
+        for k in 0..3 {
+            r.push(k as f64);
+        }
+        assert_eq!(r.to_vec(), vec![0.0, 1.0, 2.0]);
+        for k in 3..10 {
+            r.push(k as f64);
+        }
+        assert_eq!(r.len(), 4);
+        assert_eq!(r.total(), 10);
+        assert_eq!(r.to_vec(), vec![6.0, 7.0, 8.0, 9.0]);
+        // A controller's record holds at most SOLVE_TIME_CAPACITY times.
+        let mut d = Diagnostics::default();
+        for k in 0..SOLVE_TIME_CAPACITY + 10 {
+            d.record(k as f64, 0, SolveStatus::Solved, false);
+        }
+        assert_eq!(d.solve_times.len(), SOLVE_TIME_CAPACITY);
+        assert_eq!(d.solve_times.to_vec()[0], 10.0);
+        assert_eq!(
+            *d.solve_times.iter().last().unwrap(),
+            (SOLVE_TIME_CAPACITY + 9) as f64
+        );
+        d.clear();
+        assert!(d.solve_times.is_empty());
+    }
+}

@@ -3,7 +3,7 @@
 
 use nalgebra::SMatrix;
 
-use super::riccati_fixed::lqr_quadrotor;
+use super::linalg::riccati_fixed::lqr_quadrotor;
 use super::{state_error, zoh_quadrotor};
 use crate::error::Result;
 use crate::model::sdc::hover_linearization;

@@ -250,3 +250,126 @@ pub fn wrap_angles(x: &State) -> State {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::test_support::Circle;
+    use crate::model::{idx, QuadParams, State};
+    use crate::scenario::Scenario;
+
+    fn circle() -> Circle {
+        Circle::standard()
+    }
+
+    #[test]
+    fn angle_errors_wrap_to_half_open_interval() {
+        use std::f64::consts::{PI, TAU};
+        for a in [0.0, 0.3, -0.3, 3.0, -3.0, PI, -PI + 1e-9] {
+            assert_eq!(wrap_angle(a).to_bits(), a.to_bits(), "{a}");
+        }
+        assert_eq!(wrap_angle(-PI), PI);
+        assert!((wrap_angle(PI + 0.1) - (-PI + 0.1)).abs() < 1e-12);
+        assert!((wrap_angle(-PI - 0.1) - (PI - 0.1)).abs() < 1e-12);
+        assert!((wrap_angle(5.0 * TAU + 0.2) - 0.2).abs() < 1e-9);
+        assert!((angle_error(3.1, -3.1) - (6.2 - TAU)).abs() < 1e-12);
+        assert!((angle_error(-3.1, 3.1) - (TAU - 6.2)).abs() < 1e-12);
+        assert!(wrap_angle(f64::NAN).is_nan());
+
+        let mut x = State::from_fn(|i, _| 0.1 * i as f64);
+        let mut r = State::from_fn(|i, _| -0.05 * i as f64);
+        assert_eq!(state_error(&x, &r), x - r);
+        assert_eq!(unwrap_angles(&x, &r), x);
+        x[idx::PSI] = 3.1;
+        r[idx::PSI] = -3.1;
+        let e = state_error(&x, &r);
+        assert!((e[idx::PSI] - (6.2 - TAU)).abs() < 1e-12);
+        let xu = unwrap_angles(&x, &r);
+        assert!((xu[idx::PSI] - (3.1 - TAU)).abs() < 1e-12);
+        assert!(((xu - r)[idx::PSI] - e[idx::PSI]).abs() < 1e-12);
+        assert_eq!(xu[idx::X], x[idx::X]);
+        assert!((wrap_angles(&xu)[idx::PSI] - 3.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn control_frame_turns_positions_and_bounds_the_yaw_error() {
+        use std::f64::consts::FRAC_PI_2;
+        let p = QuadParams::default();
+        let c = circle();
+        let mut x = State::from_fn(|i, _| 0.1 * (i as f64 + 1.0));
+        // At heading 0 the frame is the identity, bit for bit, and the reference is the
+        // world one.
+        x[idx::PSI] = 0.0;
+        let f0 = ControlFrame::new(&x, 0.0, 0.5);
+        assert_eq!(f0, ControlFrame::world());
+        assert_eq!(f0.state(&x), x);
+        for t in [0.0, 0.37, 1.2] {
+            assert_eq!(f0.reference(&p, &c, t), reference_state(&p, &c, t));
+        }
+        // At heading π/2 (facing east) north becomes −y' and east x'; body-frame parts stay.
+        x[idx::PSI] = FRAC_PI_2;
+        let f = ControlFrame::new(&x, 0.0, 0.5);
+        let xf = f.state(&x);
+        assert!((xf[idx::X] - x[idx::Y]).abs() < 1e-15);
+        assert!((xf[idx::Y] + x[idx::X]).abs() < 1e-15);
+        assert_eq!(xf[idx::Z], x[idx::Z]);
+        assert_eq!(xf[idx::PSI], 0.0);
+        for i in [
+            idx::PHI,
+            idx::THETA,
+            idx::U,
+            idx::V,
+            idx::W,
+            idx::P,
+            idx::Q,
+            idx::R,
+        ] {
+            assert_eq!(xf[i], x[i], "component {i}");
+        }
+        // The yaw error acted on is clamped to the bound: ψ' − ψ'_r = 0.5, and the
+        // reference is flown at ψ_r = π/2 − 0.5: its velocity and tilt in that heading.
+        assert_eq!(f.yaw_reference(), -0.5);
+        let t = 1.2;
+        let rw = reference_state(&p, &c, t);
+        let rf = f.reference(&p, &c, t);
+        assert_eq!(rf[idx::PSI], -0.5);
+        let (s_r, c_r) = (FRAC_PI_2 - 0.5).sin_cos();
+        let vw = c.reference(t).velocity;
+        assert!((rf[idx::U] - (c_r * vw.x + s_r * vw.y)).abs() < 1e-12);
+        assert!((rf[idx::V] - (-s_r * vw.x + c_r * vw.y)).abs() < 1e-12);
+        assert!((rf[idx::PHI] - (s_r * rw[idx::THETA] + c_r * rw[idx::PHI])).abs() < 1e-12);
+        assert!((rf[idx::THETA] - (c_r * rw[idx::THETA] - s_r * rw[idx::PHI])).abs() < 1e-12);
+        let pw = c.reference(t).position;
+        assert!((rf[idx::X] - pw.y).abs() < 1e-12 && (rf[idx::Y] + pw.x).abs() < 1e-12);
+        // Within the bound the reference is flown at ψ_ref = 0: velocity, tilt and rates
+        // are the world reference's bit for bit; only the position turns with the frame.
+        x[idx::PSI] = 0.2;
+        let f2 = ControlFrame::new(&x, 0.0, 0.5);
+        let r2 = f2.reference(&p, &c, t);
+        for i in [
+            idx::PHI,
+            idx::THETA,
+            idx::U,
+            idx::V,
+            idx::W,
+            idx::P,
+            idx::Q,
+            idx::R,
+        ] {
+            assert_eq!(r2[i], rw[i], "component {i}");
+        }
+        assert_eq!(r2[idx::PSI], -0.2);
+        assert!((r2[idx::X] - (0.2f64.cos() * pw.x + 0.2f64.sin() * pw.y)).abs() < 1e-12);
+        // Within the bound the yaw error is kept; across ±π it is the short way round.
+        x[idx::PSI] = 0.2;
+        assert_eq!(ControlFrame::new(&x, 0.0, 0.5).yaw_reference(), -0.2);
+        x[idx::PSI] = 3.1;
+        let near_pi = ControlFrame::new(&x, -3.1, 0.5);
+        assert!((near_pi.yaw_reference() + (6.2 - std::f64::consts::TAU)).abs() < 1e-12);
+        // A non-finite yaw gives the world frame and a non-finite state stays non-finite.
+        x[idx::PSI] = f64::NAN;
+        let fnan = ControlFrame::new(&x, 0.0, 0.5);
+        assert_eq!(fnan.heading(), 0.0);
+        assert!(fnan.state(&x)[idx::PSI].is_nan());
+    }
+}

@@ -7,7 +7,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::riccati::dare;
+use super::linalg::riccati::dare;
 use crate::error::{Error, Result};
 
 /// Steady-state Kalman filter in predict/update form.
@@ -85,7 +85,9 @@ impl KalmanFilter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::{diag, to_dmatrix, zoh};
+    use crate::control::linalg::small::to_dmatrix;
+    use crate::control::linalg::{lqr, zoh};
+    use crate::control::test_support::diag;
     use crate::model::sdc::hover_linearization;
     use crate::model::QuadParams;
     use rand::{Rng, SeedableRng};
@@ -101,7 +103,7 @@ mod tests {
         let params = QuadParams::default();
         let (a, b) = hover_linearization(&params);
         let (ad, bd) = zoh(&to_dmatrix(&a), &to_dmatrix(&b), params.dt).unwrap();
-        let (k, _) = crate::control::lqr(&ad, &bd, &diag(&[1.0; 12]), &diag(&[0.05; 4])).unwrap();
+        let (k, _) = lqr(&ad, &bd, &diag(&[1.0; 12]), &diag(&[0.05; 4])).unwrap();
         let c = DMatrix::<f64>::identity(12, 12);
         let sw = 1e-3;
         let sv = 0.05;

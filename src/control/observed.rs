@@ -9,9 +9,10 @@
 
 use nalgebra::{DMatrix, DVector, SMatrix};
 
-use super::discretize::zoh;
 use super::kalman::KalmanFilter;
-use super::{state_error, to_dmatrix, wrap_angles, Controller, Diagnostics};
+use super::linalg::discretize::zoh;
+use super::linalg::small::to_dmatrix;
+use super::{state_error, wrap_angles, Controller, Diagnostics};
 use crate::error::Result;
 use crate::model::sdc::hover_linearization;
 use crate::model::{rk4_step, QuadParams, State, Thrust};

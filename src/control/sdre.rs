@@ -13,9 +13,10 @@ use std::time::Instant;
 
 use super::actuator::{Discretization, RotorDeviation};
 use super::defaults::ControllerConfig;
+use super::linalg::riccati_fixed;
 use super::{
-    riccati_fixed, saturate_with_priority, state_error, ControlFrame, Controller, Diagnostics,
-    LqrFallback, SolveStatus, DEFAULT_MAX_YAW_ERROR, DEFAULT_PITCH_GUARD,
+    saturate_with_priority, state_error, ControlFrame, Controller, Diagnostics, LqrFallback,
+    SolveStatus, DEFAULT_MAX_YAW_ERROR, DEFAULT_PITCH_GUARD,
 };
 use crate::error::Result;
 use crate::model::sdc::sdc_matrices;

@@ -158,3 +158,8 @@ impl Scenario for Circle {
         }
     }
 }
+
+/// The diagonal matrix of `values`.
+pub fn diag(values: &[f64]) -> DMatrix<f64> {
+    DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(values))
+}

@@ -410,7 +410,7 @@ mod tests {
         // The SDRE's fixed-size solve and the binding's DMatrix one run the same algorithm
         // with differently ordered sums: equal to rounding, on the hover fixture and on
         // state-dependent models of the SDRE along a flight.
-        use crate::control::riccati_fixed::lqr_quadrotor;
+        use super::super::riccati_fixed::lqr_quadrotor;
         use nalgebra::SMatrix;
         let fx = lqr_fixture();
         let (q, r) = (fixture_matrix(&fx["Q"]), fixture_matrix(&fx["R"]));
@@ -426,10 +426,10 @@ mod tests {
                 _ => rng.random_range(-2.0..2.0),
             });
             let (a, b) = crate::model::sdc::sdc_matrices(&params, &x);
-            let (ad, bd) = crate::control::zoh_quadrotor(&a, &b, params.dt).unwrap();
+            let (ad, bd) = super::super::discretize::zoh_quadrotor(&a, &b, params.dt).unwrap();
             models.push((
-                crate::control::to_dmatrix(&ad),
-                crate::control::to_dmatrix(&bd),
+                super::super::small::to_dmatrix(&ad),
+                super::super::small::to_dmatrix(&bd),
             ));
         }
         for (a, b) in &models {
@@ -441,7 +441,9 @@ mod tests {
             let k_err = (0..48).map(|i| (k_s[i] - k[i]).abs()).fold(0.0, f64::max);
             assert!(p_err <= 1e-10 * p.norm(), "P differs by {p_err}");
             assert!(k_err <= 1e-10 * k.norm(), "K differs by {k_err}");
-            assert!(dare_residual(a, b, &q, &r, &crate::control::to_dmatrix(&p_s)).norm() < 1e-9);
+            assert!(
+                dare_residual(a, b, &q, &r, &super::super::small::to_dmatrix(&p_s)).norm() < 1e-9
+            );
         }
         let (a12, b4) = (
             SMatrix::<f64, 12, 12>::from_fn(|i, j| models[0].0[(i, j)]),

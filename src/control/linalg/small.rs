@@ -7,7 +7,7 @@
 //! where the CPU has it. No multiply and add is fused, and every sum runs in a fixed order,
 //! so the AVX2 and baseline builds give the same bits.
 
-use nalgebra::{ArrayStorage, SMatrix};
+use nalgebra::{ArrayStorage, DMatrix, SMatrix};
 
 /// An R × C matrix stored column by column: `m[j][i]` is row i of column j (nalgebra's
 /// storage order, so conversion is a copy).
@@ -23,6 +23,11 @@ pub(crate) fn from_smatrix<const R: usize, const C: usize>(m: &SMatrix<f64, R, C
 #[inline(always)]
 pub(crate) fn to_smatrix<const R: usize, const C: usize>(m: &Mat<R, C>) -> SMatrix<f64, R, C> {
     SMatrix::from_data(ArrayStorage(*m))
+}
+
+/// The dynamic nalgebra matrix of a fixed-size one.
+pub(crate) fn to_dmatrix<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> DMatrix<f64> {
+    DMatrix::from_fn(R, C, |i, j| m[(i, j)])
 }
 
 /// The identity.
@@ -177,7 +182,6 @@ impl<const N: usize> Lu<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::DMatrix;
     use rand::{Rng, SeedableRng};
 
     fn random<const R: usize, const C: usize>(rng: &mut impl Rng) -> Mat<R, C> {
