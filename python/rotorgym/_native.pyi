@@ -1,6 +1,6 @@
 """Type stubs of the compiled module ``rotorgym._native``."""
 
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -16,9 +16,37 @@ AIRFRAMES: dict[str, dict[str, Any]]
 ACTION_MODES: list[str]
 ROTOR_LAYOUTS: list[str]
 PLANT_PARAMETERS: list[str]
+BATCH_FIELDS: list[tuple[str, str, int, str]]
 
 _F32 = npt.NDArray[np.float32]
 _F64 = npt.NDArray[np.float64]
+_BOOL = npt.NDArray[np.bool_]
+
+class BatchStep(NamedTuple):
+    observation: _F32
+    reward: _F64
+    terminated: _BOOL
+    truncated: _BOOL
+    state: _F64
+    t: _F64
+    reference: _F64
+    thrust: _F64
+    reward_terms: _F64
+    quaternion: _F64
+    rotor_speed: _F64
+    plant: _F32
+    measurement: _F64 | None
+
+class BatchReset(NamedTuple):
+    observation: _F32
+    state: _F64
+    t: _F64
+    reference: _F64
+    thrust: _F64
+    quaternion: _F64
+    rotor_speed: _F64
+    plant: _F32
+    measurement: _F64 | None
 
 class NativeEnv:
     def __init__(self, task: str, seed: int = 0, **kwargs: Any) -> None: ...
@@ -51,27 +79,9 @@ class NativeBatchEnv:
     def __init__(self, task: str, num_envs: int, seed: int = 0, num_chunks: int = 0, **kwargs: Any) -> None: ...
     def reset(
         self, seeds: list[int | None], initial_states: _F64 | None = None, plant: dict[str, Any] | None = None
-    ) -> tuple[_F32, _F64, _F64, _F64, _F64, _F64, _F64, _F32, _F64 | None]: ...
-    def reset_envs(
-        self, envs: list[int], seeds: list[int | None] | None = None
-    ) -> tuple[_F32, _F64, _F64, _F64, _F64, _F64, _F64, _F32, _F64 | None]: ...
-    def step(
-        self, actions: _F32
-    ) -> tuple[
-        _F32,
-        _F64,
-        npt.NDArray[np.bool_],
-        npt.NDArray[np.bool_],
-        _F64,
-        _F64,
-        _F64,
-        _F64,
-        _F64,
-        _F64,
-        _F64,
-        _F32,
-        _F64 | None,
-    ]: ...
+    ) -> BatchReset: ...
+    def reset_envs(self, envs: list[int], seeds: list[int | None] | None = None) -> BatchReset: ...
+    def step(self, actions: _F32) -> BatchStep: ...
     @property
     def num_envs(self) -> int: ...
     @property

@@ -139,9 +139,9 @@ class VecEnv(_SB3VecEnv):
             raise ValueError(f"seeds must be non-negative integers, got {seeds}")
         initial, plant = self._reset_options_for_native()
         rows = self._native.reset(seeds, initial, plant)
-        obs = rows[0]
+        obs = rows.observation
         for i in range(self.num_envs):
-            self.reset_infos[i] = self._reset_info(i, *rows[1:])
+            self.reset_infos[i] = self._reset_info(i, rows)
         self._reset_seeds()
         self._reset_options()
         self._actions = None
@@ -175,13 +175,12 @@ class VecEnv(_SB3VecEnv):
         if self._actions is None:
             raise RuntimeError("step_wait() without step_async()")
         actions, self._actions = self._actions, None
-        (obs, reward, terminated, truncated, state, t, reference, thrust, terms, quaternion, rotor_speed, _plant, measured) = (
-            self._native.step(actions)
-        )
-        dones = terminated | truncated
-        time_limit = truncated & ~terminated
-        terms_list = terms.tolist()
-        t_list = t.tolist()
+        step = self._native.step(actions)
+        obs, state, reference, thrust, quaternion = step.observation, step.state, step.reference, step.thrust, step.quaternion
+        dones = step.terminated | step.truncated
+        time_limit = step.truncated & ~step.terminated
+        terms_list = step.reward_terms.tolist()
+        t_list = step.t.tolist()
         infos: list[dict[str, Any]] = []
         for i in range(self.num_envs):
             info = {
@@ -194,36 +193,34 @@ class VecEnv(_SB3VecEnv):
                 "TimeLimit.truncated": bool(time_limit[i]),
             }
             if self._rotor_speed:
-                info["rotor_speed"] = rotor_speed[i]
-            if measured is not None:
-                info["measurement"] = measured[i]
+                info["rotor_speed"] = step.rotor_speed[i]
+            if step.measurement is not None:
+                info["measurement"] = step.measurement[i]
             infos.append(info)
         if dones.any():
             ended = np.flatnonzero(dones)
             terminal = obs[ended].copy()
             rows = self._native.reset_envs(ended.tolist())
-            obs[ended] = rows[0]
+            obs[ended] = rows.observation
             for k, i in enumerate(ended.tolist()):
                 infos[i]["terminal_observation"] = terminal[k]
-                self.reset_infos[i] = self._reset_info(k, *rows[1:])
-        return obs, reward.astype(np.float32), dones, infos
+                self.reset_infos[i] = self._reset_info(k, rows)
+        return obs, step.reward.astype(np.float32), dones, infos
 
-    def _reset_info(
-        self, k, state, t, reference, thrust, quaternion, rotor_speed, plant_vector, measured
-    ) -> dict[str, Any]:
+    def _reset_info(self, k: int, rows: _native.BatchReset) -> dict[str, Any]:
         info = {
-            "state": state[k],
-            "t": float(t[k]),
-            "reference": reference[k],
-            "thrust": thrust[k],
-            "quaternion": quaternion[k],
+            "state": rows.state[k],
+            "t": float(rows.t[k]),
+            "reference": rows.reference[k],
+            "thrust": rows.thrust[k],
+            "quaternion": rows.quaternion[k],
             "reward_terms": dict.fromkeys(_TERMS, 0.0),
-            "plant_vector": plant_vector[k],
+            "plant_vector": rows.plant[k],
         }
         if self._rotor_speed:
-            info["rotor_speed"] = rotor_speed[k]
-        if measured is not None:
-            info["measurement"] = measured[k]
+            info["rotor_speed"] = rows.rotor_speed[k]
+        if rows.measurement is not None:
+            info["measurement"] = rows.measurement[k]
         return info
 
     def close(self) -> None:

@@ -116,48 +116,32 @@ class QuadrotorVectorEnv(VectorEnv):
             if options.get("initial_state") is not None:
                 initial = np.ascontiguousarray(options["initial_state"], dtype=np.float64)
             plant = _plant_option(options)
-        obs, state, t, reference, thrust, quaternion, rotor_speed, plant_vector, measurement = self._native.reset(
-            seeds, initial, plant
-        )
-        info = {"state": state, "t": t, "reference": reference, "thrust": thrust}
-        return obs, self._extras(info, quaternion, rotor_speed, plant_vector, measurement)
+        rows = self._native.reset(seeds, initial, plant)
+        return rows.observation, self._info(rows)
 
-    def _extras(self, info: dict[str, Any], quaternion, rotor_speed, plant_vector, measurement) -> dict[str, Any]:
-        info["quaternion"] = quaternion
-        info["plant_vector"] = plant_vector
+    def _info(self, rows: _native.BatchReset | _native.BatchStep) -> dict[str, Any]:
+        info: dict[str, Any] = {
+            "state": rows.state,
+            "t": rows.t,
+            "reference": rows.reference,
+            "thrust": rows.thrust,
+        }
+        if isinstance(rows, _native.BatchStep):
+            info["reward_terms"] = {name: rows.reward_terms[:, k] for k, name in enumerate(_TERMS)}
+        info["quaternion"] = rows.quaternion
+        info["plant_vector"] = rows.plant
         if self._rotor_speed:
-            info["rotor_speed"] = rotor_speed
-        if measurement is not None:
-            info["measurement"] = measurement
+            info["rotor_speed"] = rows.rotor_speed
+        if rows.measurement is not None:
+            info["measurement"] = rows.measurement
         return info
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         a = np.asarray(actions, dtype=np.float32)
         if a.shape != (self.num_envs, 4):
             raise ValueError(f"actions must have shape ({self.num_envs}, 4), got {a.shape}")
-        (
-            obs,
-            reward,
-            terminated,
-            truncated,
-            state,
-            t,
-            reference,
-            thrust,
-            terms,
-            quaternion,
-            rotor_speed,
-            plant,
-            measurement,
-        ) = self._native.step(a)
-        info = {
-            "state": state,
-            "t": t,
-            "reference": reference,
-            "thrust": thrust,
-            "reward_terms": {name: terms[:, k] for k, name in enumerate(_TERMS)},
-        }
-        return obs, reward, terminated, truncated, self._extras(info, quaternion, rotor_speed, plant, measurement)
+        rows = self._native.step(a)
+        return rows.observation, rows.reward, rows.terminated, rows.truncated, self._info(rows)
 
     def render(self) -> None:
         """Nothing to do: with ``render_mode="rerun"`` every step is logged as it is taken."""

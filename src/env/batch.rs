@@ -19,169 +19,14 @@ use crate::log::Recorder;
 use crate::model::{State, Thrust};
 use crate::physics::QuadWorld;
 
+use super::batch_output::{BatchOutput, N_PLANT};
 use super::config::{EnvConfig, MAX_NUM_ENVS};
-use super::episode::{check_action, Episode, Snapshot, StepReport};
-use super::observation::OBS_DIM;
-use super::plant::PLANT_VECTOR_NAMES;
+use super::episode::{check_action, Episode, Snapshot};
 use super::recording::EnvRecording;
-use super::reward::RewardTerms;
 
 /// Largest number of bodies the batch puts in one rapier world when it picks the split
 /// itself (measured: the per-body cost is lowest between 64 and 256 bodies a world).
 pub const MAX_BODIES_PER_WORLD: usize = 128;
-
-/// Number of reward terms per environment in [`BatchOutput::reward_terms`].
-pub const N_TERMS: usize = RewardTerms::NAMES.len();
-/// Number of plant parameters per environment in [`BatchOutput::plant`].
-pub const N_PLANT: usize = PLANT_VECTOR_NAMES.len();
-
-/// Output buffers of a batch step or reset, each `num_envs` × (per-env width), row-major.
-pub struct BatchOutput<'a> {
-    /// Observations, `num_envs × OBS_DIM`.
-    pub observation: &'a mut [f32],
-    /// Rewards, `num_envs`.
-    pub reward: &'a mut [f64],
-    /// Terminated flags, `num_envs`.
-    pub terminated: &'a mut [bool],
-    /// Truncated flags, `num_envs`.
-    pub truncated: &'a mut [bool],
-    /// True states, `num_envs × 12`.
-    pub state: &'a mut [f64],
-    /// Simulated times, s, `num_envs`.
-    pub t: &'a mut [f64],
-    /// Reference positions now, NED m, `num_envs × 3`.
-    pub reference: &'a mut [f64],
-    /// Applied rotor thrusts, N, `num_envs × 4`.
-    pub thrust: &'a mut [f64],
-    /// Reward terms, `num_envs × N_TERMS` in the order of [`RewardTerms::NAMES`].
-    pub reward_terms: &'a mut [f64],
-    /// Attitude quaternions (body FRD → world NED) `[w, x, y, z]`, `num_envs × 4`.
-    pub quaternion: &'a mut [f64],
-    /// Rotor speeds, rad/s (NaN where unknown), `num_envs × 4`.
-    pub rotor_speed: &'a mut [f64],
-    /// Each environment's episode plant, `num_envs × N_PLANT` in the order of
-    /// [`PLANT_VECTOR_NAMES`].
-    pub plant: &'a mut [f32],
-    /// Measured (noisy) states, `num_envs × 12`, or empty when they are not wanted (an
-    /// environment without sensor noise measures its true state).
-    pub measurement: &'a mut [f64],
-}
-
-/// Owned output buffers for [`BatchEnv`] (for Rust callers; Python passes numpy arrays).
-#[derive(Clone, Debug, PartialEq)]
-pub struct BatchBuffers {
-    /// Observations, `num_envs × OBS_DIM`.
-    pub observation: Vec<f32>,
-    /// Rewards.
-    pub reward: Vec<f64>,
-    /// Terminated flags.
-    pub terminated: Vec<bool>,
-    /// Truncated flags.
-    pub truncated: Vec<bool>,
-    /// True states, `num_envs × 12`.
-    pub state: Vec<f64>,
-    /// Simulated times, s.
-    pub t: Vec<f64>,
-    /// Reference positions, NED m, `num_envs × 3`.
-    pub reference: Vec<f64>,
-    /// Applied rotor thrusts, N, `num_envs × 4`.
-    pub thrust: Vec<f64>,
-    /// Reward terms, `num_envs × N_TERMS`.
-    pub reward_terms: Vec<f64>,
-    /// Attitude quaternions `[w, x, y, z]`, `num_envs × 4`.
-    pub quaternion: Vec<f64>,
-    /// Rotor speeds, rad/s, `num_envs × 4`.
-    pub rotor_speed: Vec<f64>,
-    /// Episode plants, `num_envs × N_PLANT`.
-    pub plant: Vec<f32>,
-    /// Measured states, `num_envs × 12`.
-    pub measurement: Vec<f64>,
-}
-
-impl BatchBuffers {
-    /// Zeroed buffers for `n` environments.
-    pub fn new(n: usize) -> Self {
-        Self {
-            observation: vec![0.0; n * OBS_DIM],
-            reward: vec![0.0; n],
-            terminated: vec![false; n],
-            truncated: vec![false; n],
-            state: vec![0.0; n * 12],
-            t: vec![0.0; n],
-            reference: vec![0.0; n * 3],
-            thrust: vec![0.0; n * 4],
-            reward_terms: vec![0.0; n * N_TERMS],
-            quaternion: vec![0.0; n * 4],
-            rotor_speed: vec![0.0; n * 4],
-            plant: vec![0.0; n * N_PLANT],
-            measurement: vec![0.0; n * 12],
-        }
-    }
-
-    /// The buffers as a [`BatchOutput`].
-    pub fn out(&mut self) -> BatchOutput<'_> {
-        BatchOutput {
-            observation: &mut self.observation,
-            reward: &mut self.reward,
-            terminated: &mut self.terminated,
-            truncated: &mut self.truncated,
-            state: &mut self.state,
-            t: &mut self.t,
-            reference: &mut self.reference,
-            thrust: &mut self.thrust,
-            reward_terms: &mut self.reward_terms,
-            quaternion: &mut self.quaternion,
-            rotor_speed: &mut self.rotor_speed,
-            plant: &mut self.plant,
-            measurement: &mut self.measurement,
-        }
-    }
-}
-
-/// The slice of [`BatchOutput`] that belongs to one chunk.
-struct ChunkOutput<'a> {
-    observation: &'a mut [f32],
-    reward: &'a mut [f64],
-    terminated: &'a mut [bool],
-    truncated: &'a mut [bool],
-    state: &'a mut [f64],
-    t: &'a mut [f64],
-    reference: &'a mut [f64],
-    thrust: &'a mut [f64],
-    reward_terms: &'a mut [f64],
-    quaternion: &'a mut [f64],
-    rotor_speed: &'a mut [f64],
-    plant: &'a mut [f32],
-    /// Empty when measurements are not wanted.
-    measurement: &'a mut [f64],
-}
-
-impl ChunkOutput<'_> {
-    fn write(
-        &mut self,
-        i: usize,
-        snap: &Snapshot,
-        report: Option<&StepReport>,
-        plant: &[f32; N_PLANT],
-    ) {
-        self.quaternion[i * 4..(i + 1) * 4].copy_from_slice(&snap.quaternion);
-        self.rotor_speed[i * 4..(i + 1) * 4].copy_from_slice(&snap.rotor_speed);
-        self.plant[i * N_PLANT..(i + 1) * N_PLANT].copy_from_slice(plant);
-        self.observation[i * OBS_DIM..(i + 1) * OBS_DIM].copy_from_slice(&snap.observation);
-        self.state[i * 12..(i + 1) * 12].copy_from_slice(snap.state.as_slice());
-        if !self.measurement.is_empty() {
-            self.measurement[i * 12..(i + 1) * 12].copy_from_slice(snap.measurement.as_slice());
-        }
-        self.t[i] = snap.t;
-        self.reference[i * 3..(i + 1) * 3].copy_from_slice(snap.reference.as_slice());
-        self.thrust[i * 4..(i + 1) * 4].copy_from_slice(snap.thrust.as_slice());
-        let terms = report.map(|r| r.terms).unwrap_or_default().values();
-        self.reward_terms[i * N_TERMS..(i + 1) * N_TERMS].copy_from_slice(&terms);
-        self.reward[i] = report.map_or(0.0, |r| r.reward);
-        self.terminated[i] = report.is_some_and(|r| r.terminated);
-        self.truncated[i] = report.is_some_and(|r| r.truncated);
-    }
-}
 
 /// How many environments ahead of the one being stepped a chunk asks for the memory of.
 const PREFETCH_AHEAD: usize = 4;
@@ -220,7 +65,7 @@ impl Chunk {
         Ok(self.episodes[i].snapshot(&reading, true))
     }
 
-    fn step(&mut self, actions: &[f32], out: &mut ChunkOutput) {
+    fn step(&mut self, actions: &[f32], out: &mut BatchOutput) {
         let n = self.episodes.len();
         for i in 0..PREFETCH_AHEAD.min(n) {
             self.episodes[i].prefetch();
@@ -282,16 +127,6 @@ struct RecordedEnv {
     /// Last seed given to it (constructor or reset).
     seed: u64,
     recording: EnvRecording,
-}
-
-fn split<'a, T>(mut buf: &'a mut [T], sizes: &[usize], width: usize) -> Vec<&'a mut [T]> {
-    let mut parts = Vec::with_capacity(sizes.len());
-    for &n in sizes {
-        let (head, tail) = buf.split_at_mut(n * width);
-        parts.push(head);
-        buf = tail;
-    }
-    parts
 }
 
 /// How a batch of `num_envs` environments is split into rapier worlds: the number of
@@ -481,30 +316,12 @@ impl BatchEnv {
         }
         self.check_envs(envs, "reset")?;
         let k = envs.len();
-        let sized = out.observation.len() == k * OBS_DIM
-            && out.state.len() == k * 12
-            && out.plant.len() == k * N_PLANT
-            && (out.measurement.is_empty() || out.measurement.len() == k * 12);
-        if !sized {
+        if !out.holds(k) {
             return Err(Error::InvalidParameter(format!(
                 "reset_envs output buffers must hold {k} environments"
             )));
         }
-        let mut rows = ChunkOutput {
-            observation: out.observation,
-            reward: out.reward,
-            terminated: out.terminated,
-            truncated: out.truncated,
-            state: out.state,
-            t: out.t,
-            reference: out.reference,
-            thrust: out.thrust,
-            reward_terms: out.reward_terms,
-            quaternion: out.quaternion,
-            rotor_speed: out.rotor_speed,
-            plant: out.plant,
-            measurement: out.measurement,
-        };
+        let mut rows = out.reborrow();
         for (row, (&env, &seed)) in envs.iter().zip(seeds).enumerate() {
             let (c, local) = self.locate(env);
             let chunk = &mut self.chunks[c];
@@ -525,20 +342,7 @@ impl BatchEnv {
 
     fn check_buffers(&self, out: &BatchOutput) -> Result<()> {
         let n = self.num_envs;
-        let ok = out.observation.len() == n * OBS_DIM
-            && out.reward.len() == n
-            && out.terminated.len() == n
-            && out.truncated.len() == n
-            && out.state.len() == n * 12
-            && out.t.len() == n
-            && out.reference.len() == n * 3
-            && out.thrust.len() == n * 4
-            && out.reward_terms.len() == n * N_TERMS
-            && out.quaternion.len() == n * 4
-            && out.rotor_speed.len() == n * 4
-            && out.plant.len() == n * N_PLANT
-            && (out.measurement.is_empty() || out.measurement.len() == n * 12);
-        if ok {
+        if out.holds(n) {
             Ok(())
         } else {
             Err(Error::InvalidParameter(format!(
@@ -547,46 +351,8 @@ impl BatchEnv {
         }
     }
 
-    fn chunk_outputs<'a>(&self, out: &'a mut BatchOutput) -> Vec<ChunkOutput<'a>> {
-        let sizes = self.chunk_sizes();
-        let mut obs = split(out.observation, &sizes, OBS_DIM).into_iter();
-        let mut reward = split(out.reward, &sizes, 1).into_iter();
-        let mut terminated = split(out.terminated, &sizes, 1).into_iter();
-        let mut truncated = split(out.truncated, &sizes, 1).into_iter();
-        let mut state = split(out.state, &sizes, 12).into_iter();
-        let mut t = split(out.t, &sizes, 1).into_iter();
-        let mut reference = split(out.reference, &sizes, 3).into_iter();
-        let mut thrust = split(out.thrust, &sizes, 4).into_iter();
-        let mut terms = split(out.reward_terms, &sizes, N_TERMS).into_iter();
-        let mut quaternion = split(out.quaternion, &sizes, 4).into_iter();
-        let mut rotor_speed = split(out.rotor_speed, &sizes, 4).into_iter();
-        let mut plant = split(out.plant, &sizes, N_PLANT).into_iter();
-        let mut measurement = if out.measurement.is_empty() {
-            sizes
-                .iter()
-                .map(|_| &mut [][..])
-                .collect::<Vec<_>>()
-                .into_iter()
-        } else {
-            split(out.measurement, &sizes, 12).into_iter()
-        };
-        (0..sizes.len())
-            .map(|_| ChunkOutput {
-                observation: obs.next().expect("sized"),
-                reward: reward.next().expect("sized"),
-                terminated: terminated.next().expect("sized"),
-                truncated: truncated.next().expect("sized"),
-                state: state.next().expect("sized"),
-                t: t.next().expect("sized"),
-                reference: reference.next().expect("sized"),
-                thrust: thrust.next().expect("sized"),
-                reward_terms: terms.next().expect("sized"),
-                quaternion: quaternion.next().expect("sized"),
-                rotor_speed: rotor_speed.next().expect("sized"),
-                plant: plant.next().expect("sized"),
-                measurement: measurement.next().expect("sized"),
-            })
-            .collect()
+    fn chunk_outputs<'a>(&self, out: &'a mut BatchOutput) -> Vec<BatchOutput<'a>> {
+        out.reborrow().split(&self.chunk_sizes())
     }
 
     /// Resets every environment; `seeds[i]` (if given) reseeds environment i and

@@ -2,6 +2,7 @@
 //! and the reset/step of a single environment. No Python here.
 
 pub mod batch;
+pub mod batch_output;
 pub mod config;
 pub mod episode;
 pub mod observation;
@@ -14,7 +15,8 @@ mod single;
 pub mod task;
 pub mod termination;
 
-pub use batch::{BatchBuffers, BatchEnv, BatchOutput};
+pub use batch::BatchEnv;
+pub use batch_output::{BatchBuffers, BatchOutput, BATCH_FIELDS};
 pub use config::{EnvConfig, SensorNoise};
 pub use episode::{action_to_thrust, thrust_to_action, Episode, Snapshot, StepReport};
 pub use observation::OBS_DIM;

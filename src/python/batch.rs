@@ -8,14 +8,15 @@
 //! see: a view, a memoryview, a tensor made with `torch.from_numpy` or a stored reference
 //! each keep the count above one, and such an array is never written again.
 
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyArrayDyn, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple};
 
 use super::{config_for, to_py_err};
-use crate::env::batch::{N_PLANT, N_TERMS};
-use crate::env::{BatchEnv, BatchOutput, OBS_DIM};
+use crate::env::batch_output::{batch_fields, FieldKind, BATCH_FIELDS};
+use crate::env::{BatchEnv, BatchOutput};
 use crate::model::state::state_from_slice;
 
 /// N quadrotor environments stepped together in Rust.
@@ -33,63 +34,142 @@ pub struct NativeBatchEnv {
 const SPARE_SETS: usize = 2;
 
 /// Defines [`Arrays`] (the output arrays of one batch call, new or reused) and
-/// [`KeptArrays`] (the same arrays held between calls) from one list of fields, with the
-/// conversions between them.
+/// [`KeptArrays`] (the same arrays held between calls), with the conversions between them,
+/// from the record's one field list ([`batch_fields!`]). A field is `None` where it is not
+/// wanted (the optional measurement without sensor noise).
 macro_rules! output_arrays {
-    ($($field:ident: $ty:ty),* $(,)?) => {
+    ($($name:ident: $ty:ty [$width:expr] $kind:ident $doc:literal),* $(,)?) => {
         /// The output arrays of one batch call (new, or reused from [`KeptArrays`]).
         struct Arrays<'py> {
-            $($field: Bound<'py, $ty>,)*
-            /// Measured states, only where sensor noise is on.
-            measurement: Option<Bound<'py, PyArray2<f64>>>,
+            $($name: Option<Bound<'py, PyArrayDyn<$ty>>>,)*
         }
 
         /// [`Arrays`] held between calls.
         struct KeptArrays {
-            $($field: Py<$ty>,)*
-            measurement: Option<Py<PyArray2<f64>>>,
+            $($name: Option<Py<PyArrayDyn<$ty>>>,)*
         }
 
         impl KeptArrays {
             fn bind<'py>(&self, py: Python<'py>) -> Arrays<'py> {
                 Arrays {
-                    $($field: self.$field.bind(py).clone(),)*
-                    measurement: self.measurement.as_ref().map(|m| m.bind(py).clone()),
+                    $($name: self.$name.as_ref().map(|a| a.bind(py).clone()),)*
                 }
             }
 
             fn handles(&self) -> impl Iterator<Item = &Py<PyAny>> {
-                [$(self.$field.as_any(),)*]
+                [$(self.$name.as_ref().map(|a| a.as_any()),)*]
                     .into_iter()
-                    .chain(self.measurement.as_ref().map(|m| m.as_any()))
+                    .flatten()
             }
         }
 
-        impl Arrays<'_> {
+        impl<'py> Arrays<'py> {
             /// Handles on these arrays, to be kept for a later call.
             fn kept(&self) -> KeptArrays {
                 KeptArrays {
-                    $($field: self.$field.clone().unbind(),)*
-                    measurement: self.measurement.as_ref().map(|m| m.clone().unbind()),
+                    $($name: self.$name.as_ref().map(|a| a.clone().unbind()),)*
                 }
+            }
+
+            /// New arrays for `n` rows, the optional ones only `with_optional`.
+            fn new(py: Python<'py>, n: usize, with_optional: bool) -> Self {
+                // SAFETY: the arrays are left uninitialized (a large batch would otherwise
+                // spend a memset on every step); every batch step and reset writes every
+                // element of every row before the arrays reach Python, and on an error they
+                // are dropped unread.
+                unsafe {
+                    Self {
+                        $($name: (FieldKind::$kind != FieldKind::Optional || with_optional)
+                            .then(|| PyArrayDyn::new(py, shape(n, $width), false)),)*
+                    }
+                }
+            }
+
+            /// Runs `f` on the arrays' memory with the GIL released.
+            fn fill(
+                &self,
+                py: Python<'py>,
+                f: impl FnOnce(&mut BatchOutput) -> crate::Result<()> + Send,
+            ) -> PyResult<()> {
+                $(let mut $name = self.$name.as_ref().map(|a| a.readwrite());)*
+                let mut out = BatchOutput {
+                    $($name: match $name.as_mut() {
+                        Some(a) => a.as_slice_mut()?,
+                        None => &mut [],
+                    },)*
+                };
+                py.detach(|| f(&mut out)).map_err(to_py_err)
+            }
+
+            /// The arrays as a `BatchStep` (every field) or, not `step`, a `BatchReset` (the
+            /// fields a reset fills); an array not wanted is None.
+            fn into_record(self, py: Python<'py>, step: bool) -> PyResult<Bound<'py, PyAny>> {
+                let mut items: Vec<Bound<'py, PyAny>> = Vec::new();
+                $(if step || FieldKind::$kind != FieldKind::Step {
+                    items.push(match self.$name {
+                        Some(a) => a.into_any(),
+                        None => py.None().into_bound(py),
+                    });
+                })*
+                let [step_class, reset_class] = record_classes(py)?;
+                let class = if step { step_class } else { reset_class };
+                class.bind(py).call1(PyTuple::new(py, items)?)
             }
         }
     };
 }
 
-output_arrays! {
-    obs: PyArray2<f32>,
-    reward: PyArray1<f64>,
-    terminated: PyArray1<bool>,
-    truncated: PyArray1<bool>,
-    state: PyArray2<f64>,
-    t: PyArray1<f64>,
-    reference: PyArray2<f64>,
-    thrust: PyArray2<f64>,
-    terms: PyArray2<f64>,
-    quaternion: PyArray2<f64>,
-    rotor_speed: PyArray2<f64>,
-    plant: PyArray2<f32>,
+batch_fields!(output_arrays);
+
+/// A numpy shape for `n` rows of `width` values: (n,) for width 1, else (n, width).
+fn shape(n: usize, width: usize) -> Vec<usize> {
+    if width == 1 {
+        vec![n]
+    } else {
+        vec![n, width]
+    }
+}
+
+/// The named tuples a batch call returns, made once from the record's field list:
+/// `BatchStep` (every field of [`BATCH_FIELDS`]) and `BatchReset` (those a reset fills).
+pub(super) fn record_classes(py: Python<'_>) -> PyResult<&[Py<PyAny>; 2]> {
+    static CLASSES: PyOnceLock<[Py<PyAny>; 2]> = PyOnceLock::new();
+    CLASSES.get_or_try_init(py, || {
+        let namedtuple = py.import("collections")?.getattr("namedtuple")?;
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("module", "rotorgym._native")?;
+        let make = |name: &str, doc: &str, step: bool| -> PyResult<Py<PyAny>> {
+            let fields: Vec<&str> = BATCH_FIELDS
+                .iter()
+                .filter(|f| step || f.kind != FieldKind::Step)
+                .map(|f| f.name)
+                .collect();
+            let class = namedtuple.call((name, fields), Some(&kwargs))?;
+            class.setattr("__doc__", doc)?;
+            Ok(class.unbind())
+        };
+        Ok([
+            make(
+                "BatchStep",
+                "One batch step's arrays, one row per environment (fields: BATCH_FIELDS).",
+                true,
+            )?,
+            make(
+                "BatchReset",
+                "One batch reset's arrays, one row per environment (the BATCH_FIELDS a \
+                 reset fills).",
+                false,
+            )?,
+        ])
+    })
+}
+
+/// The record's field list for Python: (name, numpy dtype, width, kind) per field.
+pub(super) fn batch_fields() -> Vec<(&'static str, &'static str, usize, &'static str)> {
+    BATCH_FIELDS
+        .iter()
+        .map(|f| (f.name, f.dtype, f.width, f.kind.name()))
+        .collect()
 }
 
 impl KeptArrays {
@@ -120,99 +200,6 @@ impl<'py> Arrays<'py> {
             Some(k) => spare.remove(k).bind(py),
             None => Self::new(py, n, with_measurement),
         }
-    }
-
-    fn new(py: Python<'py>, n: usize, with_measurement: bool) -> Self {
-        // SAFETY: the arrays are left uninitialized (a large batch would otherwise spend a
-        // memset on every step); every batch step and reset writes every element of every
-        // row before the arrays reach Python, and on an error they are dropped unread.
-        unsafe {
-            Self {
-                obs: PyArray2::new(py, [n, OBS_DIM], false),
-                reward: PyArray1::new(py, n, false),
-                terminated: PyArray1::new(py, n, false),
-                truncated: PyArray1::new(py, n, false),
-                state: PyArray2::new(py, [n, 12], false),
-                t: PyArray1::new(py, n, false),
-                reference: PyArray2::new(py, [n, 3], false),
-                thrust: PyArray2::new(py, [n, 4], false),
-                terms: PyArray2::new(py, [n, N_TERMS], false),
-                quaternion: PyArray2::new(py, [n, 4], false),
-                rotor_speed: PyArray2::new(py, [n, 4], false),
-                plant: PyArray2::new(py, [n, N_PLANT], false),
-                measurement: with_measurement.then(|| PyArray2::new(py, [n, 12], false)),
-            }
-        }
-    }
-
-    /// Runs `f` on the arrays' memory with the GIL released.
-    fn fill(
-        &self,
-        py: Python<'py>,
-        f: impl FnOnce(&mut BatchOutput) -> crate::Result<()> + Send,
-    ) -> PyResult<()> {
-        let mut obs = self.obs.readwrite();
-        let mut reward = self.reward.readwrite();
-        let mut terminated = self.terminated.readwrite();
-        let mut truncated = self.truncated.readwrite();
-        let mut state = self.state.readwrite();
-        let mut t = self.t.readwrite();
-        let mut reference = self.reference.readwrite();
-        let mut thrust = self.thrust.readwrite();
-        let mut terms = self.terms.readwrite();
-        let mut quaternion = self.quaternion.readwrite();
-        let mut rotor_speed = self.rotor_speed.readwrite();
-        let mut plant = self.plant.readwrite();
-        let mut measurement = self.measurement.as_ref().map(|m| m.readwrite());
-        let mut out = BatchOutput {
-            observation: obs.as_slice_mut()?,
-            reward: reward.as_slice_mut()?,
-            terminated: terminated.as_slice_mut()?,
-            truncated: truncated.as_slice_mut()?,
-            state: state.as_slice_mut()?,
-            t: t.as_slice_mut()?,
-            reference: reference.as_slice_mut()?,
-            thrust: thrust.as_slice_mut()?,
-            reward_terms: terms.as_slice_mut()?,
-            quaternion: quaternion.as_slice_mut()?,
-            rotor_speed: rotor_speed.as_slice_mut()?,
-            plant: plant.as_slice_mut()?,
-            measurement: match measurement.as_mut() {
-                Some(m) => m.as_slice_mut()?,
-                None => &mut [],
-            },
-        };
-        py.detach(|| f(&mut out)).map_err(to_py_err)
-    }
-
-    fn into_tuple(self, py: Python<'py>, with_step: bool) -> PyResult<Bound<'py, PyTuple>> {
-        let mut items = vec![self.obs.into_any()];
-        if with_step {
-            items.extend([
-                self.reward.into_any(),
-                self.terminated.into_any(),
-                self.truncated.into_any(),
-            ]);
-        }
-        items.extend([
-            self.state.into_any(),
-            self.t.into_any(),
-            self.reference.into_any(),
-            self.thrust.into_any(),
-        ]);
-        if with_step {
-            items.push(self.terms.into_any());
-        }
-        items.extend([
-            self.quaternion.into_any(),
-            self.rotor_speed.into_any(),
-            self.plant.into_any(),
-        ]);
-        items.push(match self.measurement {
-            Some(m) => m.into_any(),
-            None => py.None().into_bound(py),
-        });
-        PyTuple::new(py, items)
     }
 }
 
@@ -245,8 +232,8 @@ impl NativeBatchEnv {
         })
     }
 
-    /// Resets every environment; returns (obs, state, t, reference, thrust, quaternion,
-    /// rotor_speed, plant, measurement); measurement is None without sensor noise. `plant` fixes plant values for every environment's episode.
+    /// Resets every environment; returns a `BatchReset` (measurement None without sensor
+    /// noise). `plant` fixes plant values for every environment's episode.
     #[pyo3(signature = (seeds, initial_states=None, plant=None))]
     fn reset<'py>(
         &mut self,
@@ -254,7 +241,7 @@ impl NativeBatchEnv {
         seeds: Vec<Option<u64>>,
         initial_states: Option<PyReadonlyArray2<'py, f64>>,
         plant: Option<&Bound<'py, PyDict>>,
-    ) -> PyResult<Bound<'py, PyTuple>> {
+    ) -> PyResult<Bound<'py, PyAny>> {
         let fixed = super::overrides_from_dict(plant)?;
         let n = self.inner.num_envs();
         let starts = match initial_states {
@@ -282,34 +269,33 @@ impl NativeBatchEnv {
             inner.reset_with_plant(&seeds, &starts, &fixed, out)
         })?;
         self.keep(&arrays);
-        arrays.into_tuple(py, false)
+        arrays.into_record(py, false)
     }
 
     /// Resets only the environments `envs` (each at most once; `seeds[k]` reseeds
-    /// `envs[k]`, None continues its streams); returns their rows, in that order, laid out
-    /// as `reset` returns all of them.
+    /// `envs[k]`, None continues its streams); returns their rows, in that order, as a
+    /// `BatchReset` like `reset`'s.
     #[pyo3(signature = (envs, seeds=None))]
     fn reset_envs<'py>(
         &mut self,
         py: Python<'py>,
         envs: Vec<usize>,
         seeds: Option<Vec<Option<u64>>>,
-    ) -> PyResult<Bound<'py, PyTuple>> {
+    ) -> PyResult<Bound<'py, PyAny>> {
         let seeds = seeds.unwrap_or_else(|| vec![None; envs.len()]);
         let arrays = Arrays::new(py, envs.len(), self.inner.has_measurement());
         let inner = &mut self.inner;
         arrays.fill(py, |out| inner.reset_envs(&envs, &seeds, out))?;
-        arrays.into_tuple(py, false)
+        arrays.into_record(py, false)
     }
 
-    /// Steps every environment; returns (obs, reward, terminated, truncated, state, t,
-    /// reference, thrust, reward_terms, quaternion, rotor_speed, plant, measurement);
-    /// measurement is None without sensor noise.
+    /// Steps every environment; returns a `BatchStep` (measurement None without sensor
+    /// noise).
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         actions: PyReadonlyArray2<'py, f32>,
-    ) -> PyResult<Bound<'py, PyTuple>> {
+    ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.inner.num_envs();
         if actions.shape() != [n, 4] {
             return Err(PyValueError::new_err(format!(
@@ -329,7 +315,7 @@ impl NativeBatchEnv {
         let inner = &mut self.inner;
         arrays.fill(py, |out| inner.step(slice, out))?;
         self.keep(&arrays);
-        arrays.into_tuple(py, true)
+        arrays.into_record(py, true)
     }
 
     /// Number of environments.

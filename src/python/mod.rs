@@ -168,6 +168,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
         crate::control::CONTROLLER_KEYWORDS.to_vec(),
     )?;
     m.add("OBS_DIM", crate::env::OBS_DIM)?;
+    m.add("BATCH_FIELDS", batch::batch_fields())?;
+    let [step, reset] = batch::record_classes(m.py())?;
+    m.add("BatchStep", step.bind(m.py()))?;
+    m.add("BatchReset", reset.bind(m.py()))?;
     m.add("AIRFRAMES", airframes(m.py())?)?;
     m.add("ACTION_MODES", crate::flight::ActionMode::NAMES.to_vec())?;
     m.add("ROTOR_LAYOUTS", crate::model::RotorLayout::NAMES.to_vec())?;

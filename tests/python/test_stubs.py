@@ -15,11 +15,27 @@ def _stub():
     for node in tree.body:
         if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
             names.add(node.target.id)
+        elif isinstance(node, ast.ClassDef) and _is_named_tuple(node):
+            names.add(node.name)
         elif isinstance(node, ast.ClassDef):
             classes[node.name] = {n.name: n for n in node.body if isinstance(n, ast.FunctionDef)}
         elif isinstance(node, ast.FunctionDef):
             functions[node.name] = node
     return names, classes, functions
+
+
+def _is_named_tuple(node: ast.ClassDef) -> bool:
+    return any(isinstance(b, ast.Name) and b.id == "NamedTuple" for b in node.bases)
+
+
+def _named_tuples() -> dict[str, list[tuple[str, str]]]:
+    """The stub's NamedTuple classes: (field, annotation) in order."""
+    tree = ast.parse(STUB.read_text())
+    return {
+        node.name: [(n.target.id, ast.unparse(n.annotation)) for n in node.body if isinstance(n, ast.AnnAssign)]
+        for node in tree.body
+        if isinstance(node, ast.ClassDef) and _is_named_tuple(node)
+    }
 
 
 def _params(fn: ast.FunctionDef) -> list[str]:
@@ -71,3 +87,41 @@ def test_stubbed_signatures_match_the_binary():
                 got = _runtime_params(getattr(cls, member))
             if got is not None:
                 assert got == _params(fn), f"{cls_name}.{member}: binary {got}, stub {_params(fn)}"
+
+
+_DTYPES_BY_NAME = {"float32": "_F32", "float64": "_F64", "bool": "_BOOL"}
+
+
+def test_stubbed_batch_records_are_the_binary_field_list():
+    """BatchStep and BatchReset in the stub: the fields, order and dtypes of BATCH_FIELDS."""
+    stubbed = _named_tuples()
+    fields = _native.BATCH_FIELDS
+    wanted = {
+        "BatchStep": fields,
+        "BatchReset": [f for f in fields if f[3] != "step"],
+    }
+    assert set(stubbed) == set(wanted)
+    for name, want in wanted.items():
+        assert getattr(_native, name)._fields == tuple(f[0] for f in want), name
+        expected = [
+            (f[0], _DTYPES_BY_NAME[f[1]] + (" | None" if f[3] == "optional" else "")) for f in want
+        ]
+        assert stubbed[name] == expected, name
+
+
+def test_batch_records_hold_arrays_of_the_listed_dtypes_and_widths():
+    import numpy as np
+
+    env = _native.NativeBatchEnv("hover", 3)
+    reset = env.reset([0, 1, 2])
+    step = env.step(np.zeros((3, 4), dtype=np.float32))
+    for record in (reset, step):
+        for name, dtype, width, kind in _native.BATCH_FIELDS:
+            if name not in record._fields:
+                assert kind == "step" and record is reset
+                continue
+            value = getattr(record, name)
+            if kind == "optional" and value is None:
+                continue
+            assert value.dtype == np.dtype(dtype), name
+            assert value.shape == ((3,) if width == 1 else (3, width)), name
