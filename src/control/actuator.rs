@@ -420,7 +420,7 @@ impl Controller for Actuated {
         }
     }
 
-    fn diagnostics(&self) -> &super::Diagnostics {
+    fn diagnostics(&self) -> &super::controller::Diagnostics {
         self.inner.diagnostics()
     }
 }
@@ -428,7 +428,7 @@ impl Controller for Actuated {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::zoh_quadrotor;
+    use crate::control::linalg::zoh_quadrotor;
     use crate::model::idx;
     use crate::model::sdc::{hover_linearization, sdc_matrices};
 
@@ -597,7 +597,7 @@ mod tests {
             motor_time_constant: 0.15,
             action_delay: 0,
         };
-        let cfg = crate::control::ControllerOptions::default()
+        let cfg = crate::control::defaults::ControllerOptions::default()
             .resolve("mpc", "hover")
             .unwrap();
         let inner = crate::control::LinearMpc::lagged(&p, &cfg, 0.15).unwrap();

@@ -260,8 +260,12 @@ impl ControllerOptions {
             qp_solver: self.qp_solver.unwrap_or_default(),
             max_roll: self.max_roll.unwrap_or(std::f64::consts::PI),
             max_pitch: self.max_pitch.unwrap_or(std::f64::consts::FRAC_PI_2),
-            max_yaw_error: self.max_yaw_error.unwrap_or(super::DEFAULT_MAX_YAW_ERROR),
-            pitch_guard: self.pitch_guard.unwrap_or(super::DEFAULT_PITCH_GUARD),
+            max_yaw_error: self
+                .max_yaw_error
+                .unwrap_or(super::frame::DEFAULT_MAX_YAW_ERROR),
+            pitch_guard: self
+                .pitch_guard
+                .unwrap_or(super::experts::fallback::DEFAULT_PITCH_GUARD),
         })
     }
 }

@@ -2,7 +2,10 @@
 //! actuators lag or delay.
 
 use super::actuator::{Actuated, Actuators};
-use super::{Blended, Controller, ControllerName, ControllerOptions, LinearMpc, SdcNmpc, Sdre};
+use super::controller::Controller;
+use super::defaults::ControllerOptions;
+use super::experts::{Blended, LinearMpc, SdcNmpc, Sdre};
+use super::name::ControllerName;
 use crate::error::Result;
 use crate::model::QuadParams;
 

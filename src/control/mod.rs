@@ -12,46 +12,35 @@
 //! thus gives a finite action in [0, f_max].
 
 pub mod actuator;
-pub mod blended;
 pub mod closed_loop;
 mod controller;
 pub mod defaults;
+pub mod experts;
 mod factory;
-mod fallback;
 mod frame;
-pub mod kalman;
 pub mod linalg;
-pub mod mpc;
-mod mpc_core;
 pub mod name;
-pub mod nmpc;
-pub mod observed;
 pub mod qp;
-pub mod sdre;
 #[cfg(test)]
 pub(crate) mod test_support;
 #[cfg(test)]
 mod tests;
 
 pub use actuator::{Actuated, Actuators, MotorModel};
-pub use blended::Blended;
 pub use closed_loop::{simulate, ClosedLoopResult};
 pub use controller::{Controller, Diagnostics, SolveStatus, SolveTimes, SOLVE_TIME_CAPACITY};
 pub use defaults::{default_weights, ControllerOptions, QpSolver, Weights, CONTROLLER_KEYWORDS};
-pub use factory::{make_controller, make_controller_for, CONTROLLER_NAMES};
-pub use fallback::{
+pub use experts::fallback::{
     in_domain, input_weight_scale, saturate, saturate_with_priority, LqrFallback,
     DEFAULT_PITCH_GUARD,
 };
+pub use experts::mpc_core::build_qp;
+pub use experts::{blended, kalman, mpc, nmpc, observed, sdre};
+pub use experts::{Blended, KalmanFilter, LinearMpc, Observed, SdcNmpc, Sdre};
+pub use factory::{make_controller, make_controller_for, CONTROLLER_NAMES};
 pub use frame::{
     angle_error, reference_state, state_error, unwrap_angles, wrap_angle, wrap_angles,
     ControlFrame, DEFAULT_MAX_YAW_ERROR,
 };
-pub use kalman::KalmanFilter;
 pub use linalg::{dare, dare_residual, expm, lqr, zoh, zoh_quadrotor};
-pub use mpc::LinearMpc;
-pub use mpc_core::build_qp;
 pub use name::ControllerName;
-pub use nmpc::SdcNmpc;
-pub use observed::Observed;
-pub use sdre::Sdre;

@@ -170,7 +170,7 @@ fn reproduces_the_moving_reference_qp() {
 /// controllers'), 1e-10 and 1e-12.)
 #[test]
 fn active_set_matches_clarabel_on_constrained_nmpc_qps() {
-    use crate::control::mpc_core::{build_qp, fill_refs};
+    use crate::control::experts::mpc_core::{build_qp, fill_refs};
     use crate::control::{in_domain, unwrap_angles, zoh_quadrotor, ControlFrame, Controller};
     use crate::control::{ControllerOptions, SdcNmpc};
     use crate::env::{thrust_to_action, Env, EnvConfig, Task};

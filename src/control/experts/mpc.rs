@@ -1,20 +1,20 @@
 //! Linear MPC on the hover model (thesis ch. 3).
 //!
 //! Model: the ZOH discretization (Ts = `params.dt`) of the hover linearization, in the
-//! heading frame of [`super::ControlFrame`] (where the state's yaw is 0, the heading the
+//! heading frame of [`crate::control::ControlFrame`] (where the state's yaw is 0, the heading the
 //! model is linearized at; the model is translation invariant, so the absolute state in
 //! that frame is used directly) and with inputs u = F − F_h. Horizons N = 40, M = 25 by default; cost and
-//! constraints as in [`super::qp`]. The Hessian is constant, so each step only updates the
+//! constraints as in [`crate::control::qp`]. The Hessian is constant, so each step only updates the
 //! linear term of the reused clarabel solver.
 //!
 //! With lagging motors ([`LinearMpc::lagged`]) the model is the hover linearization
 //! augmented with the rotor thrusts (`control::actuator`): 16 states, the same inputs (the
 //! thrust commands), discretized exactly.
 
-use super::actuator::Discretization;
-use super::defaults::ControllerConfig;
 use super::mpc_core::MpcCore;
-use super::{Controller, Diagnostics};
+use crate::control::actuator::Discretization;
+use crate::control::controller::{Controller, Diagnostics};
+use crate::control::defaults::ControllerConfig;
 use crate::error::Result;
 use crate::model::sdc::hover_linearization;
 use crate::model::{QuadParams, State, Thrust};
@@ -83,9 +83,11 @@ impl<const NX: usize> Controller for LinearMpc<NX> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::mpc_core::fill_refs;
+    use crate::control::defaults::ControllerOptions;
+    use crate::control::experts::fallback::saturate;
+    use crate::control::experts::mpc_core::fill_refs;
+    use crate::control::frame::ControlFrame;
     use crate::control::test_support::Circle;
-    use crate::control::{saturate, ControlFrame, ControllerOptions};
     use crate::model::idx;
     use nalgebra::Vector4;
 

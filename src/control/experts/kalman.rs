@@ -7,7 +7,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::linalg::riccati::dare;
+use crate::control::linalg::riccati::dare;
 use crate::error::{Error, Result};
 
 /// Steady-state Kalman filter in predict/update form.

@@ -2,7 +2,7 @@
 //!
 //! At every step the SDC matrices A(x_k), B(x_k) of [`crate::model::sdc`] (with the split
 //! [`VELOCITY_SHARE`] of their ω × v terms) at the current
-//! state (in the heading frame of [`super::ControlFrame`]) are ZOH-discretized and replace the hover model in the condensed MPC QP. As in the
+//! state (in the heading frame of [`crate::control::ControlFrame`]) are ZOH-discretized and replace the hover model in the condensed MPC QP. As in the
 //! thesis, the frozen pair is applied to the whole predicted state over the horizon:
 //! x_{j+1} = A_d(x_k) x_j + B_d(x_k) u_j. Because the SDC form is exact, the prediction's
 //! first derivative at x_k equals the nonlinear model's (including gravity and the
@@ -14,11 +14,11 @@
 //! With lagging motors ([`SdcNmpc::lagged`]) A(x), B(x) are augmented with the rotor thrusts
 //! (`control::actuator`): 16 states, the thrust commands as inputs, discretized exactly.
 
-use super::actuator::Discretization;
-use super::defaults::ControllerConfig;
 use super::mpc_core::MpcCore;
-use super::qp::CondensedMpcQp;
-use super::{Controller, Diagnostics};
+use crate::control::actuator::Discretization;
+use crate::control::controller::{Controller, Diagnostics};
+use crate::control::defaults::ControllerConfig;
+use crate::control::qp::CondensedMpcQp;
 use crate::error::Result;
 use crate::model::sdc::sdc_matrices_split;
 use crate::model::{QuadParams, State, Thrust};
@@ -75,7 +75,7 @@ impl<const NX: usize> SdcNmpc<NX> {
 }
 
 /// Rebuilds the prediction model of `qp` at the (control-frame) `state`; false outside
-/// the controller's domain (see [`super::in_domain`]) or when the model cannot be built.
+/// the controller's domain (see [`super::fallback::in_domain`]) or when the model cannot be built.
 fn update_model<const NX: usize>(
     params: &QuadParams,
     model: &Discretization<NX>,
@@ -84,7 +84,7 @@ fn update_model<const NX: usize>(
     pitch_guard: f64,
     velocity_share: f64,
 ) -> bool {
-    if !super::in_domain(state, pitch_guard) {
+    if !super::fallback::in_domain(state, pitch_guard) {
         return false;
     }
     let (a, b) = sdc_matrices_split(params, state, velocity_share);

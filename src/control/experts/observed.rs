@@ -3,16 +3,17 @@
 //! The estimate is propagated with the nonlinear model (one RK4 step of the applied thrust
 //! over Ts: the controller's own output, or what [`Controller::observe`] reported) and corrected with the steady-state Kalman gain of the ZOH hover model for
 //! full-state measurements: x̂ ← x̂⁻ + L (y − x̂⁻). The gain comes from
-//! [`super::KalmanFilter`] with the measurement covariance of the sensor noise and a small
+//! [`super::kalman::KalmanFilter`] with the measurement covariance of the sensor noise and a small
 //! process covariance. Nonlinear prediction keeps the estimate unbiased on aggressive
 //! references, where the hover model alone would lag.
 
 use nalgebra::{DMatrix, DVector, SMatrix};
 
 use super::kalman::KalmanFilter;
-use super::linalg::discretize::zoh;
-use super::linalg::small::to_dmatrix;
-use super::{state_error, wrap_angles, Controller, Diagnostics};
+use crate::control::controller::{Controller, Diagnostics};
+use crate::control::frame::{state_error, wrap_angles};
+use crate::control::linalg::discretize::zoh;
+use crate::control::linalg::small::to_dmatrix;
 use crate::error::Result;
 use crate::model::sdc::hover_linearization;
 use crate::model::{rk4_step, QuadParams, State, Thrust};

@@ -2,16 +2,18 @@
 //! clarabel solver, the LQR fallback, the previous input of the ΔU penalty, the reference
 //! over the horizon, the bounds and the diagnostics, and the step that solves and applies
 //! u_0 or falls back. The two controllers differ only in their prediction model: fixed at
-//! hover for [`super::LinearMpc`], rebuilt at every state for [`super::SdcNmpc`].
+//! hover for [`super::mpc::LinearMpc`], rebuilt at every state for [`super::nmpc::SdcNmpc`].
 
 use std::time::Instant;
 
 use nalgebra::Vector4;
 
-use super::actuator::{Discretization, RotorDeviation};
-use super::defaults::ControllerConfig;
-use super::qp::{CondensedMpcQp, MpcQpSpec};
-use super::{saturate, unwrap_angles, ControlFrame, Diagnostics, LqrFallback, SolveStatus};
+use super::fallback::{saturate, LqrFallback};
+use crate::control::actuator::{Discretization, RotorDeviation};
+use crate::control::controller::{Diagnostics, SolveStatus};
+use crate::control::defaults::ControllerConfig;
+use crate::control::frame::{unwrap_angles, ControlFrame};
+use crate::control::qp::{CondensedMpcQp, MpcQpSpec};
 use crate::error::Result;
 use crate::model::{QuadParams, State, Thrust};
 use crate::scenario::Scenario;
@@ -157,7 +159,7 @@ pub fn build_qp<const NX: usize>(
         max_iter: cfg.max_iter,
     })?;
     qp.set_shortcut(!cfg.clarabel_every_step);
-    qp.set_active_set(cfg.qp_solver == super::defaults::QpSolver::ActiveSet);
+    qp.set_active_set(cfg.qp_solver == crate::control::defaults::QpSolver::ActiveSet);
     Ok(qp)
 }
 
@@ -177,7 +179,7 @@ pub(crate) fn fill_refs(
 }
 
 /// The shared MPC step: solve, then apply u_0 or fall back (outside the controller's
-/// domain, see [`super::in_domain`], or when the solve fails). Returns the thrust. `state`,
+/// domain, see [`super::fallback::in_domain`], or when the solve fails). Returns the thrust. `state`,
 /// `refs` and `x_ref_now` are in the controller's [`ControlFrame`].
 #[allow(clippy::too_many_arguments)]
 fn mpc_step<const NX: usize>(
@@ -197,7 +199,7 @@ fn mpc_step<const NX: usize>(
     let mut status = SolveStatus::NonFinite;
     let mut iterations = 0;
     let mut thrust = None;
-    if super::in_domain(state, pitch_guard) {
+    if super::fallback::in_domain(state, pitch_guard) {
         // The QP works on the absolute state; moving its angles by whole turns to within π
         // of the reference makes every predicted error the wrapped one (the hover and SDC
         // models do not depend on the angles' whole turns).

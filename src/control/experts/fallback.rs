@@ -3,8 +3,9 @@
 
 use nalgebra::SMatrix;
 
-use super::linalg::riccati_fixed::lqr_quadrotor;
-use super::{state_error, zoh_quadrotor};
+use crate::control::frame::state_error;
+use crate::control::linalg::discretize::zoh_quadrotor;
+use crate::control::linalg::riccati_fixed::lqr_quadrotor;
 use crate::error::Result;
 use crate::model::sdc::hover_linearization;
 use crate::model::{idx, QuadParams, State, Thrust};

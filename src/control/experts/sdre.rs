@@ -1,6 +1,6 @@
 //! State-dependent Riccati equation controller (thesis ch. 4).
 //!
-//! Every step, in the heading frame of [`super::ControlFrame`]: A(x), B(x) from the exact
+//! Every step, in the heading frame of [`crate::control::ControlFrame`]: A(x), B(x) from the exact
 //! SDC factorization → ZOH over Ts → DARE (eq. 4.5)
 //! → K(x) (eq. 4.6) → F = F_h − K(x) (x − x_ref), saturated to [0, f_max]. A failed
 //! Riccati solve (or a non-finite state) falls back to the hover-LQR gain.
@@ -11,13 +11,12 @@
 
 use std::time::Instant;
 
-use super::actuator::{Discretization, RotorDeviation};
-use super::defaults::ControllerConfig;
-use super::linalg::riccati_fixed;
-use super::{
-    saturate_with_priority, state_error, ControlFrame, Controller, Diagnostics, LqrFallback,
-    SolveStatus, DEFAULT_MAX_YAW_ERROR, DEFAULT_PITCH_GUARD,
-};
+use super::fallback::{saturate_with_priority, LqrFallback, DEFAULT_PITCH_GUARD};
+use crate::control::actuator::{Discretization, RotorDeviation};
+use crate::control::controller::{Controller, Diagnostics, SolveStatus};
+use crate::control::defaults::ControllerConfig;
+use crate::control::frame::{state_error, ControlFrame, DEFAULT_MAX_YAW_ERROR};
+use crate::control::linalg::riccati_fixed;
 use crate::error::Result;
 use crate::model::sdc::sdc_matrices;
 use crate::model::{QuadParams, State, Thrust};
@@ -112,7 +111,7 @@ impl<const NX: usize> Sdre<NX> {
     /// The SDRE gain K(x) (4 × NX) at `state`; an error outside the controller's domain
     /// (a non-finite state or |θ| ≥ the pitch guard).
     pub fn gain(&self, state: &State) -> Result<SMatrix<f64, 4, NX>> {
-        if !super::in_domain(state, self.pitch_guard) {
+        if !super::fallback::in_domain(state, self.pitch_guard) {
             return Err(crate::error::Error::InvalidState(format!(
                 "SDRE needs a finite state with |theta| < {} rad",
                 self.pitch_guard

@@ -7,8 +7,11 @@
 
 use std::time::Instant;
 
-use super::defaults::ControllerConfig;
-use super::{saturate, Controller, Diagnostics, SdcNmpc, Sdre};
+use super::fallback::saturate;
+use super::nmpc::SdcNmpc;
+use super::sdre::Sdre;
+use crate::control::controller::{Controller, Diagnostics};
+use crate::control::defaults::ControllerConfig;
 use crate::error::Result;
 use crate::model::{QuadParams, State, Thrust};
 use crate::scenario::Scenario;
@@ -118,8 +121,8 @@ impl<const NX: usize> Controller for Blended<NX> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control::defaults::ControllerOptions;
     use crate::control::test_support::Circle;
-    use crate::control::ControllerOptions;
     use crate::model::idx;
 
     fn circle() -> Circle {
