@@ -24,8 +24,8 @@
 
 use nalgebra::{SMatrix, SVector, Vector4};
 
-use super::small::Mat;
-use super::Controller;
+use super::controller::Controller;
+use super::linalg::small::Mat;
 use crate::error::{Error, Result};
 use crate::model::sdc::{Mat12, Mat12x4};
 use crate::model::{derivative, QuadParams, State, Thrust};
@@ -124,7 +124,7 @@ with_avx2!(
 
 #[inline(always)]
 fn small_expm_20(m: &Mat<20, 20>) -> Option<Mat<20, 20>> {
-    super::small::expm(m)
+    super::linalg::expm::expm_fixed(m)
 }
 
 /// The exact discretization of a controller's prediction model of `NX` states from the
@@ -147,7 +147,7 @@ impl Discretization<12> {
     pub(crate) fn instantaneous() -> Self {
         Self {
             tau: 0.0,
-            discretize: |a, b, _, ts| super::zoh_quadrotor(a, b, ts),
+            discretize: |a, b, _, ts| super::linalg::zoh_quadrotor(a, b, ts),
         }
     }
 }
@@ -420,7 +420,7 @@ impl Controller for Actuated {
         }
     }
 
-    fn diagnostics(&self) -> &super::Diagnostics {
+    fn diagnostics(&self) -> &super::controller::Diagnostics {
         self.inner.diagnostics()
     }
 }
@@ -428,12 +428,12 @@ impl Controller for Actuated {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::zoh_quadrotor;
+    use crate::control::linalg::zoh_quadrotor;
     use crate::model::idx;
     use crate::model::sdc::{hover_linearization, sdc_matrices};
 
     fn cf2x() -> QuadParams {
-        crate::model::airframe("cf2x").unwrap().params
+        crate::airframe::airframe("cf2x").unwrap().params
     }
 
     /// The continuous lag-augmented model at (x, F) against central finite differences of
@@ -597,7 +597,7 @@ mod tests {
             motor_time_constant: 0.15,
             action_delay: 0,
         };
-        let cfg = crate::control::ControllerOptions::default()
+        let cfg = crate::control::defaults::ControllerOptions::default()
             .resolve("mpc", "hover")
             .unwrap();
         let inner = crate::control::LinearMpc::lagged(&p, &cfg, 0.15).unwrap();

@@ -105,8 +105,8 @@ pub(crate) fn snapshot_items<'py>(
 /// The airframe presets as a dict: name → {description, parameters, sources}.
 fn airframes(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let out = PyDict::new(py);
-    for name in crate::model::AIRFRAME_NAMES {
-        let a = crate::model::airframe(name).map_err(to_py_err)?;
+    for name in crate::airframe::AIRFRAME_NAMES {
+        let a = crate::airframe::airframe(name).map_err(to_py_err)?;
         let p = &a.params;
         let fields = PyDict::new(py);
         fields.set_item("mass", p.mass)?;
@@ -168,6 +168,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
         crate::control::CONTROLLER_KEYWORDS.to_vec(),
     )?;
     m.add("OBS_DIM", crate::env::OBS_DIM)?;
+    m.add("BATCH_FIELDS", batch::batch_fields())?;
+    let [step, reset] = batch::record_classes(m.py())?;
+    m.add("BatchStep", step.bind(m.py()))?;
+    m.add("BatchReset", reset.bind(m.py()))?;
     m.add("AIRFRAMES", airframes(m.py())?)?;
     m.add("ACTION_MODES", crate::flight::ActionMode::NAMES.to_vec())?;
     m.add("ROTOR_LAYOUTS", crate::model::RotorLayout::NAMES.to_vec())?;
