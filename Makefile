@@ -1,14 +1,15 @@
 # Two commands do everything on a fresh machine:
 #   make demo   builds the package into .venv and runs the demo
 #   make test   builds and runs every test (cargo, pytest, and the trainers' tests)
+# and `make docs` builds the documentation site into site/.
 
 VENV ?= .venv
 PY := $(VENV)/bin/python
 export CARGO_TARGET_DIR ?= $(CURDIR)/target
 
-.PHONY: demo test develop cargo-test pytest train-test lint bench clean
+.PHONY: demo test docs develop cargo-test pytest train-test lint bench clean
 
-$(VENV)/.installed: requirements-dev.txt
+$(VENV)/.installed: requirements-dev.txt requirements-docs.txt
 	python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -r requirements-dev.txt
@@ -63,6 +64,12 @@ train-test: develop $(TRAIN_STAMP)
 
 test: cargo-test pytest train-test
 
+# The documentation site (mkdocs.yml, docs/): --strict turns every warning, a broken link or
+# anchor included, into a failure. It needs no Rust build. tests/python/test_docs.py runs
+# the same build in a temporary directory as part of `make test`.
+docs: $(VENV)/.installed
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --site-dir site
+
 lint:
 	cargo fmt --all -- --check
 	cargo clippy --all-targets -- -D warnings
@@ -75,4 +82,4 @@ bench: develop
 	$(PY) benchmarks/rerun_cost.py
 
 clean:
-	rm -rf $(VENV)
+	rm -rf $(VENV) site
