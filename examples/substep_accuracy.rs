@@ -1,4 +1,4 @@
-//! Prints the README's substep tables, one per airframe preset: for each rotor layout and
+//! Prints the substep tables of docs/physics.md, one per airframe preset: for each rotor layout and
 //! physics configuration, the worst error of rapier against the fine-step RK4 model after
 //! 1.5 s over the open-loop manoeuvres (ideal motors) and over the closed-loop manoeuvres
 //! (the preset's inner-loop gains and motor time constant, inner loops at every substep),

@@ -1,4 +1,4 @@
-//! Prints the README's random-manoeuvre figures: for each preset and layout and for a
+//! Prints the random-manoeuvre figures of docs/physics.md: for each preset and layout and for a
 //! Crazyflie-sized plant built on the thesis preset (with and without a 0.15 s motor lag),
 //! the worst error of rapier against the fine-step RK4 model after 1.5 s over the seeded
 //! random open-loop manoeuvres (`physics::maneuvers::random_maneuver`), per number of

@@ -40,7 +40,7 @@ action, on episodes never used in training):
   evaluated on the four thesis scenarios ``smooth``, ``helix``, ``lines``, ``spiral``,
   each flown once to its end and scored by its average position RMS
   (``rotorgym.Rollout.average_rms`` over the rows ``rotorgym.rollout`` records, the figure
-  of the README's tracking table). Criterion: no crash and every scenario at most 10 cm.
+  of the tracking table in docs/results-tracking.md). Criterion: no crash and every scenario at most 10 cm.
   A confirmation on 100 random references never trained on is printed at the end.
   The thesis scenarios start harder than any random reference (``lines`` jumps to
   0.8 m/s at t = 0 and turns sharp corners; ``smooth`` and ``helix`` ask for more initial

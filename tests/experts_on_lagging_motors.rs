@@ -1,8 +1,8 @@
 //! The experts on the Crazyflie preset as shipped (rotor-speed lag τ_m = 0.15 s), through
 //! the environment (rapier physics) in every action mode: they plan with the lag
 //! (`control::actuator`) and must finish every thesis scenario without a crash, within
-//! 1.25× the average RMS measured with `examples/expert_plants.rs` (README, experts on
-//! the Crazyflie). Before the experts modelled their motors, every one crashed `helix` and
+//! 1.25× the average RMS measured with `examples/expert_plants.rs` (the Crazyflie table
+//! of docs/experts-on-every-plant.md). Before the experts modelled their motors, every one crashed `helix` and
 //! `lines` within 0.54–0.71 s in motor mode.
 
 use rotorgym::control::ControllerOptions;

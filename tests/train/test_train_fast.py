@@ -3,7 +3,7 @@ within a fixed number of env steps.
 
 Needs torch (skipped without it); runs under gymnasium 1.2.2 and 1.4.0. Nothing here is
 timed: each learning test gives its seeded run a budget of env steps, 1.25 times what the
-run was measured to need (the README's figures; one torch thread, as train_fast sets).
+run was measured to need (the figures of docs/results-learning.md; one torch thread, as train_fast sets).
 """
 
 from __future__ import annotations
