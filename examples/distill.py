@@ -636,7 +636,7 @@ def plot_paths(student_runs: dict, teacher_runs: dict, path: Path, title: str) -
 
 
 def final_report(res: Result, out: Path | None) -> tuple[dict, dict, dict]:
-    """Everything the docs report, measured now: student and teacher on the thesis
+    """Everything the README needs, measured now: student and teacher on the thesis
     scenarios and on held-out random references, and the timings."""
     cfg = res.cfg
     policy = native_policy(res.student)
@@ -757,7 +757,7 @@ def describe_reference(kwargs: dict) -> str:
 
 
 def write_markdown(rep: dict, path: Path, command: str, plot: Path | None) -> None:
-    """The report (docs/distill.md): the figures of ``rep``, with the command that made them."""
+    """The README material: the figures of ``rep``, with the command that made them."""
     cfg, tr, t, r = rep["config"], rep["training"], rep["timing"], rep["random"]
     hidden = " -> ".join(str(h) for h in [OBS_DIM, *cfg["hidden"], ACT_DIM])
     out = [
@@ -855,7 +855,7 @@ def main() -> None:
     parser.add_argument("--json", type=Path, default=None)
     parser.add_argument("--csv", type=Path, default=None)
     parser.add_argument("--plot", type=Path, default=None)
-    parser.add_argument("--md", type=Path, default=None, help="write the report (markdown) here")
+    parser.add_argument("--md", type=Path, default=None, help="README material (markdown)")
     parser.add_argument("--airframe", default=None, help="airframe preset of every env (thesis, the default, or cf2x)")
     parser.add_argument("--action-mode", choices=("motor", "ctbr", "attitude"), default=None,
                         help="action mode of every env (default motor); the teacher acts in it")
