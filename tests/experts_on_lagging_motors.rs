@@ -13,18 +13,22 @@ use rotorgym::rollout::{make_expert, rollout_expert, rollout_policy, ExpertPolic
 
 const SCENARIOS: [&str; 4] = ["smooth", "helix", "lines", "spiral"];
 
-/// Measured average RMS (m) on smooth, helix, lines, spiral, cf2x as shipped.
+/// Measured average RMS (m) on smooth, helix, lines, spiral, cf2x as shipped
+/// (`cargo run --release --example expert_plants -- all cf2x all smooth,helix,lines,spiral`).
 fn measured(expert: &str, mode: &str) -> [f64; 4] {
     match (expert, mode) {
-        ("mpc", "motor") => [0.0396, 0.0225, 0.0102, 0.0130],
-        ("nmpc", "motor") => [0.0169, 0.0159, 0.0098, 0.0085],
-        ("blended", "motor") => [0.0169, 0.0125, 0.0095, 0.0064],
-        ("mpc", "ctbr") => [0.0405, 0.0238, 0.0113, 0.0130],
-        ("nmpc", "ctbr") => [0.0177, 0.0163, 0.0097, 0.0085],
-        ("blended", "ctbr") => [0.0169, 0.0137, 0.0102, 0.0064],
-        ("mpc", "attitude") => [0.0544, 0.0352, 0.0151, 0.0130],
-        ("nmpc", "attitude") => [0.0311, 0.0234, 0.0133, 0.0085],
-        ("blended", "attitude") => [0.0303, 0.0210, 0.0126, 0.0064],
+        ("mpc", "motor") => [0.03963, 0.02246, 0.01021, 0.01300],
+        ("sdre", "motor") => [0.05242, 0.04068, 0.03761, 0.02654],
+        ("nmpc", "motor") => [0.01693, 0.01585, 0.00981, 0.00852],
+        ("blended", "motor") => [0.01686, 0.01253, 0.00953, 0.00637],
+        ("mpc", "ctbr") => [0.04047, 0.02384, 0.01129, 0.01301],
+        ("sdre", "ctbr") => [0.05304, 0.04111, 0.03635, 0.02655],
+        ("nmpc", "ctbr") => [0.01766, 0.01629, 0.00972, 0.00854],
+        ("blended", "ctbr") => [0.01688, 0.01373, 0.01025, 0.00638],
+        ("mpc", "attitude") => [0.05443, 0.03523, 0.01514, 0.01301],
+        ("sdre", "attitude") => [0.06196, 0.04678, 0.05489, 0.02643],
+        ("nmpc", "attitude") => [0.03108, 0.02339, 0.01328, 0.00854],
+        ("blended", "attitude") => [0.03031, 0.02096, 0.01263, 0.00638],
         _ => unreachable!("no measurement for {expert} in {mode}"),
     }
 }
@@ -40,8 +44,14 @@ fn average_rms(config: &EnvConfig, expert: &str, seed: u64) -> (bool, f64) {
     (d.terminated, d.rms().iter().sum::<f64>() / 3.0)
 }
 
+/// Every expert in `mode` on every scenario: no crash, within 1.25× the measured average
+/// RMS, and within 2× the RMS the same expert reaches in the same mode on the Crazyflie
+/// without motor lag (`motor_time_constant=0`, flown here). Without lag the rate loop takes
+/// no damping (`rate_damping=0`): the preset's damping is there for its lag, and the
+/// environment refuses a damping ≥ 1 without it. The one reference that crashes, the MPC
+/// in attitude mode on `smooth` without lag, has no ratio to hold.
 fn check_mode(mode: &str) {
-    for expert in ["mpc", "nmpc", "blended"] {
+    for expert in ["mpc", "sdre", "nmpc", "blended"] {
         let expected = measured(expert, mode);
         for (k, scenario) in SCENARIOS.iter().enumerate() {
             let task = Task::parse(scenario).unwrap();
@@ -52,6 +62,24 @@ fn check_mode(mode: &str) {
                 avg <= 1.25 * expected[k],
                 "{expert} {mode} {scenario}: {avg} m vs measured {}",
                 expected[k]
+            );
+            let ideal = config(
+                task,
+                &[
+                    ("action_mode", ParamValue::Text(mode.into())),
+                    ("motor_time_constant", ParamValue::Number(0.0)),
+                    ("rate_damping", ParamValue::List(vec![0.0; 3])),
+                ],
+            );
+            let (ideal_crashed, ideal_avg) = average_rms(&ideal, expert, 0);
+            if (expert, mode, *scenario) == ("mpc", "attitude", "smooth") {
+                assert!(ideal_crashed, "the MPC without lag now flies attitude smooth: hold it");
+                continue;
+            }
+            assert!(!ideal_crashed, "{expert} {mode} without lag crashed on {scenario}");
+            assert!(
+                avg <= 2.0 * ideal_avg,
+                "{expert} {mode} {scenario}: {avg} m, without motor lag {ideal_avg} m"
             );
         }
     }

@@ -21,9 +21,9 @@
 //! | blend | | | Table 6.1 |
 //!
 //! The `hover` task (set-point regulation from starts up to ~1.7 m away) weighs roll,
-//! pitch and their rates 10× more ([`HOVER_Q`]) and limits the MPCs' predicted tilt to
-//! [`HOVER_MAX_TILT`]; the SDRE planning with lagging motors takes 10× its input weight
-//! ([`LAGGED_SDRE_INPUT_WEIGHT_FACTOR`]). The thesis scenarios on the ideal plant keep
+//! pitch and their rates 10× more ([`HOVER_Q`]) and limits the NMPC's and the blend's
+//! predicted tilt to [`HOVER_MAX_TILT`]; the SDRE planning with lagging motors takes 10× its
+//! input weight ([`LAGGED_SDRE_INPUT_WEIGHT_FACTOR`]). The thesis scenarios on the ideal plant keep
 //! the table above.
 //!
 //! Why: with Q = q I the thesis weighs a 1 m position error like a 1 rad attitude error or
@@ -81,9 +81,10 @@ pub struct ControllerOptions {
     pub clarabel_every_step: Option<bool>,
     /// Solver of the MPCs' constrained QPs (default [`QpSolver::Clarabel`]).
     pub qp_solver: Option<QpSolver>,
-    /// Roll limit on predicted states, rad (default π; [`HOVER_MAX_TILT`] in `hover`).
+    /// Roll limit on predicted states, rad (default π; [`HOVER_MAX_TILT`] for the NMPC and the blend in `hover`).
     pub max_roll: Option<f64>,
-    /// Pitch limit on predicted states, rad (default π/2; [`HOVER_MAX_TILT`] in `hover`).
+    /// Pitch limit on predicted states, rad (default π/2; [`HOVER_MAX_TILT`] for the NMPC and the blend in
+    /// `hover`).
     pub max_pitch: Option<f64>,
     /// Bound on the yaw error the controllers act on, rad (default
     /// [`super::DEFAULT_MAX_YAW_ERROR`]; see [`super::ControlFrame`]).
@@ -255,7 +256,8 @@ impl ControllerOptions {
                 "control horizon M = {control_horizon} exceeds the prediction horizon N = {horizon}"
             )));
         }
-        let tilt = (scenario == "hover").then_some(HOVER_MAX_TILT);
+        let sdc_planner = matches!(controller, "nmpc" | "blended");
+        let tilt = (scenario == "hover" && sdc_planner).then_some(HOVER_MAX_TILT);
         Ok(ControllerConfig {
             weights,
             sdre_weights,
@@ -330,9 +332,11 @@ pub const HOVER_Q: [f64; 12] = [
     1000.0, 1000.0, 1000.0, 100.0, 100.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 1.0,
 ];
 
-/// Roll and pitch limit on the MPCs' predicted states in the `hover` task, rad (elsewhere
-/// π and π/2, no limit): from a start a metre away the NMPC otherwise plans a roll past
-/// 1 rad and overturns.
+/// Roll and pitch limit on the NMPC's and the blend's predicted states in the `hover` task,
+/// rad (elsewhere π and π/2, no limit): from a start a metre away the NMPC otherwise plans a
+/// roll past 1 rad and overturns. The linear MPC, linearized at hover, does not plan such
+/// rolls; the limit would only add constrained solves (3× its solve time and hover-LQR
+/// fallbacks at some starts, where the limit and the start's rates leave no feasible plan).
 pub const HOVER_MAX_TILT: f64 = 0.5;
 
 /// Factor on the SDRE's default input weight when it plans with lagging motors (the
