@@ -39,6 +39,48 @@ pub struct Airframe {
     pub sources: &'static [(&'static str, &'static str)],
 }
 
+/// One value of [`Airframe::fields`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum AirframeField {
+    /// A figure in its unit.
+    Number(f64),
+    /// A count (substeps, solver iterations).
+    Count(usize),
+    /// A vector of figures (inertia, frame, gains, limits).
+    Numbers(Vec<f64>),
+    /// A name (the rotor layout).
+    Name(&'static str),
+}
+
+impl Airframe {
+    /// The preset's values by their keyword names (each one a keyword that overrides it),
+    /// in a fixed order: what `rotorgym.AIRFRAMES[name]["parameters"]` lists.
+    pub fn fields(&self) -> Vec<(&'static str, AirframeField)> {
+        use AirframeField::{Count, Name, Number, Numbers};
+        let p = &self.params;
+        vec![
+            ("mass", Number(p.mass)),
+            ("inertia", Numbers(p.inertia.to_vec())),
+            ("arm", Number(p.arm)),
+            ("yaw_coeff", Number(p.yaw_coeff)),
+            ("f_max", Number(p.f_max)),
+            ("frame", Numbers(p.frame.to_vec())),
+            ("rotor_layout", Name(p.layout.as_str())),
+            ("thrust_coefficient", Number(p.thrust_coefficient)),
+            ("rotor_radius", Number(p.rotor_radius)),
+            ("motor_time_constant", Number(self.motor_time_constant)),
+            ("substeps", Count(self.substeps)),
+            ("inner_loop_substeps", Count(self.inner_loop_substeps)),
+            ("solver_iterations", Count(self.solver_iterations)),
+            ("rate_gain", Numbers(self.gains.rate.to_vec())),
+            ("rate_damping", Numbers(self.gains.rate_damping.to_vec())),
+            ("attitude_gain", Number(self.gains.attitude)),
+            ("rate_limits", Numbers(self.limits.rates.to_vec())),
+            ("max_tilt", Number(self.limits.tilt)),
+        ]
+    }
+}
+
 /// Names accepted by [`airframe`].
 pub const AIRFRAME_NAMES: [&str; 2] = ["thesis", "cf2x"];
 

@@ -23,6 +23,7 @@ pub mod policy;
 pub mod render;
 pub mod rollout;
 pub mod scenario;
+pub mod thesis;
 mod simd;
 
 pub use error::{Error, Result};

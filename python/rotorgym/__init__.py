@@ -5,6 +5,10 @@
 
 from __future__ import annotations
 
+import importlib
+from types import ModuleType
+from typing import Any
+
 import gymnasium as gym
 
 from . import _native, control, experts, policies
@@ -13,45 +17,59 @@ from .rollouts import Rollout, RolloutBatch, rollout, rollout_batch
 from .vector import HoverVectorEnv, QuadrotorVectorEnv, TrackVectorEnv
 
 __all__ = [
+    "ACTION_MODES",
+    "AIRFRAMES",
+    "CONTROLLERS",
+    "PARAMETERS",
+    "PLANT_PARAMETERS",
+    "SCENARIOS",
+    "TASKS",
+    "THESIS_RMS",
+    "THESIS_SCENARIOS",
     "HoverEnv",
     "HoverVectorEnv",
     "QuadrotorEnv",
     "QuadrotorVectorEnv",
-    "TrackEnv",
-    "TrackVectorEnv",
-    "ACTION_MODES",
-    "AIRFRAMES",
-    "PARAMETERS",
-    "PLANT_PARAMETERS",
     "Rollout",
     "RolloutBatch",
+    "TrackEnv",
+    "TrackVectorEnv",
+    "__version__",
     "control",
     "datasets",
     "experts",
     "policies",
     "rollout",
     "rollout_batch",
-    "SCENARIOS",
 ]
 
+#: The package version: the crate's, which is also the distribution's (pyproject takes it from Cargo.toml).
+__version__: str = _native.__version__
 #: Keyword parameters accepted by every environment: name -> meaning and unit.
 PARAMETERS: dict[str, str] = dict(_native.PARAMETERS)
 #: Airframe presets: name -> {"description", "parameters", "sources"}.
-AIRFRAMES: dict[str, dict] = dict(_native.AIRFRAMES)
+AIRFRAMES: dict[str, dict[str, Any]] = dict(_native.AIRFRAMES)
 #: Action modes accepted by ``action_mode=``.
 ACTION_MODES: tuple[str, ...] = tuple(_native.ACTION_MODES)
 #: Order of ``info["plant_vector"]`` (and the names ``randomize=`` and ``options["plant"]`` take).
 PLANT_PARAMETERS: tuple[str, ...] = tuple(_native.PLANT_PARAMETERS)
 #: Scenario names accepted by ``rotorgym/Track-v0``.
-SCENARIOS: tuple[str, ...] = ("smooth", "helix", "lines", "spiral", "random")
+SCENARIOS: tuple[str, ...] = tuple(_native.SCENARIOS)
+#: The thesis's four scenarios (DESIGN §3), the ones :data:`THESIS_RMS` has figures for.
+THESIS_SCENARIOS: tuple[str, ...] = tuple(_native.THESIS_SCENARIOS)
+#: Every task: the scenario names, then ``"hover"`` (``rotorgym/Hover-v0``).
+TASKS: tuple[str, ...] = tuple(_native.TASKS)
+#: Expert controller names (:func:`rotorgym.experts.make`, :func:`rotorgym.rollout`).
+CONTROLLERS: tuple[str, ...] = tuple(_native.CONTROLLERS)
+#: The thesis's RMS position errors (m), controller -> scenario -> (x, y, z, average):
+#: Tables 4.2 (SDRE), 5.2 (NMPC) and 6.2 (blend). The linear MPC has no such table.
+THESIS_RMS: dict[str, dict[str, tuple[float, float, float, float]]] = dict(_native.THESIS_RMS)
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> ModuleType:
     # rotorgym.datasets (Minari datasets) loads on first use; it imports Minari only when
     # one of its functions runs, so ``import rotorgym`` never needs Minari.
     if name == "datasets":
-        import importlib
-
         return importlib.import_module(".datasets", __name__)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 

@@ -7,6 +7,7 @@ import json
 import os
 import sys
 import time
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -14,32 +15,32 @@ import numpy as np
 from . import _native
 from .rollouts import rollout
 
-SCENARIOS = ("smooth", "helix", "lines", "spiral")
-CONTROLLERS = tuple(_native.CONTROLLERS)
-ACTION_MODES = ("motor", "ctbr", "attitude")
+__all__ = [
+    "ACTION_MODES",
+    "CONTROLLERS",
+    "SCENARIOS",
+    "TASKS",
+    "THESIS_RMS",
+    "dataset",
+    "dataset_destination",
+    "env_keyword",
+    "fly",
+    "json_object",
+    "main",
+    "merged_env_kwargs",
+    "table",
+]
 
-#: Per-axis and average RMS position errors (m) reported in the thesis: Table 4.2 (SDRE),
-#: Table 5.2 (NMPC) and Table 6.2 (blend). The linear MPC has no such table.
-THESIS_RMS: dict[str, dict[str, tuple[float, float, float, float]]] = {
-    "sdre": {
-        "smooth": (1.8916, 1.8898, 1.4606, 1.7473),
-        "helix": (2.3423, 2.1470, 2.7304, 2.4066),
-        "lines": (0.6418, 0.6441, 0.4972, 0.5944),
-        "spiral": (1.5530, 1.3305, 1.1539, 1.3458),
-    },
-    "nmpc": {
-        "smooth": (1.0632, 0.9317, 0.4905, 0.8285),
-        "helix": (0.3296, 0.5430, 0.2768, 0.3831),
-        "lines": (0.4583, 0.4500, 0.3736, 0.4273),
-        "spiral": (1.6234, 0.8325, 0.5090, 0.9883),
-    },
-    "blended": {
-        "smooth": (0.8677, 0.7090, 0.4798, 0.6855),
-        "helix": (0.3417, 0.5544, 0.2998, 0.3986),
-        "lines": (0.4475, 0.4345, 0.3429, 0.4083),
-        "spiral": (1.6785, 1.4725, 0.5334, 1.2281),
-    },
-}
+#: The scenarios ``table`` flies by default: the thesis's four.
+SCENARIOS: tuple[str, ...] = tuple(_native.THESIS_SCENARIOS)
+#: What ``fly`` and ``dataset`` take as ``--scenario``: every scenario, and ``hover``.
+TASKS: tuple[str, ...] = tuple(_native.TASKS)
+CONTROLLERS: tuple[str, ...] = tuple(_native.CONTROLLERS)
+ACTION_MODES: tuple[str, ...] = tuple(_native.ACTION_MODES)
+#: Per-axis and average RMS position errors (m) reported in the thesis (the crate's table,
+#: ``rotorgym.THESIS_RMS``): Table 4.2 (SDRE), Table 5.2 (NMPC) and Table 6.2 (blend). The
+#: linear MPC has no such table.
+THESIS_RMS: dict[str, dict[str, tuple[float, float, float, float]]] = dict(_native.THESIS_RMS)
 
 
 def env_keyword(text: str) -> tuple[str, Any]:
@@ -55,17 +56,17 @@ def env_keyword(text: str) -> tuple[str, Any]:
 
 
 def table(
-    controllers=CONTROLLERS,
-    scenarios=SCENARIOS,
+    controllers: Sequence[str] = CONTROLLERS,
+    scenarios: Sequence[str] = SCENARIOS,
     seed: int = 0,
     markdown: bool = False,
     **env_kwargs: Any,
-) -> list[dict]:
+) -> list[dict[str, Any]]:
     """Run every controller on every scenario; print and return the rows.
 
     ``env_kwargs`` (e.g. ``action_mode="ctbr"``) override environment parameters of every
     rollout, as in :func:`rotorgym.rollout`."""
-    rows = []
+    rows: list[dict[str, Any]] = []
     start = time.perf_counter()
     for c in controllers:
         for s in scenarios:
@@ -114,15 +115,17 @@ def fly(controller: str, scenario: str, seed: int, rrd: str | None, **env_kwargs
     r = rollout(scenario, controller, seed=seed, rrd=rrd, **env_kwargs)
     wall = time.perf_counter() - start
     x, y, z = r.rms
-    print(f"{controller} on {scenario}: {len(r.t)} steps, RMS x {x:.4f} y {y:.4f} z {z:.4f} m, average {r.average_rms:.4f} m")
-    print(f"solve time median {np.median(r.solve_time) * 1e3:.3f} ms, p99 {np.percentile(r.solve_time, 99) * 1e3:.2f} ms; "
-          f"fallbacks {r.fallbacks}; {'terminated: ' + str(r.termination) if r.terminated else 'flew to the end'}; wall {wall:.2f} s")
+    print(f"{controller} on {scenario}: {len(r.t)} steps, RMS x {x:.4f} y {y:.4f} z {z:.4f} m, "
+          f"average {r.average_rms:.4f} m")
+    outcome = "terminated: " + str(r.termination) if r.terminated else "flew to the end"
+    print(f"solve time median {np.median(r.solve_time) * 1e3:.3f} ms, "
+          f"p99 {np.percentile(r.solve_time, 99) * 1e3:.2f} ms; fallbacks {r.fallbacks}; {outcome}; wall {wall:.2f} s")
     if rrd:
         print(f"wrote {rrd}; view it with: rerun {rrd}  (viewer: pip install rerun-sdk==0.36.3)")
 
 
 def json_object(text: str) -> dict[str, Any]:
-    """A JSON object given on the command line (``--env-kwargs '{"airframe": "cf2x"}'``)."""
+    """A JSON object given on the command line (``--expert-options '{"horizon": 30}'``)."""
     try:
         value = json.loads(text)
     except json.JSONDecodeError as e:
@@ -135,9 +138,9 @@ def json_object(text: str) -> dict[str, Any]:
 def merged_env_kwargs(
     json_kwargs: dict[str, Any], pairs: list[tuple[str, Any]], airframe: str | None, action_mode: str | None
 ) -> dict[str, Any]:
-    """The environment keywords of ``--env-kwargs JSON``, ``--env KEY=VALUE ...``,
-    ``--airframe`` and ``--action-mode`` together; one keyword given two different values
-    is refused (``ValueError``)."""
+    """The environment keywords of ``--env KEY=VALUE ...``, ``--airframe``, ``--action-mode``
+    and the deprecated ``--env-kwargs JSON`` together; one keyword given two different
+    values is refused (``ValueError``)."""
     out: dict[str, Any] = {}
     named = [(k, v, "--env-kwargs") for k, v in json_kwargs.items()] + [(k, v, "--env") for k, v in pairs]
     named += [(k, v, f"--{k.replace('_', '-')}") for k, v in (("airframe", airframe), ("action_mode", action_mode))
@@ -221,7 +224,7 @@ def main(argv: list[str] | None = None) -> int:
     t.add_argument("--markdown", action="store_true", help="print a Markdown table")
     f = sub.add_parser("fly", help="one controller on one scenario, optionally logged to an .rrd file")
     f.add_argument("--controller", default="nmpc", choices=CONTROLLERS)
-    f.add_argument("--scenario", default="helix", choices=SCENARIOS + ("random", "hover"))
+    f.add_argument("--scenario", default="helix", choices=TASKS)
     f.add_argument("--seed", type=int, default=0)
     f.add_argument("--rrd", default=None, help="write a rerun recording here")
     d = sub.add_parser("dataset", help="expert episodes written as a Minari dataset (needs rotorgym[datasets])",
@@ -229,7 +232,7 @@ def main(argv: list[str] | None = None) -> int:
                                    "Minari dataset (observations, expert actions, rewards, terminations, "
                                    "truncations, infos); load it with minari.load_dataset(id).")
     d.add_argument("--expert", default="nmpc", choices=CONTROLLERS)
-    d.add_argument("--scenario", default="random", choices=SCENARIOS + ("random", "hover"),
+    d.add_argument("--scenario", default="random", choices=TASKS,
                    help="a Track-v0 scenario, or hover for Hover-v0 (default random)")
     d.add_argument("--episodes", type=int, default=200)
     d.add_argument("--seed", type=int, default=0, help="episode k resets with seed + k (default 0)")
@@ -239,8 +242,9 @@ def main(argv: list[str] | None = None) -> int:
     d.add_argument("--id", dest="dataset_id", default=None,
                    help="dataset id when --out is a directory (default rotorgym/track-<scenario>-<expert>-v0, "
                         "or rotorgym/hover-<expert>-v0)")
-    d.add_argument("--env-kwargs", type=json_object, default={}, metavar="JSON",
-                   help='environment keywords as a JSON object, e.g. \'{"airframe": "cf2x", "action_mode": "ctbr"}\'')
+    d.add_argument("--env-kwargs", type=json_object, default=None, metavar="JSON",
+                   help="deprecated: give environment keywords with --env KEY=VALUE; a JSON object of them "
+                        "is still read, merged with --env by the same rule")
     d.add_argument("--expert-options", type=json_object, default={}, metavar="JSON",
                    help='expert keywords as a JSON object, e.g. \'{"horizon": 30}\'')
     d.add_argument("--format", dest="data_format", default="arrow", choices=("arrow", "parquet"),
@@ -258,8 +262,12 @@ def main(argv: list[str] | None = None) -> int:
         p.add_argument("--env", nargs="+", type=env_keyword, default=[], metavar="KEY=VALUE",
                        help="environment keywords, values as JSON or plain strings (e.g. airframe=cf2x drag=0.1)")
     args = parser.parse_args(argv)
+    json_kwargs = getattr(args, "env_kwargs", None)
+    if json_kwargs is not None:
+        print("warning: --env-kwargs is deprecated; give environment keywords as --env KEY=VALUE ...",
+              file=sys.stderr)
     try:
-        env_kwargs = merged_env_kwargs(getattr(args, "env_kwargs", {}), args.env, args.airframe, args.action_mode)
+        env_kwargs = merged_env_kwargs(json_kwargs or {}, args.env, args.airframe, args.action_mode)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -66,16 +66,15 @@ from __future__ import annotations
 
 import contextlib
 import importlib.metadata
-import json
 import math
 import os
-import re
 import shutil
 import sys
 import time
 import warnings
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Iterator
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -89,17 +88,16 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["DATA_FORMATS", "SCENARIOS", "default_dataset_id", "is_dataset_id", "load", "rotorgym_version", "write"]
 
 #: Scenarios :func:`write` accepts: the Track scenarios and ``"hover"`` (``rotorgym/Hover-v0``).
-SCENARIOS: tuple[str, ...] = ("smooth", "helix", "lines", "spiral", "random", "hover")
+SCENARIOS: tuple[str, ...] = tuple(_native.TASKS)
 #: Minari storage formats :func:`write` accepts (both need ``pyarrow``, ``minari[arrow]``).
 DATA_FORMATS: tuple[str, ...] = ("arrow", "parquet")
 #: Keywords that only concern rendering; a dataset's environment never records.
 _RENDER_KEYS = frozenset({"render_mode", "rrd_path", "rerun_address", "rrd_manifest"})
-# Minari's dataset ids: (namespace/)name-vN (a version is required for loading).
-_DATASET_ID = re.compile(r"^(?:[-_\w][-_\w/]*[-_\w]+/)?[-_\w]+?-v\d+$")
 _REWARD_TERMS = tuple(_native.REWARD_TERMS)
 
 _INFO_DOC = {
-    "state": "float64 [x y z phi theta psi u v w p q r] (world NED position, ZYX Euler angles, body velocity and rates)",
+    "state": "float64 [x y z phi theta psi u v w p q r] "
+    "(world NED position, ZYX Euler angles, body velocity and rates)",
     "t": "simulated time, s",
     "reference": "reference position now, m (NED)",
     "thrust": "rotor thrusts applied during the step that led to this row, N (0 at reset)",
@@ -123,9 +121,19 @@ def _require_minari():
     return minari
 
 
-def is_dataset_id(text: str) -> bool:
-    """Whether ``text`` is a Minari dataset id, ``(namespace/)name-vN``."""
-    return isinstance(text, str) and _DATASET_ID.fullmatch(text) is not None
+def is_dataset_id(text: object) -> bool:
+    """Whether ``text`` is a Minari dataset id, ``(namespace/)name-vN`` with its version (which
+    loading needs), as Minari's own parser reads it; needs Minari (``ImportError`` without)."""
+    _require_minari()
+    from minari.dataset.minari_dataset import parse_dataset_id
+
+    if not isinstance(text, str):
+        return False
+    try:
+        _, _, version = parse_dataset_id(text)
+    except (ValueError, TypeError):  # malformed, or no version (int(None))
+        return False
+    return version is not None
 
 
 def rotorgym_version() -> str | None:
@@ -658,7 +666,8 @@ def write(
                         else "expert actions, as applied",
                         "ref_min_score": f"mean return of uniform random actions over {score_episodes} "
                         f"episodes (seeds {seed} + k, actions from numpy default_rng({seed}))",
-                        "ref_max_score": f"mean return of the expert over {ref_max_episodes} episodes (seeds {seed} + k)"
+                        "ref_max_score": f"mean return of the expert over {ref_max_episodes} episodes "
+                        f"(seeds {seed} + k)"
                         + ("" if dagger else ", the recorded ones"),
                         "infos": info_doc,
                         "reward_terms": list(_REWARD_TERMS),

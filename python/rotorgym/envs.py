@@ -56,51 +56,83 @@ Both environments share one observation and action layout:
 from __future__ import annotations
 
 import os
-from typing import Any
+from collections.abc import Mapping
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
+import numpy.typing as npt
 from gymnasium import spaces
+from gymnasium.utils import EzPickle
 
 from . import _native
+
+__all__ = [
+    "DEFAULT_RRD_PATH",
+    "RESET_OPTIONS",
+    "HoverEnv",
+    "QuadrotorEnv",
+    "ResetOptions",
+    "TrackEnv",
+    "parse_reset_options",
+    "plant_dict",
+]
 
 _TERMS = tuple(_native.REWARD_TERMS)
 #: Where ``render_mode="rerun"`` writes when given neither ``rrd_path`` nor ``rerun_address``.
 DEFAULT_RRD_PATH = "rotorgym.rrd"
-_OPTION_KEYS = frozenset({"initial_state", "plant"})
+#: The keys ``reset(options=...)`` takes, in every environment.
+RESET_OPTIONS: frozenset[str] = frozenset({"initial_state", "plant"})
 _PLANT_NAMES = tuple(_native.PLANT_PARAMETERS)
-
-
-def _has_rotor_speed(params: dict[str, Any]) -> bool:
-    """Whether the environment made from ``params`` knows its thrust coefficient."""
-    if "thrust_coefficient" in params:
-        return float(params["thrust_coefficient"]) > 0.0
-    airframe = params.get("airframe", "thesis")
-    preset = _native.AIRFRAMES.get(airframe)
-    return preset is not None and preset["parameters"]["thrust_coefficient"] > 0.0
-
-
-def _plant_option(options: dict[str, Any]) -> dict[str, Any] | None:
-    plant = options.get("plant")
-    if plant is None:
-        return None
-    if not isinstance(plant, dict):
-        raise ValueError(f'options["plant"] must be a dict of plant parameters, got {type(plant).__name__}')
-    return plant
-
-
-def plant_dict(vector: np.ndarray) -> dict[str, float]:
-    """The plant vector as a dict (names of ``rotorgym.PLANT_PARAMETERS``)."""
-    return {name: float(v) for name, v in zip(_PLANT_NAMES, vector)}
 _OBS_HIGH = np.asarray(_native.OBS_HIGH, dtype=np.float32)
 
 
-class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
+class ResetOptions(NamedTuple):
+    """``reset(options=...)`` read once for the native reset: the initial state(s)
+    (float64, C-contiguous) and the plant values fixed for the episode, each None when not given."""
+
+    initial_state: npt.NDArray[np.float64] | None
+    plant: dict[str, Any] | None
+
+
+def parse_reset_options(options: Mapping[str, Any] | None, state_shape: tuple[int, ...] = (12,)) -> ResetOptions:
+    """Reads ``reset(options=...)``: ``initial_state`` (an array of ``state_shape``, each row
+    ``[x y z phi theta psi u v w p q r]``) and ``plant`` (a dict of plant parameters).
+    Unknown keys and ill-formed values raise ``ValueError``."""
+    if not options:
+        return ResetOptions(None, None)
+    unknown = set(options) - RESET_OPTIONS
+    if unknown:
+        raise ValueError(f"unknown reset options {sorted(unknown)}; valid: {sorted(RESET_OPTIONS)}")
+    initial_state = None
+    if options.get("initial_state") is not None:
+        initial_state = np.ascontiguousarray(options["initial_state"], dtype=np.float64)
+        if initial_state.shape != state_shape:
+            raise ValueError(
+                f"initial_state must have shape {state_shape} "
+                f"[x y z phi theta psi u v w p q r], got {initial_state.shape}"
+            )
+    plant = options.get("plant")
+    if plant is not None and not isinstance(plant, dict):
+        raise ValueError(f'options["plant"] must be a dict of plant parameters, got {type(plant).__name__}')
+    return ResetOptions(initial_state, plant)
+
+
+def plant_dict(vector: npt.ArrayLike) -> dict[str, float]:
+    """The plant vector as a dict (names of ``rotorgym.PLANT_PARAMETERS``)."""
+    return {name: float(v) for name, v in zip(_PLANT_NAMES, np.asarray(vector).tolist())}
+
+
+class QuadrotorEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]], EzPickle):
     """A quadrotor on rapier physics; ``task`` is ``"hover"`` or a scenario name.
 
     Keyword arguments override parameters (``mass``, ``inertia``, ``f_max``, ``substeps``,
     ``sensor_noise``, reward weights, ...; see ``rotorgym.PARAMETERS``). A bad value raises
     ``ValueError`` naming it.
+
+    Pickling (e.g. for ``AsyncVectorEnv`` workers) rebuilds a fresh environment from the
+    constructor arguments (``gymnasium.utils.EzPickle``), without recording: copies writing
+    one file would clobber each other. Call ``reset()`` on the copy.
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rerun", "rgb_array"], "render_fps": 100}
@@ -126,11 +158,9 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
             raise ValueError('rrd_path= and rerun_address= need render_mode="rerun"')
         self.render_mode = render_mode
         self.task = task
-        # A pickled copy (e.g. in an AsyncVectorEnv worker) does not record: copies writing
-        # one file would clobber each other.
-        self._init_kwargs: dict[str, Any] = {"render_mode": None if recording else render_mode, **params}
-        if type(self) is QuadrotorEnv:
-            self._init_kwargs["task"] = task
+        #: The render mode a pickled copy is made with: none where this one records.
+        self._copy_render_mode = None if recording else render_mode
+        EzPickle.__init__(self, task, render_mode=self._copy_render_mode, **params)
         self.params = dict(params)
         self._native = _native.NativeEnv(task, 0, **params)
         if recording:
@@ -145,13 +175,19 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
         self.f_max = self._native.f_max
         self._renderer = _native.NativeRenderer(self._native) if render_mode == "rgb_array" else None
 
-    def __reduce__(self):
-        # Pickling (e.g. for AsyncVectorEnv workers) rebuilds a fresh environment from its
-        # constructor arguments, without recording; call reset() on the copy.
-        return (_rebuild, (type(self), self._init_kwargs))
-
-    def _info(self, state, measurement, t, reference, thrust, quaternion, rotor_speed) -> dict[str, Any]:
-        info = {"state": state, "t": t, "reference": reference, "thrust": thrust, "quaternion": quaternion}
+    def _info(
+        self,
+        state: npt.NDArray[np.float64],
+        measurement: npt.NDArray[np.float64] | None,
+        t: float,
+        reference: npt.NDArray[np.float64],
+        thrust: npt.NDArray[np.float64],
+        quaternion: npt.NDArray[np.float64],
+        rotor_speed: npt.NDArray[np.float64] | None,
+    ) -> dict[str, Any]:
+        info: dict[str, Any] = {
+            "state": state, "t": t, "reference": reference, "thrust": thrust, "quaternion": quaternion
+        }
         if rotor_speed is not None:
             info["rotor_speed"] = rotor_speed
         if measurement is not None:
@@ -160,22 +196,9 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
+    ) -> tuple[npt.NDArray[np.float32], dict[str, Any]]:
         super().reset(seed=seed)
-        initial_state = None
-        plant = None
-        if options:
-            unknown = set(options) - _OPTION_KEYS
-            if unknown:
-                raise ValueError(f"unknown reset options {sorted(unknown)}; valid: {sorted(_OPTION_KEYS)}")
-            if options.get("initial_state") is not None:
-                initial_state = np.asarray(options["initial_state"], dtype=np.float64)
-                if initial_state.shape != (12,):
-                    raise ValueError(
-                        "initial_state must have shape (12,) "
-                        f"[x y z phi theta psi u v w p q r], got {initial_state.shape}"
-                    )
-            plant = _plant_option(options)
+        initial_state, plant = parse_reset_options(options)
         if seed is None and not self._seeded:
             seed = int(self.np_random.integers(2**63))
         if seed is not None:
@@ -193,7 +216,7 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
         info["plant_vector"] = plant_values.astype(np.float32)
         return obs, info
 
-    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+    def step(self, action: Any) -> tuple[npt.NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         a = np.asarray(action, dtype=np.float32)
         if a.shape != (4,):
             raise ValueError(f"action must have shape (4,), got {a.shape}")
@@ -220,7 +243,7 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
             info["termination"] = cause
         return obs, reward, terminated, truncated, info
 
-    def render(self) -> np.ndarray | None:
+    def render(self) -> npt.NDArray[np.uint8] | None:  # type: ignore[override]
         """With ``render_mode="rgb_array"``, the current frame (uint8, 360 x 480 x 3): the
         quadrotor with its thrust, the reference path and the flown trail in a fixed 3-D view.
         With ``"rerun"`` nothing: every step is logged as it is taken."""
@@ -232,12 +255,6 @@ class QuadrotorEnv(gym.Env[np.ndarray, np.ndarray]):
         """Ends the logged episode and completes the recording (``OSError`` if it failed)."""
         self._native.close()
         super().close()
-
-
-def _rebuild(cls: type, kwargs: dict[str, Any]) -> QuadrotorEnv:
-    if cls is QuadrotorEnv:
-        return QuadrotorEnv(**kwargs)
-    return cls(**kwargs)
 
 
 class TrackEnv(QuadrotorEnv):
@@ -254,7 +271,7 @@ class TrackEnv(QuadrotorEnv):
             raise ValueError("use rotorgym/Hover-v0 for the hover task")
         super().__init__(scenario, render_mode=render_mode, **params)
         self.scenario = scenario
-        self._init_kwargs["scenario"] = scenario
+        EzPickle.__init__(self, scenario, render_mode=self._copy_render_mode, **self.params)
 
 
 class HoverEnv(QuadrotorEnv):
@@ -266,3 +283,4 @@ class HoverEnv(QuadrotorEnv):
 
     def __init__(self, render_mode: str | None = None, **params: Any) -> None:
         super().__init__("hover", render_mode=render_mode, **params)
+        EzPickle.__init__(self, render_mode=self._copy_render_mode, **self.params)

@@ -20,7 +20,8 @@ and within an episode takes ``info["thrust"]`` (or :meth:`Expert.observe`) as th
 was applied, so that under DAgger its previous input and observer follow the student's
 actions. On lagging motors (``motor_time_constant`` > 0) it also takes ``info["rotor_speed"]``
 (thrusts F = k_f omega^2) as the rotors' state it plans from, in place of its own estimate,
-which under DAgger would echo its own commands instead of the student's. Every state gives a finite action in the action space; what the controller cannot
+which under DAgger would echo its own commands instead of the student's. Every state gives a
+finite action in the action space; what the controller cannot
 act on goes through its fallback (saturated hover LQR), counted in ``diagnostics``.
 
 On a native vector env (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``
@@ -117,7 +118,9 @@ class Expert:
     @property
     def diagnostics(self) -> dict[str, Any]:
         """Last solve time (s), iterations, solver status, fallback flag and count."""
-        return _diagnostics(self._native, ("last_solve_time", "iterations", "status", "last_was_fallback", "fallback_count"))
+        return _diagnostics(
+            self._native, ("last_solve_time", "iterations", "status", "last_was_fallback", "fallback_count")
+        )
 
 
 def _diagnostics(native: Any, names: tuple[str, ...]) -> dict[str, Any]:

@@ -19,7 +19,7 @@ raises ``ValueError`` saying which component is wrong.
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -50,7 +50,7 @@ class MlpPolicy(_native.NativeMlpPolicy):
         obs_high=None,
         action_low=-1.0,
         action_high=1.0,
-    ) -> "MlpPolicy":
+    ) -> MlpPolicy:
         arrays = [
             (np.ascontiguousarray(w, np.float32), np.ascontiguousarray(b, np.float32).reshape(-1))
             for w, b in layers

@@ -53,7 +53,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv as _SB3VecEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
 from . import _native
-from .envs import _OPTION_KEYS, _TERMS, _has_rotor_speed, _plant_option
+from .envs import _TERMS, parse_reset_options
 from .vector import QuadrotorVectorEnv
 
 __all__ = ["VecEnv"]
@@ -74,8 +74,8 @@ _NOT_PARAMS = frozenset(
         "scenario",
     }
 )
-# Attributes get_attr reads from the environment's configuration (a probe NativeEnv).
-_PROBED = ("dt", "f_max", "max_steps", "action_mode", "has_rotor_speed")
+# Attributes get_attr reads from the native batch's configuration (shared by every env).
+_CONFIGURED = ("dt", "f_max", "max_steps", "action_mode", "has_rotor_speed")
 
 
 class VecEnv(_SB3VecEnv):
@@ -125,8 +125,7 @@ class VecEnv(_SB3VecEnv):
         self._params = params
         self._task = venv.task
         self._render_mode = venv.render_mode
-        self._probe: Any = None
-        self._rotor_speed = _has_rotor_speed(params) if params is not None else venv._rotor_speed
+        self._rotor_speed = self._native.has_rotor_speed
         self._actions: np.ndarray | None = None
         self._closed = False
         super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
@@ -150,20 +149,14 @@ class VecEnv(_SB3VecEnv):
     def _reset_options_for_native(self) -> tuple[np.ndarray | None, dict[str, Any] | None]:
         """SB3 keeps options per env; the native reset takes initial states for all envs or
         none, and one plant dict for all."""
-        options = [o or {} for o in self._options]
-        for o in options:
-            unknown = set(o) - _OPTION_KEYS
-            if unknown:
-                raise ValueError(f"unknown reset options {sorted(unknown)}; valid: {sorted(_OPTION_KEYS)}")
-        starts = [o.get("initial_state") for o in options]
+        parsed = [parse_reset_options(o) for o in self._options]
+        starts = [p.initial_state for p in parsed]
         initial = None
         if any(s is not None for s in starts):
             if any(s is None for s in starts):
                 raise ValueError("options['initial_state'] must be given for every env or for none")
-            initial = np.ascontiguousarray(np.stack([np.asarray(s, dtype=np.float64) for s in starts]))
-            if initial.shape != (self.num_envs, 12):
-                raise ValueError(f"each initial_state must have shape (12,), got {initial.shape[1:]}")
-        plants = [_plant_option(o) for o in options]
+            initial = np.ascontiguousarray(np.stack(starts))
+        plants = [p.plant for p in parsed]
         if any(p != plants[0] for p in plants):
             raise ValueError("options['plant'] must be the same for every env (the native reset takes one)")
         return initial, plants[0]
@@ -176,7 +169,8 @@ class VecEnv(_SB3VecEnv):
             raise RuntimeError("step_wait() without step_async()")
         actions, self._actions = self._actions, None
         step = self._native.step(actions)
-        obs, state, reference, thrust, quaternion = step.observation, step.state, step.reference, step.thrust, step.quaternion
+        obs, state, reference, thrust = step.observation, step.state, step.reference, step.thrust
+        quaternion = step.quaternion
         dones = step.terminated | step.truncated
         time_limit = step.truncated & ~step.terminated
         terms_list = step.reward_terms.tolist()
@@ -249,18 +243,11 @@ class VecEnv(_SB3VecEnv):
             return dict(self._params)
         if name == "num_chunks":
             return self._native.num_chunks
-        if name in _PROBED:
-            if self._probe is None:
-                if self._params is None:
-                    raise AttributeError(
-                        f"{name!r} is unknown: the wrapped vector env's parameters are unknown (not made by make_vec)"
-                    )
-                self._probe = _native.NativeEnv(self._task, 0, **self._params)
-                self._probe.reset(0)  # max_steps is set by a reset
-            return getattr(self._probe, name)
+        if name in _CONFIGURED:
+            return getattr(self._native, name)
         raise AttributeError(
             f"rotorgym.sb3.VecEnv has no per-env attribute {name!r}; available: render_mode, task, scenario, "
-            f"observation_space, action_space, params, num_chunks, {', '.join(_PROBED)}"
+            f"observation_space, action_space, params, num_chunks, {', '.join(_CONFIGURED)}"
         )
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
@@ -292,7 +279,7 @@ class VecEnv(_SB3VecEnv):
         return [False for _ in self._get_indices(indices)]
 
     def get_images(self) -> Sequence[np.ndarray | None]:
-        warnings.warn("rotorgym.sb3.VecEnv has no rgb_array rendering; get_images() returns None per env")
+        warnings.warn("rotorgym.sb3.VecEnv has no rgb_array rendering; get_images() returns None per env", stacklevel=2)
         return [None for _ in range(self.num_envs)]
 
     def render(self, mode: str | None = None) -> np.ndarray | None:

@@ -31,15 +31,21 @@ import os
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _native
-from .envs import _OBS_HIGH, _OPTION_KEYS, _TERMS, _has_rotor_speed, _plant_option
+from .envs import _OBS_HIGH, _TERMS, parse_reset_options
+
+__all__ = ["HoverVectorEnv", "QuadrotorVectorEnv", "TrackVectorEnv"]
+
+_Obs = npt.NDArray[np.float32]
+_Act = npt.NDArray[np.float32]
 
 
-class QuadrotorVectorEnv(VectorEnv):
+class QuadrotorVectorEnv(VectorEnv[_Obs, _Act, npt.NDArray[np.float32]]):
     """``num_envs`` quadrotors of one task (``"hover"`` or a scenario name), batched in Rust.
 
     ``num_chunks`` sets how many rapier worlds (parallel workers) share the batch; 0 picks
@@ -73,7 +79,10 @@ class QuadrotorVectorEnv(VectorEnv):
             raise ValueError('record_envs=, rrd_path= and rerun_address= need render_mode="rerun"')
         self.render_mode = render_mode
         self._native = _native.NativeBatchEnv(task, num_envs, 0, num_chunks, **params)
-        self._rotor_speed = _has_rotor_speed(params)
+        self._rotor_speed = self._native.has_rotor_speed
+        self.action_mode = self._native.action_mode
+        self.dt = self._native.dt
+        self.f_max = self._native.f_max
         if recording:
             envs = [0] if record_envs is None else [int(i) for i in record_envs]
             rrd = None if rrd_path is None else os.fspath(rrd_path)
@@ -91,12 +100,12 @@ class QuadrotorVectorEnv(VectorEnv):
         *,
         seed: int | list[int | None] | None = None,
         options: dict[str, Any] | None = None,
-    ) -> tuple[np.ndarray, dict[str, Any]]:
+    ) -> tuple[_Obs, dict[str, Any]]:
         n = self.num_envs
         if isinstance(seed, (list, tuple)):
             if len(seed) != n:
                 raise ValueError(f"seed list must have {n} entries, got {len(seed)}")
-            seeds = list(seed)
+            seeds: list[int | None] = list(seed)
             super().reset(seed=None)
         else:
             super().reset(seed=seed)
@@ -107,15 +116,7 @@ class QuadrotorVectorEnv(VectorEnv):
             raise ValueError(f"seeds must be non-negative integers, got {seeds}")
         if any(s is not None for s in seeds):
             self._seeded = True
-        initial = None
-        plant = None
-        if options:
-            unknown = set(options) - _OPTION_KEYS
-            if unknown:
-                raise ValueError(f"unknown reset options {sorted(unknown)}; valid: {sorted(_OPTION_KEYS)}")
-            if options.get("initial_state") is not None:
-                initial = np.ascontiguousarray(options["initial_state"], dtype=np.float64)
-            plant = _plant_option(options)
+        initial, plant = parse_reset_options(options, (n, 12))
         rows = self._native.reset(seeds, initial, plant)
         return rows.observation, self._info(rows)
 
@@ -136,14 +137,16 @@ class QuadrotorVectorEnv(VectorEnv):
             info["measurement"] = rows.measurement
         return info
 
-    def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+    def step(
+        self, actions: Any
+    ) -> tuple[_Obs, npt.NDArray[np.float64], npt.NDArray[np.bool_], npt.NDArray[np.bool_], dict[str, Any]]:
         a = np.asarray(actions, dtype=np.float32)
         if a.shape != (self.num_envs, 4):
             raise ValueError(f"actions must have shape ({self.num_envs}, 4), got {a.shape}")
         rows = self._native.step(a)
         return rows.observation, rows.reward, rows.terminated, rows.truncated, self._info(rows)
 
-    def render(self) -> None:
+    def render(self) -> None:  # type: ignore[override]
         """Nothing to do: with ``render_mode="rerun"`` every step is logged as it is taken."""
         return None
 

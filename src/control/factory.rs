@@ -9,8 +9,16 @@ use super::name::ControllerName;
 use crate::error::Result;
 use crate::model::QuadParams;
 
-/// Names accepted by [`make_controller`], in the order of [`ControllerName::ALL`].
-pub const CONTROLLER_NAMES: [&str; 4] = ["mpc", "sdre", "nmpc", "blended"];
+/// Names accepted by [`make_controller`]: [`ControllerName::ALL`]'s, in its order.
+pub const CONTROLLER_NAMES: [&str; ControllerName::ALL.len()] = {
+    let mut names = [""; ControllerName::ALL.len()];
+    let mut i = 0;
+    while i < names.len() {
+        names[i] = ControllerName::ALL[i].as_str();
+        i += 1;
+    }
+    names
+};
 
 /// Builds a controller by name with the per-scenario defaults of [`defaults`] and the
 /// given overrides, for instantaneous thrust without delay (the thesis plant).

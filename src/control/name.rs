@@ -28,7 +28,7 @@ impl ControllerName {
     ];
 
     /// The lowercase name, e.g. `"nmpc"`; what [`FromStr`] accepts.
-    pub fn as_str(self) -> &'static str {
+    pub const fn as_str(self) -> &'static str {
         match self {
             ControllerName::Mpc => "mpc",
             ControllerName::Sdre => "sdre",

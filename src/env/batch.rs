@@ -276,9 +276,19 @@ impl BatchEnv {
         self.chunks.iter().flat_map(|c| c.episodes.iter())
     }
 
+    /// The configuration every environment of the batch shares.
+    pub fn config(&self) -> &EnvConfig {
+        self.chunks[0].episodes[0].config()
+    }
+
     /// Whether observations come from a noisy measurement (sensor noise on or randomized).
     pub fn has_measurement(&self) -> bool {
-        self.chunks[0].episodes[0].config().has_measurement()
+        self.config().has_measurement()
+    }
+
+    /// Whether rotor speeds are known (the thrust coefficient is set).
+    pub fn has_rotor_speed(&self) -> bool {
+        self.config().has_rotor_speed()
     }
 
     /// Number of worlds (parallel chunks).

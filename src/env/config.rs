@@ -158,6 +158,16 @@ impl EnvConfig {
         self.sensor_noise > 0.0 || self.randomization.names().contains(&"sensor_noise")
     }
 
+    /// Whether rotor speeds are known (the thrust coefficient is set).
+    pub fn has_rotor_speed(&self) -> bool {
+        self.params.thrust_coefficient > 0.0
+    }
+
+    /// Steps at which an episode is truncated: the task's duration over the control period.
+    pub fn max_steps(&self) -> u64 {
+        (self.task.duration() / self.params.dt).round() as u64
+    }
+
     /// The nominal plant: what every episode flies without randomization.
     pub fn nominal_plant(&self) -> Plant {
         Plant {

@@ -232,6 +232,7 @@ impl Episode {
         self.t = 0.0;
         self.steps = 0;
         self.max_steps = (self.reference.duration() / self.config.params.dt).round() as u64;
+        debug_assert_eq!(self.max_steps, self.config.max_steps());
         self.last_action = [0.0; 4];
         self.status = Status::Running;
         self.now = self.reference.reference(0.0);

@@ -141,7 +141,7 @@ impl Env {
 
     /// Whether rotor speeds are known (the thrust coefficient is set).
     pub fn has_rotor_speed(&self) -> bool {
-        self.episode.config().params.thrust_coefficient > 0.0
+        self.episode.config().has_rotor_speed()
     }
 
     /// Whether an episode can have a noisy measurement (sensor noise on or randomized).

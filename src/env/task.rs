@@ -5,7 +5,24 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::error::Result;
 use crate::model::state::{idx, State};
-use crate::scenario::{self, sample_hover, RandomLimits, Scenario, ScenarioName};
+use crate::scenario::{
+    self, sample_hover, HoverTask, RandomLimits, Scenario, ScenarioName, SCENARIO_NAMES,
+};
+
+/// The hover task's name, beside the scenario names a tracking task takes.
+pub const HOVER: &str = "hover";
+
+/// Every task name [`Task::parse`] accepts: the scenario names ([`SCENARIO_NAMES`]), then
+/// [`HOVER`].
+pub const TASK_NAMES: [&str; SCENARIO_NAMES.len() + 1] = {
+    let mut names = [HOVER; SCENARIO_NAMES.len() + 1];
+    let mut i = 0;
+    while i < SCENARIO_NAMES.len() {
+        names[i] = SCENARIO_NAMES[i];
+        i += 1;
+    }
+    names
+};
 
 /// What the quadrotor is asked to do.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -17,12 +34,33 @@ pub enum Task {
 }
 
 impl Task {
-    /// Parses `"hover"` or a scenario name.
+    /// Parses [`HOVER`] or a scenario name.
     pub fn parse(name: &str) -> Result<Self> {
-        if name == "hover" {
+        if name == HOVER {
             Ok(Self::Hover)
         } else {
             Ok(Self::Track(name.parse()?))
+        }
+    }
+
+    /// The name [`Task::parse`] takes: [`HOVER`] or the scenario's.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Task::Track(name) => name.as_str(),
+            Task::Hover => HOVER,
+        }
+    }
+
+    /// How long an episode of the task lasts, s: the duration of every reference
+    /// [`Task::draw`] can draw (each scenario's is a constant).
+    pub fn duration(&self) -> f64 {
+        match self {
+            Task::Track(ScenarioName::Smooth) => scenario::Smooth::DURATION,
+            Task::Track(ScenarioName::Helix) => scenario::Helix::DURATION,
+            Task::Track(ScenarioName::Lines) => scenario::Lines::DURATION,
+            Task::Track(ScenarioName::Spiral) => scenario::Spiral::DURATION,
+            Task::Track(ScenarioName::Random) => scenario::RandomSmooth::DURATION,
+            Task::Hover => HoverTask::DURATION,
         }
     }
 
@@ -46,5 +84,24 @@ impl Task {
                 (Box::new(task), start)
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn every_task_name_parses_back_and_lasts_as_long_as_its_drawn_reference() {
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        for name in TASK_NAMES {
+            let task = Task::parse(name).unwrap();
+            assert_eq!(task.as_str(), name);
+            let (reference, _) = task.draw(&RandomLimits::default(), &mut rng);
+            assert_eq!(task.duration().to_bits(), reference.duration().to_bits(), "{name}");
+        }
+        assert_eq!(TASK_NAMES.last(), Some(&HOVER));
+        assert!(Task::parse("Hover").is_err());
     }
 }

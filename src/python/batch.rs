@@ -330,6 +330,48 @@ impl NativeBatchEnv {
         self.inner.num_chunks()
     }
 
+    /// Each environment's simulated time, s.
+    #[getter]
+    fn t(&self) -> Vec<f64> {
+        self.inner.episodes().map(|e| e.time()).collect()
+    }
+
+    /// Steps at which an episode is truncated.
+    #[getter]
+    fn max_steps(&self) -> u64 {
+        self.inner.config().max_steps()
+    }
+
+    /// Control period, s.
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.config().params.dt
+    }
+
+    /// Rotor thrust bound, N.
+    #[getter]
+    fn f_max(&self) -> f64 {
+        self.inner.config().params.f_max
+    }
+
+    /// The action mode (`"motor"`, `"ctbr"` or `"attitude"`).
+    #[getter]
+    fn action_mode(&self) -> &'static str {
+        self.inner.config().action.mode.as_str()
+    }
+
+    /// Whether rotor speeds are known (the thrust coefficient is set).
+    #[getter]
+    fn has_rotor_speed(&self) -> bool {
+        self.inner.has_rotor_speed()
+    }
+
+    /// Whether observations come from a noisy measurement (sensor noise on or randomized).
+    #[getter]
+    fn has_measurement(&self) -> bool {
+        self.inner.has_measurement()
+    }
+
     /// Records the environments `envs` (batch indices) to the `.rrd` file `rrd` or the
     /// rerun viewer at `address` (exactly one); recording starts at the next reset or
     /// autoreset. Closes any previous recording. `manifest=False` leaves rerun's chunk

@@ -113,10 +113,10 @@ impl NativeEnv {
         self.inner.episode().time()
     }
 
-    /// Steps at which the current episode is truncated.
+    /// Steps at which an episode is truncated.
     #[getter]
     fn max_steps(&self) -> u64 {
-        self.inner.episode().max_steps()
+        self.inner.episode().config().max_steps()
     }
 
     /// Control period, s.

@@ -102,31 +102,29 @@ pub(crate) fn snapshot_items<'py>(
     ])
 }
 
+/// One airframe value as the Python object it is: float, int, list of floats or str.
+fn airframe_field<'py>(
+    py: Python<'py>,
+    value: &crate::airframe::AirframeField,
+) -> PyResult<Bound<'py, PyAny>> {
+    use crate::airframe::AirframeField::{Count, Name, Number, Numbers};
+    Ok(match value {
+        Number(v) => v.into_pyobject(py)?.into_any(),
+        Count(v) => v.into_pyobject(py)?.into_any(),
+        Numbers(v) => v.into_pyobject(py)?.into_any(),
+        Name(v) => v.into_pyobject(py)?.into_any(),
+    })
+}
+
 /// The airframe presets as a dict: name → {description, parameters, sources}.
 fn airframes(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let out = PyDict::new(py);
     for name in crate::airframe::AIRFRAME_NAMES {
         let a = crate::airframe::airframe(name).map_err(to_py_err)?;
-        let p = &a.params;
         let fields = PyDict::new(py);
-        fields.set_item("mass", p.mass)?;
-        fields.set_item("inertia", p.inertia.to_vec())?;
-        fields.set_item("arm", p.arm)?;
-        fields.set_item("yaw_coeff", p.yaw_coeff)?;
-        fields.set_item("f_max", p.f_max)?;
-        fields.set_item("frame", p.frame.to_vec())?;
-        fields.set_item("rotor_layout", p.layout.as_str())?;
-        fields.set_item("thrust_coefficient", p.thrust_coefficient)?;
-        fields.set_item("rotor_radius", p.rotor_radius)?;
-        fields.set_item("motor_time_constant", a.motor_time_constant)?;
-        fields.set_item("substeps", a.substeps)?;
-        fields.set_item("inner_loop_substeps", a.inner_loop_substeps)?;
-        fields.set_item("solver_iterations", a.solver_iterations)?;
-        fields.set_item("rate_gain", a.gains.rate.to_vec())?;
-        fields.set_item("rate_damping", a.gains.rate_damping.to_vec())?;
-        fields.set_item("attitude_gain", a.gains.attitude)?;
-        fields.set_item("rate_limits", a.limits.rates.to_vec())?;
-        fields.set_item("max_tilt", a.limits.tilt)?;
+        for (key, value) in a.fields() {
+            fields.set_item(key, airframe_field(py, &value)?)?;
+        }
         let entry = PyDict::new(py);
         entry.set_item("description", a.description)?;
         entry.set_item("parameters", fields)?;
@@ -138,6 +136,20 @@ fn airframes(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
                 .collect::<Vec<_>>(),
         )?;
         out.set_item(name, entry)?;
+    }
+    Ok(out)
+}
+
+/// The thesis's RMS figures as a dict: controller → scenario → (x, y, z, average).
+fn thesis_rms(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let out = PyDict::new(py);
+    for (controller, rows) in crate::thesis::THESIS_RMS {
+        let by_scenario = PyDict::new(py);
+        for (scenario, row) in crate::scenario::ScenarioName::ALL_THESIS.iter().zip(rows) {
+            let [x, y, z] = row.axes;
+            by_scenario.set_item(scenario.as_str(), (x, y, z, row.average))?;
+        }
+        out.set_item(controller.as_str(), by_scenario)?;
     }
     Ok(out)
 }
@@ -162,7 +174,15 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(control::lqr, m)?)?;
     m.add_function(wrap_pyfunction!(rollouts::rollout, m)?)?;
     m.add_function(wrap_pyfunction!(rollouts::rollout_batch, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("CONTROLLERS", crate::control::CONTROLLER_NAMES.to_vec())?;
+    m.add("SCENARIOS", crate::scenario::SCENARIO_NAMES.to_vec())?;
+    m.add(
+        "THESIS_SCENARIOS",
+        crate::scenario::THESIS_SCENARIO_NAMES.to_vec(),
+    )?;
+    m.add("TASKS", crate::env::task::TASK_NAMES.to_vec())?;
+    m.add("THESIS_RMS", thesis_rms(m.py())?)?;
     m.add(
         "CONTROLLER_OPTIONS",
         crate::control::CONTROLLER_KEYWORDS.to_vec(),

@@ -2,7 +2,7 @@
 
 use crate::control::{make_controller_for, Actuators, Controller, ControllerOptions, Observed};
 use crate::env::plant::Plant;
-use crate::env::{thrust_to_action, EnvConfig, Task};
+use crate::env::{thrust_to_action, EnvConfig};
 use crate::error::Result;
 use crate::flight::{plan_to_action, ActionMode, FlightController};
 use crate::model::{State, Thrust};
@@ -277,13 +277,9 @@ pub fn make_expert(
     config: &EnvConfig,
     options: &ControllerOptions,
 ) -> Result<Box<dyn Controller>> {
-    let scenario = match config.task {
-        Task::Track(s) => s.as_str(),
-        Task::Hover => "hover",
-    };
     let controller = make_controller_for(
         name,
-        scenario,
+        config.task.as_str(),
         &config.params,
         &nominal_actuators(config),
         options,

@@ -150,7 +150,7 @@ impl ScenarioName {
 
     /// The lowercase name, e.g. `"helix"`; what [`Scenario::name`] returns and what
     /// [`FromStr`] accepts.
-    pub fn as_str(self) -> &'static str {
+    pub const fn as_str(self) -> &'static str {
         match self {
             ScenarioName::Smooth => "smooth",
             ScenarioName::Helix => "helix",
@@ -160,6 +160,24 @@ impl ScenarioName {
         }
     }
 }
+
+/// The names of `scenarios`, in their order (for the name lists below).
+const fn scenario_names<const N: usize>(scenarios: [ScenarioName; N]) -> [&'static str; N] {
+    let mut names = [""; N];
+    let mut i = 0;
+    while i < N {
+        names[i] = scenarios[i].as_str();
+        i += 1;
+    }
+    names
+}
+
+/// Every tracking scenario's name ([`ScenarioName::ALL`]): what `rotorgym/Track-v0` takes.
+pub const SCENARIO_NAMES: [&str; ScenarioName::ALL.len()] = scenario_names(ScenarioName::ALL);
+
+/// The thesis scenarios' names ([`ScenarioName::ALL_THESIS`]), in the order of DESIGN §3.
+pub const THESIS_SCENARIO_NAMES: [&str; ScenarioName::ALL_THESIS.len()] =
+    scenario_names(ScenarioName::ALL_THESIS);
 
 impl fmt::Display for ScenarioName {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
