@@ -4,13 +4,19 @@ from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import Self
 
+__version__: str
 OBS_DIM: int
 RERUN: bool
 OBS_HIGH: list[float]
 REWARD_TERMS: list[str]
 PARAMETERS: list[tuple[str, str]]
 CONTROLLERS: list[str]
+SCENARIOS: list[str]
+THESIS_SCENARIOS: list[str]
+TASKS: list[str]
+THESIS_RMS: dict[str, dict[str, tuple[float, float, float, float]]]
 CONTROLLER_OPTIONS: list[str]
 AIRFRAMES: dict[str, dict[str, Any]]
 ACTION_MODES: list[str]
@@ -86,6 +92,20 @@ class NativeBatchEnv:
     def num_envs(self) -> int: ...
     @property
     def num_chunks(self) -> int: ...
+    @property
+    def t(self) -> list[float]: ...
+    @property
+    def max_steps(self) -> int: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def f_max(self) -> float: ...
+    @property
+    def action_mode(self) -> str: ...
+    @property
+    def has_rotor_speed(self) -> bool: ...
+    @property
+    def has_measurement(self) -> bool: ...
     def record(
         self, envs: list[int], rrd: str | None = None, address: str | None = None, manifest: bool = True
     ) -> None: ...
@@ -162,15 +182,15 @@ class NativeRenderer:
     def frame(self) -> npt.NDArray[np.uint8]: ...
 
 class NativeMlpPolicy:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         layers: list[tuple[_F32, _F32]],
         activation: str = "tanh",
         input_low: list[float] | None = None,
         input_high: list[float] | None = None,
         output_low: list[float] | None = None,
         output_high: list[float] | None = None,
-    ) -> None: ...
+    ) -> Self: ...
     def __call__(self, obs: _F32) -> _F32: ...
     def act(self, obs: _F32) -> _F32: ...
     def act_batch(self, obs: _F32) -> _F32: ...

@@ -88,23 +88,39 @@ def table(
                 }
             )
     wall = time.perf_counter() - start
-    header = ["controller", "scenario", "x RMS (m)", "y RMS (m)", "z RMS (m)", "average (m)", "thesis average (m)",
-              "median solve (ms)", "p99 solve (ms)", "completed"]
+    header = [
+        "controller",
+        "scenario",
+        "x RMS (m)",
+        "y RMS (m)",
+        "z RMS (m)",
+        "average (m)",
+        "thesis average (m)",
+        "median solve (ms)",
+        "p99 solve (ms)",
+        "completed",
+    ]
     if markdown:
         print("| " + " | ".join(header) + " |")
         print("|" + "---|" * len(header))
     else:
-        print(f"{'controller':<9} {'scenario':<7} {'x RMS':>8} {'y RMS':>8} {'z RMS':>8} {'avg':>8} {'thesis':>8} "
-              f"{'med ms':>7} {'p99 ms':>7} done")
+        print(
+            f"{'controller':<9} {'scenario':<7} {'x RMS':>8} {'y RMS':>8} {'z RMS':>8} {'avg':>8} {'thesis':>8} "
+            f"{'med ms':>7} {'p99 ms':>7} done"
+        )
     for row in rows:
         th = "-" if row["thesis_average"] is None else f"{row['thesis_average']:.4f}"
         x, y, z = row["rms"]
         if markdown:
-            print(f"| {row['controller']} | {row['scenario']} | {x:.4f} | {y:.4f} | {z:.4f} | {row['average']:.4f} | "
-                  f"{th} | {row['median_ms']:.3f} | {row['p99_ms']:.2f} | {'yes' if row['completed'] else 'no'} |")
+            print(
+                f"| {row['controller']} | {row['scenario']} | {x:.4f} | {y:.4f} | {z:.4f} | {row['average']:.4f} | "
+                f"{th} | {row['median_ms']:.3f} | {row['p99_ms']:.2f} | {'yes' if row['completed'] else 'no'} |"
+            )
         else:
-            print(f"{row['controller']:<9} {row['scenario']:<7} {x:8.4f} {y:8.4f} {z:8.4f} {row['average']:8.4f} "
-                  f"{th:>8} {row['median_ms']:7.3f} {row['p99_ms']:7.2f} {'yes' if row['completed'] else 'NO'}")
+            print(
+                f"{row['controller']:<9} {row['scenario']:<7} {x:8.4f} {y:8.4f} {z:8.4f} {row['average']:8.4f} "
+                f"{th:>8} {row['median_ms']:7.3f} {row['p99_ms']:7.2f} {'yes' if row['completed'] else 'NO'}"
+            )
     settings = ", ".join(f"{k}={v}" for k, v in env_kwargs.items()) or "defaults"
     print(f"wall time for {len(rows)} rollouts: {wall:.1f} s (control period Ts = 10 ms; environment: {settings})")
     return rows
@@ -115,11 +131,15 @@ def fly(controller: str, scenario: str, seed: int, rrd: str | None, **env_kwargs
     r = rollout(scenario, controller, seed=seed, rrd=rrd, **env_kwargs)
     wall = time.perf_counter() - start
     x, y, z = r.rms
-    print(f"{controller} on {scenario}: {len(r.t)} steps, RMS x {x:.4f} y {y:.4f} z {z:.4f} m, "
-          f"average {r.average_rms:.4f} m")
+    print(
+        f"{controller} on {scenario}: {len(r.t)} steps, RMS x {x:.4f} y {y:.4f} z {z:.4f} m, "
+        f"average {r.average_rms:.4f} m"
+    )
     outcome = "terminated: " + str(r.termination) if r.terminated else "flew to the end"
-    print(f"solve time median {np.median(r.solve_time) * 1e3:.3f} ms, "
-          f"p99 {np.percentile(r.solve_time, 99) * 1e3:.2f} ms; fallbacks {r.fallbacks}; {outcome}; wall {wall:.2f} s")
+    print(
+        f"solve time median {np.median(r.solve_time) * 1e3:.3f} ms, "
+        f"p99 {np.percentile(r.solve_time, 99) * 1e3:.2f} ms; fallbacks {r.fallbacks}; {outcome}; wall {wall:.2f} s"
+    )
     if rrd:
         print(f"wrote {rrd}; view it with: rerun {rrd}  (viewer: pip install rerun-sdk==0.36.3)")
 
@@ -143,8 +163,11 @@ def merged_env_kwargs(
     values is refused (``ValueError``)."""
     out: dict[str, Any] = {}
     named = [(k, v, "--env-kwargs") for k, v in json_kwargs.items()] + [(k, v, "--env") for k, v in pairs]
-    named += [(k, v, f"--{k.replace('_', '-')}") for k, v in (("airframe", airframe), ("action_mode", action_mode))
-              if v is not None]
+    named += [
+        (k, v, f"--{k.replace('_', '-')}")
+        for k, v in (("airframe", airframe), ("action_mode", action_mode))
+        if v is not None
+    ]
     source: dict[str, str] = {}
     for key, value, where in named:
         if key in out and out[key] != value:
@@ -209,9 +232,11 @@ def dataset(
     )
     wall = time.perf_counter() - start
     meta = ds.storage.metadata
-    print(f"{name}: {ds.total_episodes} episodes, {ds.total_steps} steps, mean return "
-          f"{meta['rotorgym']['mean_return']:.1f} (random actions {meta['ref_min_score']:.1f}), "
-          f"written to {ds.storage.data_path.parent} in {wall:.1f} s")
+    print(
+        f"{name}: {ds.total_episodes} episodes, {ds.total_steps} steps, mean return "
+        f"{meta['rotorgym']['mean_return']:.1f} (random actions {meta['ref_min_score']:.1f}), "
+        f"written to {ds.storage.data_path.parent} in {wall:.1f} s"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -227,45 +252,92 @@ def main(argv: list[str] | None = None) -> int:
     f.add_argument("--scenario", default="helix", choices=TASKS)
     f.add_argument("--seed", type=int, default=0)
     f.add_argument("--rrd", default=None, help="write a rerun recording here")
-    d = sub.add_parser("dataset", help="expert episodes written as a Minari dataset (needs rotorgym[datasets])",
-                       description="Fly an expert through the Gymnasium environment and write the episodes as a "
-                                   "Minari dataset (observations, expert actions, rewards, terminations, "
-                                   "truncations, infos); load it with minari.load_dataset(id).")
+    d = sub.add_parser(
+        "dataset",
+        help="expert episodes written as a Minari dataset (needs rotorgym[datasets])",
+        description="Fly an expert through the Gymnasium environment and write the episodes as a "
+        "Minari dataset (observations, expert actions, rewards, terminations, "
+        "truncations, infos); load it with minari.load_dataset(id).",
+    )
     d.add_argument("--expert", default="nmpc", choices=CONTROLLERS)
-    d.add_argument("--scenario", default="random", choices=TASKS,
-                   help="a Track-v0 scenario, or hover for Hover-v0 (default random)")
+    d.add_argument(
+        "--scenario",
+        default="random",
+        choices=TASKS,
+        help="a Track-v0 scenario, or hover for Hover-v0 (default random)",
+    )
     d.add_argument("--episodes", type=int, default=200)
     d.add_argument("--seed", type=int, default=0, help="episode k resets with seed + k (default 0)")
-    d.add_argument("--out", default=None, metavar="DIR_OR_ID",
-                   help="a directory to write under (as MINARI_DATASETS_PATH) or a Minari dataset id "
-                        "(namespace/name-vN) in the default Minari root; default: the default id in the default root")
-    d.add_argument("--id", dest="dataset_id", default=None,
-                   help="dataset id when --out is a directory (default rotorgym/track-<scenario>-<expert>-v0, "
-                        "or rotorgym/hover-<expert>-v0)")
-    d.add_argument("--env-kwargs", type=json_object, default=None, metavar="JSON",
-                   help="deprecated: give environment keywords with --env KEY=VALUE; a JSON object of them "
-                        "is still read, merged with --env by the same rule")
-    d.add_argument("--expert-options", type=json_object, default={}, metavar="JSON",
-                   help='expert keywords as a JSON object, e.g. \'{"horizon": 30}\'')
-    d.add_argument("--format", dest="data_format", default="arrow", choices=("arrow", "parquet"),
-                   help="Minari storage format (default arrow)")
-    d.add_argument("--num-envs", type=int, default=1,
-                   help="episodes flown at a time in the native vector env, labelled by the batched expert "
-                        "on every core (same episodes, same floats; default 1)")
+    d.add_argument(
+        "--out",
+        default=None,
+        metavar="DIR_OR_ID",
+        help="a directory to write under (as MINARI_DATASETS_PATH) or a Minari dataset id "
+        "(namespace/name-vN) in the default Minari root; default: the default id in the default root",
+    )
+    d.add_argument(
+        "--id",
+        dest="dataset_id",
+        default=None,
+        help="dataset id when --out is a directory (default rotorgym/track-<scenario>-<expert>-v0, "
+        "or rotorgym/hover-<expert>-v0)",
+    )
+    d.add_argument(
+        "--env-kwargs",
+        type=json_object,
+        default=None,
+        metavar="JSON",
+        help="deprecated: give environment keywords with --env KEY=VALUE; a JSON object of them "
+        "is still read, merged with --env by the same rule",
+    )
+    d.add_argument(
+        "--expert-options",
+        type=json_object,
+        default={},
+        metavar="JSON",
+        help="expert keywords as a JSON object, e.g. '{\"horizon\": 30}'",
+    )
+    d.add_argument(
+        "--format",
+        dest="data_format",
+        default="arrow",
+        choices=("arrow", "parquet"),
+        help="Minari storage format (default arrow)",
+    )
+    d.add_argument(
+        "--num-envs",
+        type=int,
+        default=1,
+        help="episodes flown at a time in the native vector env, labelled by the batched expert "
+        "on every core (same episodes, same floats; default 1)",
+    )
     d.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     for p in (t, f, d):
-        p.add_argument("--airframe", choices=tuple(_native.AIRFRAMES), default=None,
-                       help="airframe preset (default thesis; cf2x is the Crazyflie 2.x with its motor lag)")
-        p.add_argument("--action-mode", choices=ACTION_MODES, default=None,
-                       help="action mode of the environment (default motor); the experts' planned thrusts "
-                            "are turned into the mode's action")
-        p.add_argument("--env", nargs="+", type=env_keyword, default=[], metavar="KEY=VALUE",
-                       help="environment keywords, values as JSON or plain strings (e.g. airframe=cf2x drag=0.1)")
+        p.add_argument(
+            "--airframe",
+            choices=tuple(_native.AIRFRAMES),
+            default=None,
+            help="airframe preset (default thesis; cf2x is the Crazyflie 2.x with its motor lag)",
+        )
+        p.add_argument(
+            "--action-mode",
+            choices=ACTION_MODES,
+            default=None,
+            help="action mode of the environment (default motor); the experts' planned thrusts "
+            "are turned into the mode's action",
+        )
+        p.add_argument(
+            "--env",
+            nargs="+",
+            type=env_keyword,
+            default=[],
+            metavar="KEY=VALUE",
+            help="environment keywords, values as JSON or plain strings (e.g. airframe=cf2x drag=0.1)",
+        )
     args = parser.parse_args(argv)
     json_kwargs = getattr(args, "env_kwargs", None)
     if json_kwargs is not None:
-        print("warning: --env-kwargs is deprecated; give environment keywords as --env KEY=VALUE ...",
-              file=sys.stderr)
+        print("warning: --env-kwargs is deprecated; give environment keywords as --env KEY=VALUE ...", file=sys.stderr)
     try:
         env_kwargs = merged_env_kwargs(json_kwargs or {}, args.env, args.airframe, args.action_mode)
     except ValueError as e:
@@ -273,8 +345,19 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if args.command == "dataset":
         try:
-            dataset(args.expert, args.scenario, args.episodes, args.out, args.dataset_id, args.seed,
-                    env_kwargs, args.expert_options, args.data_format, args.progress, args.num_envs)
+            dataset(
+                args.expert,
+                args.scenario,
+                args.episodes,
+                args.out,
+                args.dataset_id,
+                args.seed,
+                env_kwargs,
+                args.expert_options,
+                args.data_format,
+                args.progress,
+                args.num_envs,
+            )
         except (ImportError, ValueError, TypeError, RuntimeError) as e:
             print(f"error: {e}", file=sys.stderr)
             return 2

@@ -72,15 +72,17 @@ import shutil
 import sys
 import time
 import warnings
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import gymnasium as gym
 import numpy as np
+import numpy.typing as npt
 
 from . import _native
 from . import experts as _experts
+from .envs import QuadrotorEnv
 
 if TYPE_CHECKING:  # pragma: no cover
     import minari
@@ -94,6 +96,17 @@ DATA_FORMATS: tuple[str, ...] = ("arrow", "parquet")
 #: Keywords that only concern rendering; a dataset's environment never records.
 _RENDER_KEYS = frozenset({"render_mode", "rrd_path", "rerun_address", "rrd_manifest"})
 _REWARD_TERMS = tuple(_native.REWARD_TERMS)
+# One episode's per-step lists while it is flown: observations, labels, rewards,
+# terminations, truncations, info rows, applied actions.
+_OpenEpisode = tuple[
+    list[npt.NDArray[np.float32]],
+    list[npt.NDArray[np.float32]],
+    list[float],
+    list[bool],
+    list[bool],
+    list[dict[str, Any]],
+    list[npt.NDArray[np.float32]],
+]
 
 _INFO_DOC = {
     "state": "float64 [x y z phi theta psi u v w p q r] "
@@ -110,7 +123,7 @@ _INFO_DOC = {
 }
 
 
-def _require_minari():
+def _require_minari() -> Any:
     try:
         import minari
     except ImportError as e:  # pragma: no cover - exercised only without minari
@@ -229,8 +242,12 @@ class _Progress:
         if self.n == self.total or now - self._last >= 0.5:
             self._last = now
             end = "\n" if self.n == self.total else ""
-            print(f"\r{self.desc}: {self.n}/{self.total} episodes, mean return {mean_return:.1f}",
-                  end=end, file=sys.stderr, flush=True)
+            print(
+                f"\r{self.desc}: {self.n}/{self.total} episodes, mean return {mean_return:.1f}",
+                end=end,
+                file=sys.stderr,
+                flush=True,
+            )
 
     def close(self) -> None:
         if self._bar is not None:
@@ -262,7 +279,18 @@ def _policy_name(policy: Callable[..., Any]) -> str:
     return f"{module}.{name}" if module else str(name)
 
 
-def _fields(observations, actions, rewards, terminations, truncations, rows, applied, plant, record_plant, dagger):
+def _fields(
+    observations: list[npt.NDArray[np.float32]],
+    actions: list[npt.NDArray[np.float32]],
+    rewards: list[float],
+    terminations: list[bool],
+    truncations: list[bool],
+    rows: list[dict[str, Any]],
+    applied: list[npt.NDArray[np.float32]],
+    plant: npt.NDArray[np.float32],
+    record_plant: bool,
+    dagger: bool,
+) -> dict[str, Any]:
     """An episode's Minari buffer fields from its per-step lists (``rows`` are the infos)."""
     infos: dict[str, Any] = {
         "state": np.stack([r["state"] for r in rows]),
@@ -296,12 +324,16 @@ def _episode(
     seed: int,
     dagger_policy: Callable[[np.ndarray], Any] | None,
     record_plant: bool,
-):
+) -> tuple[dict[str, Any], float, str | None, int]:
     """One episode: (EpisodeBuffer fields, return, termination cause, fallbacks)."""
     obs, info = env.reset(seed=seed)
     expert.reset()
     observe = getattr(expert, "observe", None) if dagger_policy is not None else None
-    observations, actions, rewards, terminations, truncations = [obs], [], [], [], []
+    observations: list[npt.NDArray[np.float32]] = [obs]
+    actions: list[npt.NDArray[np.float32]] = []
+    rewards: list[float] = []
+    terminations: list[bool] = []
+    truncations: list[bool] = []
     rows: list[dict[str, Any]] = [info]
     applied: list[np.ndarray] = [np.full(4, np.nan, dtype=np.float32)]
     plant = info["plant_vector"]
@@ -326,14 +358,22 @@ def _episode(
             cause = info.get("termination")
             break
     fields = _fields(
-        observations, actions, rewards, terminations, truncations, rows, applied, plant, record_plant,
+        observations,
+        actions,
+        rewards,
+        terminations,
+        truncations,
+        rows,
+        applied,
+        plant,
+        record_plant,
         dagger_policy is not None,
     )
     fallbacks = int(getattr(expert, "diagnostics", {}).get("fallback_count", 0))
     return fields, float(np.sum(rewards)), cause, fallbacks
 
 
-def _info_rows(info: dict[str, Any], envs) -> dict[int, dict[str, Any]]:
+def _info_rows(info: dict[str, Any], envs: Iterable[int]) -> dict[int, dict[str, Any]]:
     """Env i's row of a vector env's info (or of a native reset's rows), laid out as a
     single env's info."""
     rows = {}
@@ -369,8 +409,8 @@ def _batched_episodes(
     next_episode = n
     nan_action = np.full(4, np.nan, dtype=np.float32)
     rows = _info_rows(info, range(n))
-    open_ = {i: ([obs[i]], [], [], [], [], [rows[i]], [nan_action]) for i in range(n)}
-    finished: dict[int, tuple] = {}
+    open_: dict[int, _OpenEpisode] = {i: ([obs[i]], [], [], [], [], [rows[i]], [nan_action]) for i in range(n)}
+    finished: dict[int, tuple[dict[str, Any], float, str | None, int]] = {}
     next_out = 0
     while open_:
         labels = expert(obs, info)
@@ -399,8 +439,18 @@ def _batched_episodes(
         if restart:
             seeds = [seed + next_episode + k for k in range(len(restart))]
             reset = native.reset_envs(restart, seeds)
-            names = ("state", "t", "reference", "thrust", "quaternion", "rotor_speed", "plant_vector", "measurement")
-            fresh = {"obs": reset[0], **{k: v for k, v in zip(names, reset[1:]) if v is not None}}
+            fields_of_reset = {
+                "obs": reset.observation,
+                "state": reset.state,
+                "t": reset.t,
+                "reference": reset.reference,
+                "thrust": reset.thrust,
+                "quaternion": reset.quaternion,
+                "rotor_speed": reset.rotor_speed,
+                "plant_vector": reset.plant,
+                "measurement": reset.measurement,
+            }
+            fresh = {k: v for k, v in fields_of_reset.items() if v is not None}
             # The vector env's arrays get the restarted envs' rows, as its autoreset would.
             for key, value in fresh.items():
                 target = obs if key == "obs" else info.get(key)
@@ -417,7 +467,13 @@ def _batched_episodes(
             next_out += 1
 
 
-def _mean_return(env: gym.Env, episodes: int, seed: int, act: Callable[[np.ndarray, dict], Any], reset=None) -> float:
+def _mean_return(
+    env: gym.Env[Any, Any],
+    episodes: int,
+    seed: int,
+    act: Callable[[np.ndarray, dict[str, Any]], Any],
+    reset: Callable[[], Any] | None = None,
+) -> float:
     total = 0.0
     for k in range(episodes):
         obs, info = env.reset(seed=seed + k)
@@ -564,7 +620,8 @@ def write(
                     if dagger
                     else "The stored actions are the expert's, as applied. "
                 )
-                + "infos: " + ", ".join(info_keys)
+                + "infos: "
+                + ", ".join(info_keys)
                 + "; the layout is in the metadata's 'rotorgym' entry."
             )
 
@@ -621,7 +678,9 @@ def write(
 
             rng = np.random.default_rng(seed)
             ref_min = _mean_return(
-                random_env, score_episodes, seed,
+                random_env,
+                score_episodes,
+                seed,
                 lambda obs, info: rng.uniform(-1.0, 1.0, 4).astype(np.float32),
             )
             if dagger_policy is None:
@@ -651,7 +710,7 @@ def write(
                         "scenario": scenario,
                         "env_kwargs": user_kwargs,
                         "airframe": str(kwargs.get("airframe", "thesis")),
-                        "action_mode": env.unwrapped.action_mode,
+                        "action_mode": cast(QuadrotorEnv, env.unwrapped).action_mode,
                         "expert": expert,
                         "expert_options": options,
                         "seed": seed,
@@ -667,8 +726,7 @@ def write(
                         "ref_min_score": f"mean return of uniform random actions over {score_episodes} "
                         f"episodes (seeds {seed} + k, actions from numpy default_rng({seed}))",
                         "ref_max_score": f"mean return of the expert over {ref_max_episodes} episodes "
-                        f"(seeds {seed} + k)"
-                        + ("" if dagger else ", the recorded ones"),
+                        f"(seeds {seed} + k)" + ("" if dagger else ", the recorded ones"),
                         "infos": info_doc,
                         "reward_terms": list(_REWARD_TERMS),
                         "plant_parameters": list(_native.PLANT_PARAMETERS),

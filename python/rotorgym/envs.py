@@ -148,8 +148,7 @@ class QuadrotorEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]], Ez
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
-                f"render_mode {render_mode!r} is not supported; choose one of "
-                f"{self.metadata['render_modes']} or None"
+                f"render_mode {render_mode!r} is not supported; choose one of {self.metadata['render_modes']} or None"
             )
         if render_mode == "rerun" and rrd_path is None and rerun_address is None:
             rrd_path = DEFAULT_RRD_PATH
@@ -186,7 +185,11 @@ class QuadrotorEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]], Ez
         rotor_speed: npt.NDArray[np.float64] | None,
     ) -> dict[str, Any]:
         info: dict[str, Any] = {
-            "state": state, "t": t, "reference": reference, "thrust": thrust, "quaternion": quaternion
+            "state": state,
+            "t": t,
+            "reference": reference,
+            "thrust": thrust,
+            "quaternion": quaternion,
         }
         if rotor_speed is not None:
             info["rotor_speed"] = rotor_speed
@@ -243,7 +246,7 @@ class QuadrotorEnv(gym.Env[npt.NDArray[np.float32], npt.NDArray[np.float32]], Ez
             info["termination"] = cause
         return obs, reward, terminated, truncated, info
 
-    def render(self) -> npt.NDArray[np.uint8] | None:  # type: ignore[override]
+    def render(self) -> npt.NDArray[np.uint8] | None:
         """With ``render_mode="rgb_array"``, the current frame (uint8, 360 x 480 x 3): the
         quadrotor with its thrust, the reference path and the flown trail in a fixed 3-D view.
         With ``"rerun"`` nothing: every step is logged as it is taken."""

@@ -42,7 +42,7 @@ episode's true plant (its controller is rebuilt when the plant changes).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -50,6 +50,8 @@ import numpy as np
 from . import _native
 from .envs import QuadrotorEnv
 from .vector import QuadrotorVectorEnv
+
+__all__ = ["NAMES", "BatchExpert", "Expert", "make"]
 
 #: Expert names accepted by :func:`make`.
 NAMES: tuple[str, ...] = tuple(_native.CONTROLLERS)
@@ -177,7 +179,7 @@ class BatchExpert:
 
 
 def make(
-    name: str, env: gym.Env | QuadrotorVectorEnv, known_plant: bool = False, **overrides: Any
+    name: str, env: gym.Env[Any, Any] | gym.vector.VectorEnv[Any, Any, Any], known_plant: bool = False, **overrides: Any
 ) -> Expert | BatchExpert:
     """The expert ``name`` (one of :data:`NAMES`) for ``env``: an :class:`Expert` for a
     rotorgym env (wrapped or not), a :class:`BatchExpert` for a native vector env (wrapped or
@@ -185,4 +187,4 @@ def make(
     base = getattr(env, "unwrapped", env)
     if isinstance(base, QuadrotorVectorEnv):
         return BatchExpert(name, base, known_plant=known_plant, **overrides)
-    return Expert(name, env, known_plant=known_plant, **overrides)
+    return Expert(name, cast("gym.Env[Any, Any]", env), known_plant=known_plant, **overrides)

@@ -20,21 +20,24 @@ raises ``ValueError`` saying which component is wrong.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from . import _native
 
 __all__ = ["MlpPolicy"]
 
 
-
-def _box(low, high, dim: int) -> tuple[list[float] | None, list[float] | None]:
+def _box(
+    low: npt.ArrayLike | None, high: npt.ArrayLike | None, dim: int
+) -> tuple[list[float] | None, list[float] | None]:
     if low is None and high is None:
         return None, None
-    low = np.broadcast_to(np.asarray(-np.inf if low is None else low, np.float32), (dim,))
-    high = np.broadcast_to(np.asarray(np.inf if high is None else high, np.float32), (dim,))
-    return low.tolist(), high.tolist()
+    lo = np.broadcast_to(np.asarray(-np.inf if low is None else low, np.float32), (dim,))
+    hi = np.broadcast_to(np.asarray(np.inf if high is None else high, np.float32), (dim,))
+    return lo.tolist(), hi.tolist()
 
 
 class MlpPolicy(_native.NativeMlpPolicy):
@@ -42,18 +45,20 @@ class MlpPolicy(_native.NativeMlpPolicy):
     clip to the action box. Callable on one observation or a batch: a float32 array goes
     straight to Rust, anything else is converted with numpy first."""
 
+    #: The activation between layers (``"tanh"`` or ``"relu"``).
+    activation: str
+
     def __new__(
         cls,
-        layers: Sequence[tuple[np.ndarray, np.ndarray]],
+        layers: Sequence[tuple[npt.ArrayLike, npt.ArrayLike]],
         activation: str = "tanh",
-        obs_low=None,
-        obs_high=None,
-        action_low=-1.0,
-        action_high=1.0,
+        obs_low: npt.ArrayLike | None = None,
+        obs_high: npt.ArrayLike | None = None,
+        action_low: npt.ArrayLike | None = -1.0,
+        action_high: npt.ArrayLike | None = 1.0,
     ) -> MlpPolicy:
         arrays = [
-            (np.ascontiguousarray(w, np.float32), np.ascontiguousarray(b, np.float32).reshape(-1))
-            for w, b in layers
+            (np.ascontiguousarray(w, np.float32), np.ascontiguousarray(b, np.float32).reshape(-1)) for w, b in layers
         ]
         for k, (w, _) in enumerate(arrays):
             if w.ndim != 2:
@@ -67,7 +72,7 @@ class MlpPolicy(_native.NativeMlpPolicy):
         self.activation = activation
         return self
 
-    def __init__(self, *args, **kwargs) -> None:
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
         """Built by ``__new__`` (the native part needs the weights at creation)."""
 
     @property
@@ -80,7 +85,7 @@ class MlpPolicy(_native.NativeMlpPolicy):
         """Length of an action."""
         return self.output_dim
 
-    def _convert_and_call(self, obs) -> np.ndarray:
+    def _convert_and_call(self, obs: npt.ArrayLike) -> npt.NDArray[np.float32]:
         # Reached from the native __call__ for anything but a float32 ndarray.
         x = np.asarray(obs, np.float32)
         if x.ndim == 1:

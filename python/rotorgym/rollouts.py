@@ -8,8 +8,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from . import _native
+
+__all__ = ["Rollout", "RolloutBatch", "rollout", "rollout_batch"]
 
 
 @dataclass(frozen=True)
@@ -31,7 +34,8 @@ class Rollout:
     @property
     def rms(self) -> np.ndarray:
         """RMS position error per axis (x, y, z), m."""
-        return np.sqrt(np.mean((self.state[:, :3] - self.reference) ** 2, axis=0))
+        rms: npt.NDArray[np.float64] = np.sqrt(np.mean((self.state[:, :3] - self.reference) ** 2, axis=0))
+        return rms
 
     @property
     def average_rms(self) -> float:
@@ -105,12 +109,14 @@ class RolloutBatch:
     def rms(self) -> np.ndarray:
         """RMS position error per episode and axis (episodes, 3), m."""
         err = (self.state[:, :, :3] - self.reference) ** 2
-        return np.sqrt(np.nanmean(err, axis=1))
+        rms: npt.NDArray[np.float64] = np.sqrt(np.nanmean(err, axis=1))
+        return rms
 
     @property
     def average_rms(self) -> np.ndarray:
         """Mean of the three per-axis RMS errors per episode (episodes,), m."""
-        return self.rms.mean(axis=1)
+        average: npt.NDArray[np.float64] = self.rms.mean(axis=1)
+        return average
 
 
 def rollout_batch(

@@ -112,7 +112,8 @@ class VecEnv(_SB3VecEnv):
         venv = venv.unwrapped
         if not isinstance(venv, QuadrotorVectorEnv):
             raise TypeError(f"expected a rotorgym QuadrotorVectorEnv, got {type(venv).__name__}")
-        spec_kwargs = venv.spec.kwargs if getattr(venv, "spec", None) is not None else None
+        spec = getattr(venv, "spec", None)
+        spec_kwargs = spec.kwargs if spec is not None else None
         params = None if spec_kwargs is None else {k: v for k, v in spec_kwargs.items() if k not in _NOT_PARAMS}
         self = cls.__new__(cls)
         self._setup(venv, params)
@@ -155,7 +156,7 @@ class VecEnv(_SB3VecEnv):
         if any(s is not None for s in starts):
             if any(s is None for s in starts):
                 raise ValueError("options['initial_state'] must be given for every env or for none")
-            initial = np.ascontiguousarray(np.stack(starts))
+            initial = np.ascontiguousarray(np.stack([s for s in starts if s is not None]))
         plants = [p.plant for p in parsed]
         if any(p != plants[0] for p in plants):
             raise ValueError("options['plant'] must be the same for every env (the native reset takes one)")
@@ -262,11 +263,13 @@ class VecEnv(_SB3VecEnv):
             "rotorgym.sb3.VecEnv(env_id, num_envs, **env_kwargs) instead"
         )
 
-    def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs) -> list[Any]:
+    def env_method(
+        self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **method_kwargs: Any
+    ) -> list[Any]:
         """Only ``get_wrapper_attr(name)`` (= ``get_attr``) and ``render()`` (None): the
         environments are rows of one native batch, not Python objects with methods."""
         if method_name == "get_wrapper_attr":
-            return self.get_attr(*method_args, indices=indices, **method_kwargs)
+            return self.get_attr(*method_args, **{"indices": indices, **method_kwargs})
         if method_name == "render":
             return [None for _ in self._get_indices(indices)]
         raise NotImplementedError(
@@ -287,4 +290,5 @@ class VecEnv(_SB3VecEnv):
         is taken)."""
         if self._render_mode == "rerun" and mode in (None, "rerun"):
             return None
-        return super().render(mode=mode)
+        image: np.ndarray | None = super().render(mode=mode)
+        return image

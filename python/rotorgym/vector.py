@@ -45,7 +45,7 @@ _Obs = npt.NDArray[np.float32]
 _Act = npt.NDArray[np.float32]
 
 
-class QuadrotorVectorEnv(VectorEnv[_Obs, _Act, npt.NDArray[np.float32]]):
+class QuadrotorVectorEnv(VectorEnv[_Obs, _Act, npt.NDArray[Any]]):
     """``num_envs`` quadrotors of one task (``"hover"`` or a scenario name), batched in Rust.
 
     ``num_chunks`` sets how many rapier worlds (parallel workers) share the batch; 0 picks
@@ -146,7 +146,7 @@ class QuadrotorVectorEnv(VectorEnv[_Obs, _Act, npt.NDArray[np.float32]]):
         rows = self._native.step(a)
         return rows.observation, rows.reward, rows.terminated, rows.truncated, self._info(rows)
 
-    def render(self) -> None:  # type: ignore[override]
+    def render(self) -> None:
         """Nothing to do: with ``render_mode="rerun"`` every step is logged as it is taken."""
         return None
 

@@ -209,9 +209,72 @@ impl BatchOutput<'_> {
     }
 }
 
+/// Output buffers of earlier whole-batch calls kept for reuse: a caller that hands a
+/// call's buffers out (the Python binding's numpy arrays) keeps them here and takes back,
+/// at a later call, a set that nobody else refers to any more instead of allocating anew.
+/// Which sets are free is the caller's to tell ([`SpareSets::take`]); the policy is here:
+/// the [`SpareSets::KEPT`] latest sets are kept, the oldest free one is reused first.
+#[derive(Debug)]
+pub struct SpareSets<T> {
+    sets: Vec<T>,
+}
+
+impl<T> Default for SpareSets<T> {
+    fn default() -> Self {
+        Self {
+            sets: Vec::with_capacity(Self::KEPT + 1),
+        }
+    }
+}
+
+impl<T> SpareSets<T> {
+    /// How many earlier calls' sets are kept: two, so that a loop that holds one step's
+    /// results while it takes the next (`obs, ... = env.step(policy(obs))`) reuses the
+    /// step before's.
+    pub const KEPT: usize = 2;
+
+    /// The oldest kept set that `free` accepts, taken out of the pool; `None` if none is.
+    pub fn take(&mut self, free: impl FnMut(&T) -> bool) -> Option<T> {
+        let k = self.sets.iter().position(free)?;
+        Some(self.sets.remove(k))
+    }
+
+    /// Keeps `set` for a later call, dropping the oldest kept set beyond [`Self::KEPT`].
+    pub fn keep(&mut self, set: T) {
+        self.sets.push(set);
+        if self.sets.len() > Self::KEPT {
+            self.sets.remove(0);
+        }
+    }
+
+    /// Number of sets kept.
+    pub fn len(&self) -> usize {
+        self.sets.len()
+    }
+
+    /// Whether no set is kept.
+    pub fn is_empty(&self) -> bool {
+        self.sets.is_empty()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn spare_sets_keep_the_latest_two_and_give_back_the_oldest_free_one() {
+        let mut spare = SpareSets::default();
+        assert_eq!(spare.take(|_: &u32| true), None);
+        for set in [1, 2, 3] {
+            spare.keep(set);
+        }
+        assert_eq!(spare.len(), SpareSets::<u32>::KEPT);
+        assert_eq!(spare.take(|_| false), None);
+        assert_eq!(spare.take(|_| true), Some(2));
+        assert_eq!(spare.take(|s| *s == 3), Some(3));
+        assert!(spare.is_empty());
+    }
 
     #[test]
     fn the_field_list_sizes_the_buffers_and_their_split() {

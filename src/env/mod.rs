@@ -16,7 +16,7 @@ pub mod task;
 pub mod termination;
 
 pub use batch::BatchEnv;
-pub use batch_output::{BatchBuffers, BatchOutput, BATCH_FIELDS};
+pub use batch_output::{BatchBuffers, BatchOutput, SpareSets, BATCH_FIELDS};
 pub use config::{EnvConfig, SensorNoise};
 pub use episode::{action_to_thrust, thrust_to_action, Episode, Snapshot, StepReport};
 pub use observation::OBS_DIM;

@@ -165,3 +165,8 @@ impl NativeMlpPolicy {
         self.inner.depth()
     }
 }
+
+/// Adds `NativeMlpPolicy` to the module.
+pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<NativeMlpPolicy>()
+}

@@ -75,3 +75,8 @@ impl NativeRenderer {
         PyArray1::from_vec(py, image.data).reshape([image.height, image.width, 3])
     }
 }
+
+/// Adds `NativeRenderer` to the module.
+pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<NativeRenderer>()
+}

@@ -4,9 +4,11 @@
 
 mod batch;
 mod policy;
+mod stack;
 
 pub use batch::{rollout_many, BatchActions, BatchExpert, BatchStates, RolloutJob};
 pub use policy::{make_expert, ExpertActions, ExpertPolicy};
+pub use stack::StackedRollouts;
 
 use nalgebra::Vector3;
 

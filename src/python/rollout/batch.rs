@@ -11,9 +11,9 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::batch::NativeBatchEnv;
-use super::control::options;
-use super::to_py_err;
+use crate::python::control::options;
+use crate::python::env::NativeBatchEnv;
+use crate::python::to_py_err;
 use crate::rollout::{BatchActions, BatchExpert, BatchStates};
 
 type ActionsAndPlans<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<f64>>);

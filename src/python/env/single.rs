@@ -4,7 +4,8 @@ use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyTuple};
 
-use super::{config_for, parse_state, snapshot_items, to_py_err};
+use super::{config_for, snapshot_items};
+use crate::python::{overrides_from_dict, parse_state, to_py_err};
 use crate::env::Env;
 
 /// One quadrotor environment. `task` is `"hover"` or a scenario name; keyword arguments
@@ -37,7 +38,7 @@ impl NativeEnv {
         plant: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let initial = parse_state(initial_state)?;
-        let fixed = super::overrides_from_dict(plant)?;
+        let fixed = overrides_from_dict(plant)?;
         let snap = self
             .inner
             .reset_with_plant(seed, initial, &fixed)

@@ -14,24 +14,20 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple};
 
-use super::{config_for, to_py_err};
+use super::config_for;
+use crate::python::{overrides_from_dict, to_py_err};
 use crate::env::batch_output::{batch_fields, FieldKind, BATCH_FIELDS};
-use crate::env::{BatchEnv, BatchOutput};
+use crate::env::{BatchEnv, BatchOutput, SpareSets};
 use crate::model::state::state_from_slice;
 
 /// N quadrotor environments stepped together in Rust.
 #[pyclass(module = "rotorgym._native")]
 pub struct NativeBatchEnv {
-    pub(super) inner: BatchEnv,
-    /// Output arrays of the last [`SPARE_SETS`] whole-batch calls, reused once Python has
-    /// dropped them.
-    spare: Vec<KeptArrays>,
+    pub(crate) inner: BatchEnv,
+    /// Output arrays of the latest whole-batch calls, reused once Python has dropped them
+    /// (the core's [`SpareSets`] keeps them; whether Python still sees one is told here).
+    spare: SpareSets<KeptArrays>,
 }
-
-/// How many earlier calls' arrays are kept for reuse: two, so that a loop that holds one
-/// step's results while it takes the next (`obs, ... = env.step(policy(obs))`) reuses the
-/// step before's.
-const SPARE_SETS: usize = 2;
 
 /// Defines [`Arrays`] (the output arrays of one batch call, new or reused) and
 /// [`KeptArrays`] (the same arrays held between calls), with the conversions between them,
@@ -192,25 +188,21 @@ impl<'py> Arrays<'py> {
     /// whole-batch calls are kept, so every kept set has this batch's shapes.
     fn take(
         py: Python<'py>,
-        spare: &mut Vec<KeptArrays>,
+        spare: &mut SpareSets<KeptArrays>,
         n: usize,
         with_measurement: bool,
     ) -> Self {
-        match spare.iter().position(|s| s.reusable(py)) {
-            Some(k) => spare.remove(k).bind(py),
+        match spare.take(|s| s.reusable(py)) {
+            Some(kept) => kept.bind(py),
             None => Self::new(py, n, with_measurement),
         }
     }
 }
 
 impl NativeBatchEnv {
-    /// Keeps handles on the arrays a whole-batch call returns, dropping the oldest kept set
-    /// beyond [`SPARE_SETS`].
+    /// Keeps handles on the arrays a whole-batch call returns.
     fn keep(&mut self, arrays: &Arrays<'_>) {
-        self.spare.push(arrays.kept());
-        if self.spare.len() > SPARE_SETS {
-            self.spare.remove(0);
-        }
+        self.spare.keep(arrays.kept());
     }
 }
 
@@ -228,7 +220,7 @@ impl NativeBatchEnv {
         let config = config_for(task, kwargs)?;
         Ok(Self {
             inner: BatchEnv::new(&config, num_envs, num_chunks, seed).map_err(to_py_err)?,
-            spare: Vec::with_capacity(SPARE_SETS + 1),
+            spare: SpareSets::default(),
         })
     }
 
@@ -242,7 +234,7 @@ impl NativeBatchEnv {
         initial_states: Option<PyReadonlyArray2<'py, f64>>,
         plant: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let fixed = super::overrides_from_dict(plant)?;
+        let fixed = overrides_from_dict(plant)?;
         let n = self.inner.num_envs();
         let starts = match initial_states {
             None => vec![None; n],

@@ -1,5 +1,6 @@
-//! Whole expert episodes flown inside Rust: one (`rollout`) or many in parallel
-//! (`rollout_batch`), returned as numpy arrays.
+//! Experts in environments: whole expert episodes flown inside Rust, one (`rollout`) or
+//! many in parallel (`rollout_batch`), returned as numpy arrays; an expert acting in a
+//! single environment ([`policy`]) or in a batch ([`batch`]).
 
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -11,49 +12,39 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::control::options;
-use super::{config_for, to_py_err};
-use crate::rollout::{RolloutData, RolloutJob};
+use super::env::config_for;
+use super::to_py_err;
+use crate::rollout::{RolloutData, RolloutJob, StackedRollouts};
 
-/// Row k of a rollout's vector-valued per-step arrays: state, reference, thrust.
-fn step_rows(data: &RolloutData, k: usize) -> [&[f64]; 3] {
-    [
-        data.state[k].as_slice(),
-        data.reference[k].as_slice(),
-        data.thrust[k].as_slice(),
-    ]
+mod batch;
+mod policy;
+
+/// The recorder for an optional `.rrd` path (see [`crate::log::recorder`]).
+fn recorder_for(
+    path: Option<&std::path::Path>,
+) -> crate::Result<Box<dyn crate::log::Recorder + Send + Sync>> {
+    crate::log::recorder(path, None, true)
 }
 
-/// The per-step arrays of `runs` stacked over the jobs into (jobs, steps, width) arrays,
-/// NaN after an episode's end; `steps` is the longest episode's length.
+
+/// The per-step arrays of `runs` stacked over the jobs ([`StackedRollouts`]) as numpy
+/// arrays (jobs, steps[, width]), NaN after an episode's end.
 fn stacked<'py>(py: Python<'py>, runs: &[RolloutData], out: &Bound<'py, PyDict>) -> PyResult<()> {
-    let jobs = runs.len();
-    let steps = runs.iter().map(|r| r.t.len()).max().unwrap_or(0);
-    let mut wide: Vec<Array3<f64>> = [12, 3, 4]
-        .iter()
-        .map(|&w| Array3::from_elem((jobs, steps, w), f64::NAN))
-        .collect();
-    let mut t = Array2::from_elem((jobs, steps), f64::NAN);
-    let mut reward = t.clone();
-    let mut solve_time = t.clone();
-    for (j, run) in runs.iter().enumerate() {
-        for k in 0..run.t.len() {
-            for (array, values) in wide.iter_mut().zip(step_rows(run, k)) {
-                for (w, v) in values.iter().enumerate() {
-                    array[(j, k, w)] = *v;
-                }
-            }
-            t[(j, k)] = run.t[k];
-            reward[(j, k)] = run.reward[k];
-            solve_time[(j, k)] = run.solve_time[k];
-        }
+    let s = StackedRollouts::new(runs);
+    let (jobs, steps) = (s.episodes, s.steps);
+    let wide = [
+        ("state", s.state, StackedRollouts::STATE_WIDTH),
+        ("reference", s.reference, StackedRollouts::REFERENCE_WIDTH),
+        ("thrust", s.thrust, StackedRollouts::THRUST_WIDTH),
+    ];
+    for (name, values, width) in wide {
+        let array = Array3::from_shape_vec((jobs, steps, width), values).expect("stacked shape");
+        out.set_item(name, array.into_pyarray(py))?;
     }
-    let mut wide = wide.into_iter();
-    for name in ["state", "reference", "thrust"] {
-        out.set_item(name, wide.next().expect("three").into_pyarray(py))?;
+    for (name, values) in [("t", s.t), ("reward", s.reward), ("solve_time", s.solve_time)] {
+        let array = Array2::from_shape_vec((jobs, steps), values).expect("stacked shape");
+        out.set_item(name, array.into_pyarray(py))?;
     }
-    out.set_item("t", t.into_pyarray(py))?;
-    out.set_item("reward", reward.into_pyarray(py))?;
-    out.set_item("solve_time", solve_time.into_pyarray(py))?;
     Ok(())
 }
 
@@ -91,7 +82,7 @@ pub fn rollout<'py>(
     let data = py
         .detach(|| -> crate::Result<_> {
             let mut expert = crate::rollout::make_expert(controller, &config, &options)?;
-            let mut recorder = super::recorder_for(rrd.as_deref())?;
+            let mut recorder = recorder_for(rrd.as_deref())?;
             crate::rollout::rollout(&config, expert.as_mut(), seed, recorder.as_mut())
         })
         .map_err(to_py_err)?;
@@ -154,4 +145,13 @@ pub fn rollout_batch<'py>(
     stacked(py, &runs, &out)?;
     outcomes(py, &runs, &out)?;
     Ok(out)
+}
+
+/// Adds the rollouts and the experts to the module.
+pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(rollout, m)?)?;
+    m.add_function(wrap_pyfunction!(rollout_batch, m)?)?;
+    m.add_class::<policy::NativeExpert>()?;
+    m.add_class::<batch::NativeBatchExpert>()?;
+    Ok(())
 }

@@ -1,0 +1,81 @@
+//! The environments: `NativeEnv` ([`single`]) and `NativeBatchEnv` ([`batch`]), their
+//! configuration from keywords and the environment constants.
+
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use super::{overrides_from_dict, to_py_err};
+use crate::env::{EnvConfig, Snapshot, Task};
+
+pub(super) mod batch;
+pub(super) mod single;
+
+pub(super) use batch::NativeBatchEnv;
+pub(super) use single::NativeEnv;
+
+/// The configuration of `task` (a name of `TASKS`) with the keyword overrides `kwargs`.
+pub(super) fn config_for(task: &str, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<EnvConfig> {
+    let task = Task::parse(task).map_err(to_py_err)?;
+    EnvConfig::from_overrides(task, &overrides_from_dict(kwargs)?).map_err(to_py_err)
+}
+
+/// (observation, state, measurement, t, reference, thrust, quaternion, rotor_speed) as
+/// Python objects; the measurement is None where `env` has no sensor noise and the rotor
+/// speed None where its thrust coefficient is unknown (arrays are the cost of a step).
+pub(super) fn snapshot_items<'py>(
+    py: Python<'py>,
+    s: &Snapshot,
+    env: &crate::env::Env,
+) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    let optional = |present: bool, values: &[f64]| -> PyResult<Bound<'py, PyAny>> {
+        Ok(if present {
+            PyArray1::from_slice(py, values).into_any()
+        } else {
+            py.None().into_bound(py)
+        })
+    };
+    Ok(vec![
+        PyArray1::from_slice(py, &s.observation).into_any(),
+        PyArray1::from_slice(py, s.state.as_slice()).into_any(),
+        optional(env.has_measurement(), s.measurement.as_slice())?,
+        s.t.into_pyobject(py)?.into_any(),
+        PyArray1::from_slice(py, s.reference.as_slice()).into_any(),
+        PyArray1::from_slice(py, s.thrust.as_slice()).into_any(),
+        PyArray1::from_slice(py, &s.quaternion).into_any(),
+        optional(env.has_rotor_speed(), &s.rotor_speed)?,
+    ])
+}
+
+/// Adds the environment classes, the batch record and the environment constants to the
+/// module.
+pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<NativeEnv>()?;
+    m.add_class::<NativeBatchEnv>()?;
+    m.add("BATCH_FIELDS", batch::batch_fields())?;
+    let [step, reset] = batch::record_classes(m.py())?;
+    m.add("BatchStep", step.bind(m.py()))?;
+    m.add("BatchReset", reset.bind(m.py()))?;
+    m.add("TASKS", crate::env::task::TASK_NAMES.to_vec())?;
+    m.add("OBS_DIM", crate::env::OBS_DIM)?;
+    m.add("OBS_HIGH", crate::env::observation::OBS_HIGH.to_vec())?;
+    m.add(
+        "REWARD_TERMS",
+        crate::env::reward::RewardTerms::NAMES.to_vec(),
+    )?;
+    m.add(
+        "PLANT_PARAMETERS",
+        crate::env::plant::PLANT_VECTOR_NAMES.to_vec(),
+    )?;
+    m.add(
+        "PARAMETERS",
+        crate::env::overrides::OVERRIDES
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect::<Vec<_>>(),
+    )?;
+    m.add("ACTION_MODES", crate::flight::ActionMode::NAMES.to_vec())?;
+    m.add("ROTOR_LAYOUTS", crate::model::RotorLayout::NAMES.to_vec())?;
+    m.add("RERUN", crate::log::RERUN_ENABLED)?;
+    Ok(())
+}
