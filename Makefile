@@ -63,11 +63,18 @@ train-test: develop $(TRAIN_STAMP)
 
 test: cargo-test pytest train-test
 
-lint:
+# Rust: rustfmt and clippy on every feature set. Python (tools pinned in
+# requirements-dev.txt): ruff and mypy --strict on the package (settings in pyproject.toml),
+# and stubtest holding python/rotorgym/_native.pyi to the built extension.
+lint: develop
 	cargo fmt --all -- --check
 	cargo clippy --all-targets -- -D warnings
 	cargo clippy --all-targets --features python -- -D warnings
 	cargo clippy --all-targets --features python,rerun -- -D warnings
+	$(VENV)/bin/ruff check python/rotorgym
+	$(VENV)/bin/ruff format --check python/rotorgym
+	$(PY) -m mypy
+	$(PY) -m mypy.stubtest rotorgym._native
 
 bench: develop
 	cargo bench

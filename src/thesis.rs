@@ -23,7 +23,10 @@ const fn rms(x: f64, y: f64, z: f64, average: f64) -> ThesisRms {
 }
 
 /// The thesis tables: per controller, the figures for the scenarios of
-/// [`ScenarioName::ALL_THESIS`] in that order. The linear MPC (ch. 3) has no such table.
+/// [`ScenarioName::ALL_THESIS`] in that order. The linear MPC (ch. 3) has no such table:
+/// the thesis shows its errors only as plots (Figures 3.2–3.4 against the horizons, 7.1
+/// beside the others, of which ch. 7 says only that the MPC, the NMPC and the blend
+/// "performed similarly"), so no row here holds it.
 pub const THESIS_RMS: [(ControllerName, [ThesisRms; 4]); 3] = [
     (
         ControllerName::Sdre,
@@ -66,18 +69,6 @@ pub fn thesis_rms(controller: ControllerName, scenario: ScenarioName) -> Option<
         .map(|(_, rows)| rows[k])
 }
 
-/// The thesis figures a controller is held to on `scenario`: its own table's, and for the
-/// linear MPC, which has none, the SDRE's (the loosest of the three tables on every
-/// scenario, as a linear controller on the hover model can claim no better). `None` for a
-/// scenario the thesis did not fly.
-pub fn thesis_bound(controller: ControllerName, scenario: ScenarioName) -> Option<ThesisRms> {
-    let table = match controller {
-        ControllerName::Mpc => ControllerName::Sdre,
-        other => other,
-    };
-    thesis_rms(table, scenario)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -97,17 +88,19 @@ mod tests {
     }
 
     #[test]
-    fn the_mpc_is_held_to_the_loosest_table_and_random_has_no_figure() {
+    fn the_linear_mpc_and_random_have_no_figure() {
         for scenario in ScenarioName::ALL_THESIS {
             assert_eq!(thesis_rms(ControllerName::Mpc, scenario), None);
-            let bound = thesis_bound(ControllerName::Mpc, scenario).unwrap();
-            for (_, rows) in THESIS_RMS {
-                let k = ScenarioName::ALL_THESIS.iter().position(|s| *s == scenario).unwrap();
-                assert!(bound.average >= rows[k].average);
+            for controller in [ControllerName::Sdre, ControllerName::Nmpc, ControllerName::Blended] {
+                assert!(thesis_rms(controller, scenario).is_some());
             }
         }
         for controller in ControllerName::ALL {
-            assert_eq!(thesis_bound(controller, ScenarioName::Random), None);
+            assert_eq!(thesis_rms(controller, ScenarioName::Random), None);
         }
+        assert_eq!(
+            thesis_rms(ControllerName::Nmpc, ScenarioName::Helix).map(|r| r.average),
+            Some(0.3831)
+        );
     }
 }

@@ -328,11 +328,13 @@ def main(argv: list[str] | None = None) -> int:
         )
         p.add_argument(
             "--env",
+            action="extend",
             nargs="+",
             type=env_keyword,
             default=[],
             metavar="KEY=VALUE",
-            help="environment keywords, values as JSON or plain strings (e.g. airframe=cf2x drag=0.1)",
+            help="environment keywords, values as JSON or plain strings; repeat it or list several "
+            "(e.g. --env airframe=cf2x --env drag=0.1)",
         )
     args = parser.parse_args(argv)
     json_kwargs = getattr(args, "env_kwargs", None)

@@ -220,7 +220,8 @@ def test_cli_writes_a_loadable_dataset(tmp_path):
     # --out a directory: written under it
     run = subprocess.run(
         [sys.executable, "-m", "rotorgym", "dataset", "--expert", "sdre", "--scenario", "hover", "--episodes", "2",
-         "--seed", "7", "--out", str(tmp_path / "out"), "--env-kwargs", json.dumps(kwargs), "--format", "parquet",
+         "--seed", "7", "--out", str(tmp_path / "out"), "--env", "airframe=cf2x", "--env", "action_mode=attitude",
+         "--format", "parquet",
          "--num-envs", "2", "--no-progress"],
         capture_output=True, text=True, env=env, check=True,
     )
@@ -308,3 +309,10 @@ def test_cli_airframe_and_action_mode_build_the_expert_for_that_plant(tmp_path):
         capture_output=True, text=True,
     )
     assert run.returncode == 2 and "airframe is 'thesis' by --env-kwargs and 'cf2x' by --airframe" in run.stderr
+    assert "--env-kwargs is deprecated" in run.stderr
+    run = subprocess.run(
+        [sys.executable, "-m", "rotorgym", "dataset", "--episodes", "1", "--out", str(tmp_path / "x"),
+         "--env", "airframe=cf2x", "--env", "airframe=thesis"],
+        capture_output=True, text=True,
+    )
+    assert run.returncode == 2 and "airframe is 'cf2x' by --env and 'thesis' by --env" in run.stderr

@@ -1,4 +1,6 @@
-"""python/rotorgym/_native.pyi must describe the compiled module exactly."""
+"""python/rotorgym/_native.pyi must describe the compiled module exactly: every name, and
+every function's and method's signature (parameter names, kinds, order and the defaults the
+binary states). ``make lint`` also runs ``mypy.stubtest`` on it."""
 
 import ast
 import inspect
@@ -38,24 +40,49 @@ def _named_tuples() -> dict[str, list[tuple[str, str]]]:
     }
 
 
-def _params(fn: ast.FunctionDef) -> list[str]:
-    args = [a.arg for a in fn.args.args + fn.args.kwonlyargs]
-    if fn.args.kwarg:
-        args.append("**" + fn.args.kwarg.arg)
-    return [a for a in args if a != "self"]
+_NO_DEFAULT = "<required>"
+_KINDS = inspect.Parameter
 
 
-def _runtime_params(obj) -> list[str] | None:
+def _params(fn: ast.FunctionDef) -> list[tuple[str, str, str]]:
+    """The stub's parameters as (name, kind, default): the kind as ``inspect`` names it,
+    the default as the repr of its value (``<required>`` for none)."""
+    a = fn.args
+    positional = [(arg, _KINDS.POSITIONAL_ONLY) for arg in a.posonlyargs]
+    positional += [(arg, _KINDS.POSITIONAL_OR_KEYWORD) for arg in a.args]
+    defaults = [None] * (len(positional) - len(a.defaults)) + list(a.defaults)
+    out = [(arg.arg, kind, default) for (arg, kind), default in zip(positional, defaults)]
+    if a.vararg:
+        out.append((a.vararg.arg, _KINDS.VAR_POSITIONAL, None))
+    out += [(arg.arg, _KINDS.KEYWORD_ONLY, d) for arg, d in zip(a.kwonlyargs, a.kw_defaults)]
+    if a.kwarg:
+        out.append((a.kwarg.arg, _KINDS.VAR_KEYWORD, None))
+    return [
+        (name, kind.name, _NO_DEFAULT if d is None else repr(ast.literal_eval(d)))
+        for name, kind, d in out
+        if name not in ("self", "cls")
+    ]
+
+
+def _runtime_params(obj) -> list[tuple[str, str, str]] | None:
+    """The binary's parameters as :func:`_params` gives the stub's; a default the binary
+    does not state (``...``) is taken as the stub's (``None`` where no signature is known)."""
     try:
         sig = inspect.signature(obj)
     except (TypeError, ValueError):
         return None
-    out = []
-    for p in sig.parameters.values():
-        if p.name in ("self", "$self"):
-            continue
-        out.append("**" + p.name if p.kind is p.VAR_KEYWORD else p.name)
-    return out
+    return [
+        (p.name, p.kind.name, _NO_DEFAULT if p.default is p.empty else repr(p.default))
+        for p in sig.parameters.values()
+        if p.name not in ("self", "$self", "cls", "$cls")
+    ]
+
+
+def _same_signature(runtime: list[tuple[str, str, str]], stub: list[tuple[str, str, str]]) -> bool:
+    """Names, kinds and order equal; defaults equal where the binary states one."""
+    if [(n, k) for n, k, _ in runtime] != [(n, k) for n, k, _ in stub]:
+        return False
+    return all(r == s or r == repr(Ellipsis) for (_, _, r), (_, _, s) in zip(runtime, stub))
 
 
 def test_every_export_is_stubbed_and_every_stub_exists():
@@ -68,14 +95,15 @@ def test_every_export_is_stubbed_and_every_stub_exists():
 def test_stubbed_signatures_match_the_binary():
     _, classes, functions = _stub()
     for name, fn in functions.items():
-        assert _runtime_params(getattr(_native, name)) == _params(fn), name
+        got = _runtime_params(getattr(_native, name))
+        assert got is not None and _same_signature(got, _params(fn)), f"{name}: binary {got}, stub {_params(fn)}"
     for cls_name, members in classes.items():
         cls = getattr(_native, cls_name)
         runtime = {n for n in dir(cls) if not n.startswith("_")}
         stubbed = {n for n in members if not n.startswith("_")}
         assert runtime == stubbed, f"{cls_name}: missing {runtime - stubbed}, stale {stubbed - runtime}"
         for member, fn in members.items():
-            if member == "__init__":
+            if member in ("__init__", "__new__"):
                 got = _runtime_params(cls)
             elif any(isinstance(d, ast.Name) and d.id == "property" for d in fn.decorator_list):
                 assert isinstance(getattr(cls, member), property) or not callable(getattr(cls, member)), member
@@ -86,7 +114,7 @@ def test_stubbed_signatures_match_the_binary():
             else:
                 got = _runtime_params(getattr(cls, member))
             if got is not None:
-                assert got == _params(fn), f"{cls_name}.{member}: binary {got}, stub {_params(fn)}"
+                assert _same_signature(got, _params(fn)), f"{cls_name}.{member}: binary {got}, stub {_params(fn)}"
 
 
 _DTYPES_BY_NAME = {"float32": "_F32", "float64": "_F64", "bool": "_BOOL"}
