@@ -88,8 +88,7 @@ fn main() {
                 for expert in &experts {
                     let (mut crashes, mut sum, mut worst, mut fallbacks) = (0, 0.0, 0.0f64, 0);
                     for &seed in &seeds {
-                        let d =
-                            match known_plant {
+                        let d = match known_plant {
                             None => rollout_expert(&config, expert, &options, seed),
                             Some(known) => rollout_policy(&config, expert, &options, known, seed),
                         }

@@ -23,8 +23,8 @@ pub mod policy;
 pub mod render;
 pub mod rollout;
 pub mod scenario;
-pub mod thesis;
 mod simd;
+pub mod thesis;
 
 pub use error::{Error, Result};
 

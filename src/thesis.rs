@@ -91,7 +91,11 @@ mod tests {
     fn the_linear_mpc_and_random_have_no_figure() {
         for scenario in ScenarioName::ALL_THESIS {
             assert_eq!(thesis_rms(ControllerName::Mpc, scenario), None);
-            for controller in [ControllerName::Sdre, ControllerName::Nmpc, ControllerName::Blended] {
+            for controller in [
+                ControllerName::Sdre,
+                ControllerName::Nmpc,
+                ControllerName::Blended,
+            ] {
                 assert!(thesis_rms(controller, scenario).is_some());
             }
         }

@@ -265,7 +265,9 @@ impl ControllerOptions {
             max_iter: self.max_iter.unwrap_or(100),
             clarabel_every_step: self.clarabel_every_step.unwrap_or(false),
             qp_solver: self.qp_solver.unwrap_or_default(),
-            max_roll: self.max_roll.unwrap_or(tilt.unwrap_or(std::f64::consts::PI)),
+            max_roll: self
+                .max_roll
+                .unwrap_or(tilt.unwrap_or(std::f64::consts::PI)),
             max_pitch: self
                 .max_pitch
                 .unwrap_or(tilt.unwrap_or(std::f64::consts::FRAC_PI_2)),
@@ -301,7 +303,11 @@ pub fn default_weights(controller: &str, scenario: &str) -> Result<Weights> {
         other => return Err(Error::UnknownScenario(other.to_string())),
     };
     let _ = s;
-    let q = if scenario == "hover" { HOVER_Q } else { TUNED_Q };
+    let q = if scenario == "hover" {
+        HOVER_Q
+    } else {
+        TUNED_Q
+    };
     let r = match controller {
         "mpc" | "nmpc" | "blended" => 0.05,
         "sdre" => 0.1,

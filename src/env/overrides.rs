@@ -283,4 +283,34 @@ mod tests {
             assert!(err.contains(key), "{err}");
         }
     }
+
+    #[test]
+    fn every_airframe_field_is_a_keyword_that_sets_it_back() {
+        for name in crate::airframe::AIRFRAME_NAMES {
+            let preset = crate::airframe::airframe(name).unwrap();
+            let nominal = EnvConfig::from_overrides(
+                Task::Hover,
+                &[("airframe".into(), ParamValue::Text(name.into()))],
+            )
+            .unwrap();
+            for (key, value) in preset.fields() {
+                assert!(OVERRIDES.iter().any(|(k, _)| *k == key), "{name}: {key}");
+                let value = match value {
+                    crate::airframe::AirframeField::Number(v) => ParamValue::Number(v),
+                    crate::airframe::AirframeField::Count(v) => ParamValue::Number(v as f64),
+                    crate::airframe::AirframeField::Numbers(v) => ParamValue::List(v),
+                    crate::airframe::AirframeField::Name(v) => ParamValue::Text(v.into()),
+                };
+                let again = EnvConfig::from_overrides(
+                    Task::Hover,
+                    &[
+                        ("airframe".into(), ParamValue::Text(name.into())),
+                        (key.into(), value),
+                    ],
+                )
+                .unwrap();
+                assert_eq!(again.params, nominal.params, "{name}: {key}");
+            }
+        }
+    }
 }

@@ -99,7 +99,11 @@ mod tests {
             let task = Task::parse(name).unwrap();
             assert_eq!(task.as_str(), name);
             let (reference, _) = task.draw(&RandomLimits::default(), &mut rng);
-            assert_eq!(task.duration().to_bits(), reference.duration().to_bits(), "{name}");
+            assert_eq!(
+                task.duration().to_bits(),
+                reference.duration().to_bits(),
+                "{name}"
+            );
         }
         assert_eq!(TASK_NAMES.last(), Some(&HOVER));
         assert!(Task::parse("Hover").is_err());

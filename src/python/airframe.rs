@@ -7,10 +7,7 @@ use super::to_py_err;
 use crate::airframe::{airframe, AirframeField, AIRFRAME_NAMES};
 
 /// One airframe value as the Python object it is: float, int, list of floats or str.
-fn airframe_field<'py>(
-    py: Python<'py>,
-    value: &AirframeField,
-) -> PyResult<Bound<'py, PyAny>> {
+fn airframe_field<'py>(py: Python<'py>, value: &AirframeField) -> PyResult<Bound<'py, PyAny>> {
     use AirframeField::{Count, Name, Number, Numbers};
     Ok(match value {
         Number(v) => v.into_pyobject(py)?.into_any(),

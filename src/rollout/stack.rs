@@ -80,7 +80,9 @@ mod tests {
             t: (0..steps).map(k).collect(),
             state: (0..steps).map(|i| State::from_element(k(i))).collect(),
             reference: (0..steps).map(|i| Vector3::from_element(-k(i))).collect(),
-            thrust: (0..steps).map(|i| Thrust::from_element(2.0 * k(i))).collect(),
+            thrust: (0..steps)
+                .map(|i| Thrust::from_element(2.0 * k(i)))
+                .collect(),
             reward: (0..steps).map(|i| 3.0 * k(i)).collect(),
             solve_time: (0..steps).map(|i| 4.0 * k(i)).collect(),
             ..RolloutData::default()
@@ -95,7 +97,10 @@ mod tests {
         assert_eq!(s.t[3], 10.0);
         assert!(s.t[4].is_nan() && s.t[5].is_nan());
         assert_eq!(s.state.len(), 2 * 3 * 12);
-        assert!(s.state[..36].iter().enumerate().all(|(i, v)| *v == (i / 12) as f64));
+        assert!(s.state[..36]
+            .iter()
+            .enumerate()
+            .all(|(i, v)| *v == (i / 12) as f64));
         assert!(s.state[36..48].iter().all(|v| *v == 10.0));
         assert!(s.state[48..].iter().all(|v| v.is_nan()));
         assert_eq!(s.reference[3..6], [-1.0; 3]);

@@ -15,10 +15,10 @@ use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple};
 
 use super::config_for;
-use crate::python::{overrides_from_dict, to_py_err};
 use crate::env::batch_output::{batch_fields, FieldKind, BATCH_FIELDS};
 use crate::env::{BatchEnv, BatchOutput, SpareSets};
 use crate::model::state::state_from_slice;
+use crate::python::{overrides_from_dict, to_py_err};
 
 /// N quadrotor environments stepped together in Rust.
 #[pyclass(module = "rotorgym._native")]

@@ -5,8 +5,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyTuple};
 
 use super::{config_for, snapshot_items};
-use crate::python::{overrides_from_dict, parse_state, to_py_err};
 use crate::env::Env;
+use crate::python::{overrides_from_dict, parse_state, to_py_err};
 
 /// One quadrotor environment. `task` is `"hover"` or a scenario name; keyword arguments
 /// override parameters (see `rotorgym._native.PARAMETERS`).

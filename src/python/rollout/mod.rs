@@ -26,7 +26,6 @@ fn recorder_for(
     crate::log::recorder(path, None, true)
 }
 
-
 /// The per-step arrays of `runs` stacked over the jobs ([`StackedRollouts`]) as numpy
 /// arrays (jobs, steps[, width]), NaN after an episode's end.
 fn stacked<'py>(py: Python<'py>, runs: &[RolloutData], out: &Bound<'py, PyDict>) -> PyResult<()> {
@@ -41,7 +40,11 @@ fn stacked<'py>(py: Python<'py>, runs: &[RolloutData], out: &Bound<'py, PyDict>)
         let array = Array3::from_shape_vec((jobs, steps, width), values).expect("stacked shape");
         out.set_item(name, array.into_pyarray(py))?;
     }
-    for (name, values) in [("t", s.t), ("reward", s.reward), ("solve_time", s.solve_time)] {
+    for (name, values) in [
+        ("t", s.t),
+        ("reward", s.reward),
+        ("solve_time", s.solve_time),
+    ] {
         let array = Array2::from_shape_vec((jobs, steps), values).expect("stacked shape");
         out.set_item(name, array.into_pyarray(py))?;
     }

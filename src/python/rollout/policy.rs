@@ -4,10 +4,10 @@ use numpy::{PyArray1, PyReadonlyArray1, ToPyArray};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::model::{State, Thrust};
 use crate::python::control::options;
 use crate::python::env::NativeEnv;
 use crate::python::to_py_err;
-use crate::model::{State, Thrust};
 
 type ActionAndThrust<'py> = (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f64>>);
 
