@@ -3,9 +3,9 @@
 //!
 //! One binding module per core module, each adding its classes, functions and constants to
 //! `rotorgym._native` (its `register`): [`airframe`], [`control`], [`env`] (`NativeEnv`,
-//! `NativeBatchEnv`), [`policy`], [`render`], [`rollout`] (`rollout`, `NativeExpert`,
-//! `NativeBatchExpert`), [`scenario`] and [`thesis`]. Conversions shared by several live
-//! here.
+//! `NativeBatchEnv`), [`flight`], [`log`], [`model`], [`policy`], [`render`], [`rollout`]
+//! (`rollout`, `NativeExpert`, `NativeBatchExpert`), [`scenario`] and [`thesis`].
+//! Conversions shared by several live here.
 
 use numpy::PyReadonlyArray1;
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
@@ -19,6 +19,9 @@ use crate::model::state::state_from_slice;
 mod airframe;
 mod control;
 mod env;
+mod flight;
+mod log;
+mod model;
 mod policy;
 mod render;
 mod rollout;
@@ -84,6 +87,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     airframe::register(m)?;
     control::register(m)?;
     env::register(m)?;
+    flight::register(m)?;
+    log::register(m)?;
+    model::register(m)?;
     policy::register(m)?;
     render::register(m)?;
     rollout::register(m)?;

@@ -74,8 +74,5 @@ pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
             .map(|(k, v)| (k.to_string(), v.to_string()))
             .collect::<Vec<_>>(),
     )?;
-    m.add("ACTION_MODES", crate::flight::ActionMode::NAMES.to_vec())?;
-    m.add("ROTOR_LAYOUTS", crate::model::RotorLayout::NAMES.to_vec())?;
-    m.add("RERUN", crate::log::RERUN_ENABLED)?;
     Ok(())
 }
