@@ -1,10 +1,42 @@
 """Type stubs of the compiled module ``rotorgym._native``."""
 
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, final
 
 import numpy as np
 import numpy.typing as npt
-from typing_extensions import Self
+from typing_extensions import Self, disjoint_base
+
+__all__ = [
+    "__version__",
+    "ACTION_MODES",
+    "AIRFRAMES",
+    "BATCH_FIELDS",
+    "BatchReset",
+    "BatchStep",
+    "CONTROLLERS",
+    "CONTROLLER_OPTIONS",
+    "NativeBatchEnv",
+    "NativeBatchExpert",
+    "NativeEnv",
+    "NativeExpert",
+    "NativeMlpPolicy",
+    "NativeRenderer",
+    "OBS_DIM",
+    "OBS_HIGH",
+    "PARAMETERS",
+    "PLANT_PARAMETERS",
+    "RERUN",
+    "REWARD_TERMS",
+    "ROTOR_LAYOUTS",
+    "SCENARIOS",
+    "TASKS",
+    "THESIS_RMS",
+    "THESIS_SCENARIOS",
+    "dare",
+    "lqr",
+    "rollout",
+    "rollout_batch",
+]
 
 __version__: str
 OBS_DIM: int
@@ -54,8 +86,9 @@ class BatchReset(NamedTuple):
     plant: _F32
     measurement: _F64 | None
 
+@final
 class NativeEnv:
-    def __init__(self, task: str, seed: int = 0, **kwargs: Any) -> None: ...
+    def __new__(cls, task: str, seed: int = 0, **kwargs: Any) -> Self: ...
     def reset(
         self, seed: int | None = None, initial_state: _F64 | None = None, plant: dict[str, Any] | None = None
     ) -> tuple[_F32, _F64, _F64 | None, float, _F64, _F64, _F64, _F64 | None, _F64]: ...
@@ -81,8 +114,9 @@ class NativeEnv:
     @property
     def has_measurement(self) -> bool: ...
 
+@final
 class NativeBatchEnv:
-    def __init__(self, task: str, num_envs: int, seed: int = 0, num_chunks: int = 0, **kwargs: Any) -> None: ...
+    def __new__(cls, task: str, num_envs: int, seed: int = 0, num_chunks: int = 0, **kwargs: Any) -> Self: ...
     def reset(
         self, seeds: list[int | None], initial_states: _F64 | None = None, plant: dict[str, Any] | None = None
     ) -> BatchReset: ...
@@ -113,8 +147,9 @@ class NativeBatchEnv:
     def recorded_envs(self) -> list[int]: ...
     def close(self) -> None: ...
 
+@final
 class NativeExpert:
-    def __init__(self, name: str, env: NativeEnv, known_plant: bool = False, **kwargs: Any) -> None: ...
+    def __new__(cls, name: str, env: NativeEnv, known_plant: bool = False, **kwargs: Any) -> Self: ...
     def act(
         self, env: NativeEnv, state: _F64, t: float, applied: _F64 | None = None, rotor_speed: _F64 | None = None
     ) -> tuple[_F32, _F64]: ...
@@ -137,8 +172,9 @@ class NativeExpert:
     @property
     def fallback_count(self) -> int: ...
 
+@final
 class NativeBatchExpert:
-    def __init__(self, name: str, env: NativeBatchEnv, known_plant: bool = False, **kwargs: Any) -> None: ...
+    def __new__(cls, name: str, env: NativeBatchEnv, known_plant: bool = False, **kwargs: Any) -> Self: ...
     def act(
         self, env: NativeBatchEnv, state: _F64, t: _F64, applied: _F64 | None = None, rotor_speed: _F64 | None = None
     ) -> tuple[_F32, _F64]: ...
@@ -175,12 +211,14 @@ def rollout_batch(
     controller_kwargs: dict[str, Any] | None = None,
 ) -> dict[str, Any]: ...
 
+@final
 class NativeRenderer:
-    def __init__(self, env: NativeEnv, width: int = 480, height: int = 360) -> None: ...
+    def __new__(cls, env: NativeEnv, width: int = 480, height: int = 360) -> Self: ...
     def begin(self, env: NativeEnv, state: _F64) -> None: ...
     def push(self, state: _F64, thrust: _F64) -> None: ...
     def frame(self) -> npt.NDArray[np.uint8]: ...
 
+@disjoint_base
 class NativeMlpPolicy:
     def __new__(
         cls,

@@ -87,9 +87,28 @@ def _same_signature(runtime: list[tuple[str, str, str]], stub: list[tuple[str, s
 
 def test_every_export_is_stubbed_and_every_stub_exists():
     names, classes, functions = _stub()
-    public = {n for n in dir(_native) if not n.startswith("_")}
+    public = {n for n in dir(_native) if not n.startswith("_")} | {"__version__"}
     stubbed = names | set(classes) | set(functions)
     assert public == stubbed, f"missing stubs: {public - stubbed}; stale stubs: {stubbed - public}"
+
+
+def test_stub_all_is_the_binarys():
+    tree = ast.parse(STUB.read_text())
+    (listed,) = [
+        ast.literal_eval(node.value)
+        for node in tree.body
+        if isinstance(node, ast.Assign) and [t.id for t in node.targets if isinstance(t, ast.Name)] == ["__all__"]
+    ]
+    assert sorted(listed) == sorted(_native.__all__)
+
+
+def test_signatures_differing_in_a_default_or_a_kind_do_not_match():
+    stub = [("seed", "POSITIONAL_OR_KEYWORD", "0")]
+    assert _same_signature([("seed", "POSITIONAL_OR_KEYWORD", "0")], stub)
+    assert _same_signature([("seed", "POSITIONAL_OR_KEYWORD", "Ellipsis")], stub)
+    assert not _same_signature([("seed", "POSITIONAL_OR_KEYWORD", "1")], stub)
+    assert not _same_signature([("seed", "KEYWORD_ONLY", "0")], stub)
+    assert not _same_signature([("seed", "POSITIONAL_OR_KEYWORD", "<required>")], stub)
 
 
 def test_stubbed_signatures_match_the_binary():
