@@ -53,8 +53,10 @@ pub enum AirframeField {
 }
 
 impl Airframe {
-    /// The preset's values by their keyword names (each one a keyword that overrides it),
-    /// in a fixed order: what `rotorgym.AIRFRAMES[name]["parameters"]` lists.
+    /// The preset's values by their keyword names, in a fixed order: what
+    /// `rotorgym.AIRFRAMES[name]["parameters"]` lists. Each is a keyword that overrides it
+    /// but [`Airframe::inner_loop_substeps`], which the `substeps` keyword sets in the
+    /// inner-loop action modes.
     pub fn fields(&self) -> Vec<(&'static str, AirframeField)> {
         use AirframeField::{Count, Name, Number, Numbers};
         let p = &self.params;

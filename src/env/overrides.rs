@@ -294,6 +294,11 @@ mod tests {
             )
             .unwrap();
             for (key, value) in preset.fields() {
+                if key == "inner_loop_substeps" {
+                    // `substeps` sets it in the inner-loop modes.
+                    assert!(!OVERRIDES.iter().any(|(k, _)| *k == key));
+                    continue;
+                }
                 assert!(OVERRIDES.iter().any(|(k, _)| *k == key), "{name}: {key}");
                 let value = match value {
                     crate::airframe::AirframeField::Number(v) => ParamValue::Number(v),

@@ -71,7 +71,7 @@ impl NativeBatchExpert {
         kwargs: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let options = options(kwargs)?;
-        let config = env.inner.episodes().next().expect("num_envs ≥ 1").config();
+        let config = env.inner.config();
         let n = env.inner.num_envs();
         let inner = py
             .detach(|| BatchExpert::new(name, config, &options, known_plant, n))
