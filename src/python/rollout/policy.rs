@@ -13,7 +13,7 @@ type ActionAndThrust<'py> = (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f64>
 
 /// A 12-vector of any values (NaN, inf, |θ| ≥ π/2 included): the controllers fall back on
 /// what they cannot act on. Only a wrong length is refused.
-pub(super) fn any_state(values: &PyReadonlyArray1<'_, f64>) -> PyResult<State> {
+fn any_state(values: &PyReadonlyArray1<'_, f64>) -> PyResult<State> {
     let v = values.as_array();
     if v.len() != 12 {
         return Err(pyo3::exceptions::PyValueError::new_err(format!(
@@ -37,15 +37,8 @@ fn four(what: &str, values: &PyReadonlyArray1<'_, f64>) -> PyResult<[f64; 4]> {
 }
 
 /// Four rotor thrusts, N.
-pub(super) fn thrust_from(values: &PyReadonlyArray1<'_, f64>) -> PyResult<Thrust> {
-    let v = values.as_array();
-    if v.len() != 4 {
-        return Err(pyo3::exceptions::PyValueError::new_err(format!(
-            "expected 4 rotor thrusts (N), got {}",
-            v.len()
-        )));
-    }
-    Ok(Thrust::from_iterator(v.iter().copied()))
+fn thrust_from(values: &PyReadonlyArray1<'_, f64>) -> PyResult<Thrust> {
+    four("rotor thrusts (N)", values).map(Thrust::from)
 }
 
 /// An expert controller bound to an environment's configuration.
