@@ -24,6 +24,7 @@ pub mod render;
 pub mod rollout;
 pub mod scenario;
 mod simd;
+pub mod thesis;
 
 pub use error::{Error, Result};
 

@@ -1,16 +1,54 @@
 """Type stubs of the compiled module ``rotorgym._native``."""
 
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, final
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import Self, disjoint_base
 
+__all__ = [
+    "__version__",
+    "ACTION_MODES",
+    "AIRFRAMES",
+    "BATCH_FIELDS",
+    "BatchReset",
+    "BatchStep",
+    "CONTROLLERS",
+    "CONTROLLER_OPTIONS",
+    "NativeBatchEnv",
+    "NativeBatchExpert",
+    "NativeEnv",
+    "NativeExpert",
+    "NativeMlpPolicy",
+    "NativeRenderer",
+    "OBS_DIM",
+    "OBS_HIGH",
+    "PARAMETERS",
+    "PLANT_PARAMETERS",
+    "RERUN",
+    "REWARD_TERMS",
+    "ROTOR_LAYOUTS",
+    "SCENARIOS",
+    "TASKS",
+    "THESIS_RMS",
+    "THESIS_SCENARIOS",
+    "dare",
+    "lqr",
+    "rollout",
+    "rollout_batch",
+]
+
+__version__: str
 OBS_DIM: int
 RERUN: bool
 OBS_HIGH: list[float]
 REWARD_TERMS: list[str]
 PARAMETERS: list[tuple[str, str]]
 CONTROLLERS: list[str]
+SCENARIOS: list[str]
+THESIS_SCENARIOS: list[str]
+TASKS: list[str]
+THESIS_RMS: dict[str, dict[str, tuple[float, float, float, float]]]
 CONTROLLER_OPTIONS: list[str]
 AIRFRAMES: dict[str, dict[str, Any]]
 ACTION_MODES: list[str]
@@ -48,8 +86,9 @@ class BatchReset(NamedTuple):
     plant: _F32
     measurement: _F64 | None
 
+@final
 class NativeEnv:
-    def __init__(self, task: str, seed: int = 0, **kwargs: Any) -> None: ...
+    def __new__(cls, task: str, seed: int = 0, **kwargs: Any) -> Self: ...
     def reset(
         self, seed: int | None = None, initial_state: _F64 | None = None, plant: dict[str, Any] | None = None
     ) -> tuple[_F32, _F64, _F64 | None, float, _F64, _F64, _F64, _F64 | None, _F64]: ...
@@ -75,8 +114,9 @@ class NativeEnv:
     @property
     def has_measurement(self) -> bool: ...
 
+@final
 class NativeBatchEnv:
-    def __init__(self, task: str, num_envs: int, seed: int = 0, num_chunks: int = 0, **kwargs: Any) -> None: ...
+    def __new__(cls, task: str, num_envs: int, seed: int = 0, num_chunks: int = 0, **kwargs: Any) -> Self: ...
     def reset(
         self, seeds: list[int | None], initial_states: _F64 | None = None, plant: dict[str, Any] | None = None
     ) -> BatchReset: ...
@@ -86,6 +126,20 @@ class NativeBatchEnv:
     def num_envs(self) -> int: ...
     @property
     def num_chunks(self) -> int: ...
+    @property
+    def t(self) -> list[float]: ...
+    @property
+    def max_steps(self) -> int: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def f_max(self) -> float: ...
+    @property
+    def action_mode(self) -> str: ...
+    @property
+    def has_rotor_speed(self) -> bool: ...
+    @property
+    def has_measurement(self) -> bool: ...
     def record(
         self, envs: list[int], rrd: str | None = None, address: str | None = None, manifest: bool = True
     ) -> None: ...
@@ -93,8 +147,9 @@ class NativeBatchEnv:
     def recorded_envs(self) -> list[int]: ...
     def close(self) -> None: ...
 
+@final
 class NativeExpert:
-    def __init__(self, name: str, env: NativeEnv, known_plant: bool = False, **kwargs: Any) -> None: ...
+    def __new__(cls, name: str, env: NativeEnv, known_plant: bool = False, **kwargs: Any) -> Self: ...
     def act(
         self, env: NativeEnv, state: _F64, t: float, applied: _F64 | None = None, rotor_speed: _F64 | None = None
     ) -> tuple[_F32, _F64]: ...
@@ -117,8 +172,9 @@ class NativeExpert:
     @property
     def fallback_count(self) -> int: ...
 
+@final
 class NativeBatchExpert:
-    def __init__(self, name: str, env: NativeBatchEnv, known_plant: bool = False, **kwargs: Any) -> None: ...
+    def __new__(cls, name: str, env: NativeBatchEnv, known_plant: bool = False, **kwargs: Any) -> Self: ...
     def act(
         self, env: NativeBatchEnv, state: _F64, t: _F64, applied: _F64 | None = None, rotor_speed: _F64 | None = None
     ) -> tuple[_F32, _F64]: ...
@@ -155,22 +211,24 @@ def rollout_batch(
     controller_kwargs: dict[str, Any] | None = None,
 ) -> dict[str, Any]: ...
 
+@final
 class NativeRenderer:
-    def __init__(self, env: NativeEnv, width: int = 480, height: int = 360) -> None: ...
+    def __new__(cls, env: NativeEnv, width: int = 480, height: int = 360) -> Self: ...
     def begin(self, env: NativeEnv, state: _F64) -> None: ...
     def push(self, state: _F64, thrust: _F64) -> None: ...
     def frame(self) -> npt.NDArray[np.uint8]: ...
 
+@disjoint_base
 class NativeMlpPolicy:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         layers: list[tuple[_F32, _F32]],
         activation: str = "tanh",
         input_low: list[float] | None = None,
         input_high: list[float] | None = None,
         output_low: list[float] | None = None,
         output_high: list[float] | None = None,
-    ) -> None: ...
+    ) -> Self: ...
     def __call__(self, obs: _F32) -> _F32: ...
     def act(self, obs: _F32) -> _F32: ...
     def act_batch(self, obs: _F32) -> _F32: ...

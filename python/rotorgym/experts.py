@@ -20,7 +20,8 @@ and within an episode takes ``info["thrust"]`` (or :meth:`Expert.observe`) as th
 was applied, so that under DAgger its previous input and observer follow the student's
 actions. On lagging motors (``motor_time_constant`` > 0) it also takes ``info["rotor_speed"]``
 (thrusts F = k_f omega^2) as the rotors' state it plans from, in place of its own estimate,
-which under DAgger would echo its own commands instead of the student's. Every state gives a finite action in the action space; what the controller cannot
+which under DAgger would echo its own commands instead of the student's. Every state gives a
+finite action in the action space; what the controller cannot
 act on goes through its fallback (saturated hover LQR), counted in ``diagnostics``.
 
 On a native vector env (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``
@@ -41,7 +42,7 @@ episode's true plant (its controller is rebuilt when the plant changes).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -49,6 +50,8 @@ import numpy as np
 from . import _native
 from .envs import QuadrotorEnv
 from .vector import QuadrotorVectorEnv
+
+__all__ = ["NAMES", "BatchExpert", "Expert", "make"]
 
 #: Expert names accepted by :func:`make`.
 NAMES: tuple[str, ...] = tuple(_native.CONTROLLERS)
@@ -117,7 +120,9 @@ class Expert:
     @property
     def diagnostics(self) -> dict[str, Any]:
         """Last solve time (s), iterations, solver status, fallback flag and count."""
-        return _diagnostics(self._native, ("last_solve_time", "iterations", "status", "last_was_fallback", "fallback_count"))
+        return _diagnostics(
+            self._native, ("last_solve_time", "iterations", "status", "last_was_fallback", "fallback_count")
+        )
 
 
 def _diagnostics(native: Any, names: tuple[str, ...]) -> dict[str, Any]:
@@ -174,7 +179,7 @@ class BatchExpert:
 
 
 def make(
-    name: str, env: gym.Env | QuadrotorVectorEnv, known_plant: bool = False, **overrides: Any
+    name: str, env: gym.Env[Any, Any] | gym.vector.VectorEnv[Any, Any, Any], known_plant: bool = False, **overrides: Any
 ) -> Expert | BatchExpert:
     """The expert ``name`` (one of :data:`NAMES`) for ``env``: an :class:`Expert` for a
     rotorgym env (wrapped or not), a :class:`BatchExpert` for a native vector env (wrapped or
@@ -182,4 +187,4 @@ def make(
     base = getattr(env, "unwrapped", env)
     if isinstance(base, QuadrotorVectorEnv):
         return BatchExpert(name, base, known_plant=known_plant, **overrides)
-    return Expert(name, env, known_plant=known_plant, **overrides)
+    return Expert(name, cast("gym.Env[Any, Any]", env), known_plant=known_plant, **overrides)

@@ -11,9 +11,9 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::batch::NativeBatchEnv;
-use super::control::options;
-use super::to_py_err;
+use crate::python::control::options;
+use crate::python::env::NativeBatchEnv;
+use crate::python::to_py_err;
 use crate::rollout::{BatchActions, BatchExpert, BatchStates};
 
 type ActionsAndPlans<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<f64>>);
@@ -71,7 +71,7 @@ impl NativeBatchExpert {
         kwargs: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let options = options(kwargs)?;
-        let config = env.inner.episodes().next().expect("num_envs ≥ 1").config();
+        let config = env.inner.config();
         let n = env.inner.num_envs();
         let inner = py
             .detach(|| BatchExpert::new(name, config, &options, known_plant, n))

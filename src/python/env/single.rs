@@ -4,8 +4,9 @@ use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyTuple};
 
-use super::{config_for, parse_state, snapshot_items, to_py_err};
+use super::{config_for, snapshot_items};
 use crate::env::Env;
+use crate::python::{overrides_from_dict, parse_state, to_py_err};
 
 /// One quadrotor environment. `task` is `"hover"` or a scenario name; keyword arguments
 /// override parameters (see `rotorgym._native.PARAMETERS`).
@@ -37,7 +38,7 @@ impl NativeEnv {
         plant: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let initial = parse_state(initial_state)?;
-        let fixed = super::overrides_from_dict(plant)?;
+        let fixed = overrides_from_dict(plant)?;
         let snap = self
             .inner
             .reset_with_plant(seed, initial, &fixed)
@@ -113,10 +114,10 @@ impl NativeEnv {
         self.inner.episode().time()
     }
 
-    /// Steps at which the current episode is truncated.
+    /// Steps at which an episode is truncated.
     #[getter]
     fn max_steps(&self) -> u64 {
-        self.inner.episode().max_steps()
+        self.inner.episode().config().max_steps()
     }
 
     /// Control period, s.
