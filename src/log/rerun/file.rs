@@ -15,8 +15,8 @@ use std::collections::HashMap;
 use std::fs::File;
 use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError, SyncSender};
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError, SyncSender};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Duration;
@@ -58,10 +58,12 @@ impl RrdFile {
         let writer = Writer::create(path, footer).map_err(std::io::Error::other)?;
         let (tx, rx) = sync_channel(QUEUE);
         let error = Arc::new(Mutex::new(None));
-        let thread = std::thread::Builder::new().name("rrd_writer".into()).spawn({
-            let error = error.clone();
-            move || writer.run(&rx, &error)
-        })?;
+        let thread = std::thread::Builder::new()
+            .name("rrd_writer".into())
+            .spawn({
+                let error = error.clone();
+                move || writer.run(&rx, &error)
+            })?;
         Ok(Self {
             tx: Some(tx),
             thread: Some(thread),

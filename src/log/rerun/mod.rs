@@ -209,6 +209,16 @@ impl RerunRecorder {
         self.episodes
     }
 
+    /// Waits until the file's writer has written (and flushed to the OS) everything the
+    /// episodes that ended so far logged, for up to `timeout`. A no-op for viewers, whose
+    /// episodes are flushed as they end.
+    pub fn flush(&self, timeout: Duration) -> Result<()> {
+        match &self.target {
+            Target::File(file) => file.flush_blocking(timeout).map_err(log_err),
+            Target::Viewer(_) => Ok(()),
+        }
+    }
+
     fn keep(&mut self, result: Result<()>) {
         if let Err(e) = result {
             self.error.get_or_insert(e);

@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::model::state::body_to_world;
+use nalgebra::UnitQuaternion;
 
 #[test]
 fn quaternion_matches_body_to_world() {
