@@ -268,43 +268,6 @@ fn active_set_matches_clarabel_on_constrained_nmpc_qps() {
 }
 
 #[test]
-#[ignore = "timing study; run with --ignored --nocapture"]
-fn qp_timing_study() {
-    let fx = mpc_fixture();
-    let ad = to_mat12(&fixture_matrix(&fx["Ad"]));
-    let bd = to_mat12x4(&fixture_matrix(&fx["Bd"]));
-    for tol in [1e-8, 1e-6, 1e-5] {
-        for case in ["step1", "step3"] {
-            let mut qp = CondensedMpcQp::new(mpc_fixture_spec(&fx)).unwrap();
-            qp.set_tolerance(tol);
-            qp.set_model(&ad, &bd);
-            let rr = fixture_matrix(&fx[format!("{case}_Rref").as_str()]);
-            let refs: Vec<State> = (0..40).map(|k| State::from_fn(|i, _| rr[(k, i)])).collect();
-            let t0 = std::time::Instant::now();
-            let mut it = 0;
-            let mut u = Vector4::zeros();
-            for _ in 0..200 {
-                let sol = qp.solve(&State::zeros(), &Vector4::zeros(), &refs).unwrap();
-                it = sol.iterations;
-                u = sol.inputs[0];
-            }
-            let t_solve = t0.elapsed().as_secs_f64() / 200.0;
-            let t1 = std::time::Instant::now();
-            for _ in 0..200 {
-                qp.set_model(&ad, &bd);
-            }
-            let t_model = t1.elapsed().as_secs_f64() / 200.0;
-            println!(
-                "tol {tol:e} {case}: solve {:.3} ms ({it} it), set_model {:.3} ms, u0 {:?}",
-                t_solve * 1e3,
-                t_model * 1e3,
-                u.as_slice()
-            );
-        }
-    }
-}
-
-#[test]
 fn toeplitz_hessian_matches_dense_condensing() {
     let params = crate::model::QuadParams::default();
     let mut x = State::zeros();
