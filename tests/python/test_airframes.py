@@ -1,8 +1,6 @@
 """Airframes, rotor layouts, action modes, plant effects and domain randomization through
 the Gymnasium API: the checkers, info keys, determinism, vector-env equality and bad input."""
 
-import warnings
-
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -21,15 +19,6 @@ def test_check_env_passes_in_every_mode_and_airframe(airframe, mode):
     env = gym.make("rotorgym/Hover-v0", airframe=airframe, action_mode=mode)
     check_env(env.unwrapped, skip_render_check=True)
     assert env.action_space == gym.spaces.Box(-1, 1, (4,), np.float32)
-
-
-@pytest.mark.parametrize("mode", MODES)
-def test_sb3_checker_accepts_every_mode(mode):
-    sb3_env_checker = pytest.importorskip("stable_baselines3.common.env_checker")
-    env = gym.make("rotorgym/Hover-v0", airframe="cf2x", action_mode=mode, randomize=RANDOMIZE)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)
-        sb3_env_checker.check_env(env)
 
 
 def test_airframes_are_listed_with_their_sources():

@@ -231,12 +231,6 @@ def test_readme_example_runs_as_written():
     exec(compile(example, "README example", "exec"), {})
 
 
-def test_stable_baselines3_env_checker():
-    sb3 = pytest.importorskip("stable_baselines3.common.env_checker")
-    for env_id, kwargs in IDS:
-        sb3.check_env(gym.make(env_id, **kwargs).unwrapped, warn=True)
-
-
 def test_rgb_array_frames_show_the_quadrotor_and_follow_it(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # check_env also builds the "rerun" mode, which writes ./rotorgym.rrd
     env = gym.make("rotorgym/Track-v0", scenario="helix", render_mode="rgb_array")

@@ -1,20 +1,57 @@
-"""rotorgym.sb3.VecEnv against SB3's own DummyVecEnv(make_vec_env(...)), and SB3 on top of it."""
+"""Everything that needs Stable-Baselines3: its env checker on every environment, airframe
+and action mode, its make_vec_env, rotorgym.sb3.VecEnv against SB3's own
+DummyVecEnv(make_vec_env(...)), and SB3's PPO on top of it.
+
+SB3 and PyTorch are installed only in the trainers' venv: `make train-test` (part of
+`make test`) runs this file there, and a missing SB3 fails it rather than skipping.
+tests/python/conftest.py keeps it out of the main venv's run.
+"""
 
 import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import EvalCallback
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
 
-sb3 = pytest.importorskip("stable_baselines3")
+import rotorgym
+from rotorgym.sb3 import VecEnv
 
-from stable_baselines3.common.env_util import make_vec_env  # noqa: E402
-from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize  # noqa: E402
-
-import rotorgym  # noqa: E402
-from rotorgym.sb3 import VecEnv  # noqa: E402
+IDS = [("rotorgym/Track-v0", {"scenario": s}) for s in rotorgym.SCENARIOS] + [("rotorgym/Hover-v0", {})]
+RANDOMIZE = {"mass": 0.2, "inertia": 0.2, "f_max": 0.2, "motor_time_constant": [0.05, 0.2]}
 
 HOVER = -0.054  # about m g / 4 per rotor, normalized (see conftest.hover_action)
+
+
+@pytest.mark.parametrize("env_id,kwargs", IDS)
+def test_sb3_env_checker_accepts_every_environment(env_id, kwargs):
+    env = gym.make(env_id, **kwargs)
+    sb3_check_env(env.unwrapped, warn=True)
+    env.close()
+
+
+@pytest.mark.parametrize("mode", ["motor", "ctbr", "attitude"])
+def test_sb3_env_checker_accepts_every_mode_on_the_randomized_cf2x(mode):
+    env = gym.make("rotorgym/Hover-v0", airframe="cf2x", action_mode=mode, randomize=RANDOMIZE)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        sb3_check_env(env)
+    env.close()
+
+
+def test_sb3_make_vec_env_steps_rotorgym():
+    venv = make_vec_env("rotorgym/Hover-v0", n_envs=2, seed=0)
+    obs = venv.reset()
+    assert obs.shape == (2, 34)
+    obs, rew, done, info = venv.step(np.zeros((2, 4), np.float32))
+    assert obs.shape == (2, 34) and rew.shape == (2,) and done.shape == (2,)
+    assert np.all(np.isfinite(obs)) and np.all(np.isfinite(rew)) and not done.any()
+    venv.close()
 
 
 def _actions(rng, n, mode):
@@ -202,11 +239,7 @@ def test_vec_normalize_and_vec_monitor_match_dummy_vec_env():
 
 
 def test_ppo_learns_with_eval_callback(tmp_path):
-    torch = pytest.importorskip("torch")
     torch.set_num_threads(1)
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.callbacks import EvalCallback
-
     env = VecMonitor(VecEnv("rotorgym/Hover-v0", num_envs=4, seed=0))
     eval_env = VecMonitor(VecEnv("rotorgym/Hover-v0", num_envs=1, seed=100))
     callback = EvalCallback(

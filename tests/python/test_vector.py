@@ -138,12 +138,3 @@ def test_single_env_pickles_and_runs_in_sync_and_async_vector_envs():
         asyn.close()
         sync.close()
 
-
-def test_stable_baselines3_make_vec_env():
-    sb3_env_util = pytest.importorskip("stable_baselines3.common.env_util")
-    venv = sb3_env_util.make_vec_env("rotorgym/Hover-v0", n_envs=2, seed=0)
-    obs = venv.reset()
-    assert obs.shape == (2, 34)
-    obs, rew, done, info = venv.step(np.zeros((2, 4), np.float32))
-    assert rew.shape == (2,)
-    venv.close()
