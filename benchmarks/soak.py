@@ -5,11 +5,13 @@
 
 1. the native vector env, N = 1024, random actions with autoresets, 10^7 env steps;
 2. 10^6 env steps through gymnasium's AsyncVectorEnv with 2 worker processes;
-3. a recording vector env (render_mode="rerun", one recorded env) over 1,000 episodes.
+3. a recording vector env (render_mode="rerun", one recorded env) over 10,000 episodes,
+   with and without rerun's chunk manifest (`rrd_manifest`).
 
 Resident memory (RSS, of this process and, for AsyncVectorEnv, of its workers) is sampled
 through the run; growth is reported against the value after a warm-up (the first 10 % of
-the run), as is the size of the recording.
+the run), as is the size of the recording, and the machine's 1-minute load average at the
+start and the end of each run (this is a 2-core machine; other work on it shows there).
 """
 
 from __future__ import annotations
@@ -101,26 +103,33 @@ def recording_soak(episodes: int, num_envs: int = 16, manifest: bool = True) -> 
             "file_kib_per_episode": size / 1024 / ended, "rss_warm_mib": warm, "rss_end_mib": end, "growth": rel}
 
 
+def with_load(run, *args, **kwargs) -> dict:
+    """``run(*args, **kwargs)``'s results with the 1-minute load average before and after."""
+    start = os.getloadavg()[0]
+    result = run(*args, **kwargs)
+    return {**result, "load_1min_start": start, "load_1min_end": os.getloadavg()[0]}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--vector-steps", type=float, default=1e7)
     parser.add_argument("--async-steps", type=float, default=1e6)
-    parser.add_argument("--episodes", type=int, default=1000)
+    parser.add_argument("--episodes", type=int, default=10000)
     parser.add_argument("--json", type=Path, default=None, help="results file (updated in place)")
     parser.add_argument("--only", nargs="+", choices=["vector", "async", "recording"],
                         default=["vector", "async", "recording"])
     args = parser.parse_args()
     results = json.loads(args.json.read_text()) if args.json and args.json.exists() else {}
     if "vector" in args.only:
-        results["vector"] = vector_soak(int(args.vector_steps))
+        results["vector"] = with_load(vector_soak, int(args.vector_steps))
         print(f"vector env N=1024: {results['vector']}", flush=True)
     if "async" in args.only:
-        results["async"] = async_soak(int(args.async_steps))
+        results["async"] = with_load(async_soak, int(args.async_steps))
         print(f"AsyncVectorEnv, 2 workers: {results['async']}", flush=True)
     if "recording" in args.only and rotorgym._native.RERUN:
-        results["recording"] = recording_soak(args.episodes)
+        results["recording"] = with_load(recording_soak, args.episodes)
         print(f"recording vector env: {results['recording']}", flush=True)
-        results["recording_no_manifest"] = recording_soak(args.episodes, manifest=False)
+        results["recording_no_manifest"] = with_load(recording_soak, args.episodes, manifest=False)
         print(f"recording vector env, rrd_manifest=False: {results['recording_no_manifest']}", flush=True)
     if args.json:
         args.json.write_text(json.dumps(results, indent=2))
