@@ -102,6 +102,9 @@ WIDE_REFERENCE = {"random_max_speed": 3.5, "random_max_accel": 6.0, "random_max_
 class Config:
     seed: int = 0
     expert: str = "nmpc"
+    #: Keywords of the teacher (``rotorgym.experts.make``, and ``controller_options`` of the
+    #: teacher's rollouts in the evaluation), e.g. ``{"qp_solver": "active_set"}``.
+    expert_options: dict = field(default_factory=dict)
     num_envs: int = 64
     #: Steps per round (1000: one random episode).
     steps: int = 1000
@@ -384,7 +387,7 @@ def train(cfg: Config, log=print, evaluate_each_round: bool = True, keep_rounds:
         size = n // len(cfg.train_references) + (g < n % len(cfg.train_references))
         venv = gym.make_vec(ENV_ID, size, vectorization_mode="vector_entry_point", scenario="random",
                             **cfg.env_kwargs, **reference)
-        groups.append((venv, rotorgym.experts.make(cfg.expert, venv), reference))
+        groups.append((venv, rotorgym.experts.make(cfg.expert, venv, **cfg.expert_options), reference))
     student = Student(cfg.hidden, cfg.obs_clip)
     opt = Adam(student.parameters(), lr=cfg.lr, eps=1e-8)
     obs_parts: list[np.ndarray] = []
@@ -559,11 +562,13 @@ def time_torch_batch(student: Student, obs: np.ndarray, batch: int = 1024, calls
     return {"batch": batch, "per_call_s": per_call, "per_obs_s": per_call / batch}
 
 
-def time_expert_call(scenario: str = "smooth", steps: int = 1000) -> dict:
-    """Wall time of one single-env ``rotorgym.experts.make("nmpc", env)`` call per step from
-    Python (the teacher's like-for-like figure with the student's numpy call)."""
-    env = gym.make(ENV_ID, scenario=scenario)
-    expert = rotorgym.experts.make("nmpc", env)
+def time_expert_call(scenario: str = "smooth", steps: int = 1000, cfg: Config | None = None) -> dict:
+    """Wall time of one single-env ``rotorgym.experts.make(cfg.expert, env)`` call per step
+    from Python (the teacher's like-for-like figure with the student's numpy call), on the
+    run's plant and with the run's expert options."""
+    cfg = cfg or Config()
+    env = gym.make(ENV_ID, scenario=scenario, **cfg.env_kwargs)
+    expert = rotorgym.experts.make(cfg.expert, env, **cfg.expert_options)
     obs, info = env.reset(seed=0)
     ts = []
     for _ in range(steps):
@@ -644,22 +649,22 @@ def final_report(res: Result, out: Path | None) -> tuple[dict, dict, dict]:
     teacher_runs = {}
     solve = []
     for s in SCENARIOS:
-        ro = rotorgym.rollout(s, cfg.expert, 0, **cfg.env_kwargs)
+        ro = rotorgym.rollout(s, cfg.expert, 0, controller_options=cfg.expert_options, **cfg.env_kwargs)
         teacher_runs[s] = {"state": ro.state, "reference": ro.reference, "rms": ro.average_rms,
                            "crashed": bool(ro.terminated)}
         solve.append(ro.solve_time)
     solve = np.concatenate(solve)
     rnd = evaluate_random(policy, cfg, cfg.eval_random_final)
     seeds = [EVAL_SEED + k for k in range(cfg.eval_random_final)]
-    tb = rotorgym.rollout_batch("random", cfg.expert, seeds, **cfg.env_kwargs)
+    tb = rotorgym.rollout_batch("random", cfg.expert, seeds, controller_options=cfg.expert_options, **cfg.env_kwargs)
     t_rms, t_crash = tb.average_rms, tb.terminated.astype(bool)
     both = ~rnd["crashed"] & ~t_crash
-    obs0 = gym.make(ENV_ID, scenario="smooth").reset(seed=0)[0]
+    obs0 = gym.make(ENV_ID, scenario="smooth", **cfg.env_kwargs).reset(seed=0)[0]
     native_time = time_one_obs(policy, obs0)
     np_time = time_one_obs(numpy_policy(res.student), obs0)
     native_batch = time_native_batch(policy, obs0)
     torch_time = time_torch_batch(res.student, obs0)
-    expert_call = time_expert_call()
+    expert_call = time_expert_call(cfg=cfg)
     report = {
         "config": asdict(cfg),
         "scenarios": {
@@ -859,6 +864,9 @@ def main() -> None:
     parser.add_argument("--airframe", default=None, help="airframe preset of every env (thesis, the default, or cf2x)")
     parser.add_argument("--action-mode", choices=("motor", "ctbr", "attitude"), default=None,
                         help="action mode of every env (default motor); the teacher acts in it")
+    parser.add_argument("--qp-solver", choices=("clarabel", "active_set"), default=None,
+                        help="the teacher's QP solver (expert option qp_solver) for its labels and its "
+                             "evaluation rollouts (default: the expert's, clarabel)")
     args = parser.parse_args()
     command_start = time.perf_counter()
     overrides = dict(QUICK) if args.quick else {}
@@ -871,8 +879,10 @@ def main() -> None:
     plant = {k: v for k, v in (("airframe", args.airframe), ("action_mode", args.action_mode)) if v is not None}
     if plant:
         overrides["env_kwargs"] = plant
+    if args.qp_solver is not None:
+        overrides["expert_options"] = {"qp_solver": args.qp_solver}
     cfg = Config(seed=args.seed, **overrides)
-    print(f"{ENV_ID} scenario=random {cfg.env_kwargs or ''}, teacher {cfg.expert}: {cfg.num_envs} envs x {cfg.steps} steps per round, "
+    print(f"{ENV_ID} scenario=random {cfg.env_kwargs or ''}, teacher {cfg.expert} {cfg.expert_options or ''}: {cfg.num_envs} envs x {cfg.steps} steps per round, "
           f"BC + {cfg.dagger_iters} DAgger iterations (beta0 {cfg.beta0}), MLP {cfg.hidden}, "
           f"{cfg.threads} torch thread(s); seed {cfg.seed}", flush=True)
     res = train(cfg, log=lambda s: print(s, flush=True))
