@@ -69,6 +69,7 @@ import argparse
 import csv
 import json
 import math
+import os
 import sys
 import time
 from dataclasses import asdict, dataclass, field
@@ -93,6 +94,10 @@ EVAL_SEED = 10_000
 #: Training envs of round r of run seed s are seeded TRAIN_SEED + (1000 s + r) num_envs + i.
 TRAIN_SEED = 1_000_000
 OBS_DIM = 34
+#: Extra student inputs with ``Config.rotor_input``: the four rotor speeds, ``info["rotor_speed"]``.
+ROTOR_DIM = 4
+#: Rotor speeds enter the student in krad/s (its input normalizer rescales them anyway).
+ROTOR_SCALE = 1e-3
 ACT_DIM = 4
 #: The wide envelope of half the training references (see ``Config.train_references``).
 WIDE_REFERENCE = {"random_max_speed": 3.5, "random_max_accel": 6.0, "random_max_frequency": 3.0}
@@ -120,6 +125,10 @@ class Config:
     #: flight let a small rate oscillation grow.
     action_noise: float = 0.1
     hidden: tuple[int, ...] = (64, 64)
+    #: Give the student the present rotor speeds (``info["rotor_speed"]``, four more inputs)
+    #: beside the observation. On lagging motors the rotor speeds are part of the plant's
+    #: state and the teacher plans from them; the observation does not hold them.
+    rotor_input: bool = False
     obs_clip: float = 10.0
     lr: float = 1e-3
     #: Within each round the learning rate falls linearly to lr * lr_end.
@@ -150,12 +159,13 @@ QUICK = dict(num_envs=32, steps=300, dagger_iters=2, bc_updates=400, dagger_upda
 class Student(nn.Module):
     """Normalizer (buffers: mean, std) and an MLP with tanh hidden layers."""
 
-    def __init__(self, hidden: tuple[int, ...] = (64, 64), obs_clip: float = 10.0) -> None:
+    def __init__(self, hidden: tuple[int, ...] = (64, 64), obs_clip: float = 10.0, in_dim: int = OBS_DIM) -> None:
         super().__init__()
         self.obs_clip = obs_clip
-        self.register_buffer("mean", torch.zeros(OBS_DIM))
-        self.register_buffer("std", torch.ones(OBS_DIM))
-        sizes = [OBS_DIM, *hidden, ACT_DIM]
+        self.in_dim = in_dim
+        self.register_buffer("mean", torch.zeros(in_dim))
+        self.register_buffer("std", torch.ones(in_dim))
+        sizes = [in_dim, *hidden, ACT_DIM]
         layers: list[nn.Module] = []
         for i, (a, b) in enumerate(zip(sizes[:-1], sizes[1:])):
             lin = nn.Linear(a, b)
@@ -187,7 +197,7 @@ def folded_layers(student: Student) -> tuple[list[tuple[np.ndarray, np.ndarray]]
         mean = student.mean.double().numpy()
         std = student.std.double().numpy()
         lins = [m for m in student.net if isinstance(m, nn.Linear)]
-        w0 = lins[0].weight.double().numpy().T  # (34, h)
+        w0 = lins[0].weight.double().numpy().T  # (inputs, h)
         b0 = lins[0].bias.double().numpy()
         w0f = (w0 / std[:, None]).astype(np.float32)
         b0f = (b0 - (mean / std) @ w0).astype(np.float32)
@@ -220,6 +230,21 @@ def native_policy(student: Student) -> rotorgym.policies.MlpPolicy:
     in Rust (one observation or a batch, rows in parallel)."""
     layers, lo, hi = folded_layers(student)
     return rotorgym.policies.MlpPolicy(layers, "tanh", obs_low=lo, obs_high=hi, action_low=-1.0, action_high=1.0)
+
+
+def input_dim(cfg: Config) -> int:
+    return OBS_DIM + (ROTOR_DIM if cfg.rotor_input else 0)
+
+
+def student_input(obs: np.ndarray, info: dict, cfg: Config) -> np.ndarray:
+    """The student's input: the observation (34,) or (n, 34), with ``cfg.rotor_input`` followed
+    by the rotor speeds of ``info`` in krad/s."""
+    if not cfg.rotor_input:
+        return obs
+    if "rotor_speed" not in info:
+        raise ValueError("rotor_input needs info['rotor_speed'] (an airframe with a known thrust coefficient)")
+    w = (np.asarray(info["rotor_speed"]) * ROTOR_SCALE).astype(np.float32)
+    return np.concatenate([obs, w], axis=-1)
 
 
 # ----------------------------------------------------------------------------- data
@@ -265,14 +290,16 @@ class Round:
 
 
 def collect(venv, expert, policy, beta: float, steps: int, seed: int, initial_state: np.ndarray,
-            rng: np.random.Generator, action_noise: float = 0.0) -> Round:
+            rng: np.random.Generator, action_noise: float = 0.0, cfg: Config | None = None) -> Round:
     """Reset all envs (env i seeded ``seed + i``, starting from ``initial_state[i]``) and fly
     ``steps`` steps, applying per env and step the teacher's label with probability ``beta``
     and ``policy(obs)`` otherwise, plus Gaussian noise of std ``action_noise`` (clipped to
-    the action box); the teacher labels every step's state."""
+    the action box); the teacher labels every step's state. The recorded inputs are the
+    student's (:func:`student_input`)."""
+    cfg = cfg or Config()
     tick = time.perf_counter()
     n = venv.num_envs
-    obs_buf = np.zeros((steps, n, OBS_DIM), np.float32)
+    obs_buf = np.zeros((steps, n, input_dim(cfg)), np.float32)
     lab_buf = np.zeros((steps, n, ACT_DIM), np.float32)
     app_buf = np.zeros((steps, n, ACT_DIM), np.float32)
     valid = np.ones((steps, n), bool)
@@ -285,16 +312,17 @@ def collect(venv, expert, policy, beta: float, steps: int, seed: int, initial_st
         t0 = time.perf_counter()
         label = expert(obs, info)
         expert_s += time.perf_counter() - t0
+        x = student_input(obs, info, cfg)
         use_expert = rng.random(n) < beta if 0.0 < beta < 1.0 else np.full(n, beta >= 1.0)
         if use_expert.all():
             action = label
         else:
-            action = np.where(use_expert[:, None], label, policy(obs)).astype(np.float32)
+            action = np.where(use_expert[:, None], label, policy(x)).astype(np.float32)
         if action_noise > 0.0:
             noise = rng.standard_normal((n, ACT_DIM)) * action_noise
             action = np.clip(action + noise, -1.0, 1.0).astype(np.float32)
         chose[t] = use_expert
-        obs_buf[t], lab_buf[t], app_buf[t] = obs, label, action
+        obs_buf[t], lab_buf[t], app_buf[t] = x, label, action
         # The final observation of a crashed episode is a state on the ground: not recorded.
         valid[t] = ~crashed_prev
         obs, _, terminated, _, info = venv.step(action)
@@ -314,7 +342,7 @@ def collect_groups(groups: list, policy, beta: float, steps: int, seed: int, cfg
     for venv, expert, reference in groups:
         n = venv.num_envs
         parts.append(collect(venv, expert, policy, beta, steps, seed + offset, round_starts(n, cfg, rng), rng,
-                             cfg.action_noise))
+                             cfg.action_noise, cfg))
         kwargs += [dict(reference)] * n
         offset += n
     cat = lambda name: np.concatenate([getattr(p, name) for p in parts], axis=1)  # noqa: E731
@@ -388,7 +416,7 @@ def train(cfg: Config, log=print, evaluate_each_round: bool = True, keep_rounds:
         venv = gym.make_vec(ENV_ID, size, vectorization_mode="vector_entry_point", scenario="random",
                             **cfg.env_kwargs, **reference)
         groups.append((venv, rotorgym.experts.make(cfg.expert, venv, **cfg.expert_options), reference))
-    student = Student(cfg.hidden, cfg.obs_clip)
+    student = Student(cfg.hidden, cfg.obs_clip, input_dim(cfg))
     opt = Adam(student.parameters(), lr=cfg.lr, eps=1e-8)
     obs_parts: list[np.ndarray] = []
     lab_parts: list[np.ndarray] = []
@@ -444,6 +472,8 @@ def train(cfg: Config, log=print, evaluate_each_round: bool = True, keep_rounds:
             row["random_rms_mean_m"] = rnd["rms_mean"]
             row["random_crash_rate"] = rnd["crash_rate"]
         row["wall_s"] = time.perf_counter() - start
+        # The machine's 1-minute load average at the round's end (the timings depend on it).
+        row["load_average"] = os.getloadavg()[0]
         rows.append(row)
         log(describe_row(row))
     for venv, _, _ in groups:
@@ -466,7 +496,8 @@ def describe_row(row: dict) -> str:
 # ----------------------------------------------------------------------------- evaluation
 
 
-def fly(policy, scenario: str, seed: int = 0, max_steps: int | None = None, env_kwargs: dict | None = None) -> dict:
+def fly(policy, scenario: str, seed: int = 0, max_steps: int | None = None, env_kwargs: dict | None = None,
+        cfg: Config | None = None) -> dict:
     """One episode of ``scenario`` flown by ``policy`` (numpy, one observation); the rows
     are those ``rotorgym.rollout`` records: the state and reference at the start of every
     step."""
@@ -478,7 +509,7 @@ def fly(policy, scenario: str, seed: int = 0, max_steps: int | None = None, env_
     while not (terminated or truncated):
         states.append(info["state"])
         refs.append(info["reference"])
-        obs, _, terminated, truncated, info = env.step(policy(obs))
+        obs, _, terminated, truncated, info = env.step(policy(student_input(obs, info, cfg or Config())))
         k += 1
         if max_steps is not None and k >= max_steps:
             break
@@ -489,7 +520,7 @@ def fly(policy, scenario: str, seed: int = 0, max_steps: int | None = None, env_
 
 
 def evaluate_scenarios(policy, cfg: Config) -> dict:
-    return {s: fly(policy, s, 0, env_kwargs=cfg.env_kwargs) for s in SCENARIOS}
+    return {s: fly(policy, s, 0, env_kwargs=cfg.env_kwargs, cfg=cfg) for s in SCENARIOS}
 
 
 def evaluate_random(policy, cfg: Config, episodes: int, seed: int = EVAL_SEED, max_steps: int | None = None) -> dict:
@@ -505,7 +536,7 @@ def evaluate_random(policy, cfg: Config, episodes: int, seed: int = EVAL_SEED, m
     while alive.any():
         err2[alive] += (info["state"][alive, :3] - info["reference"][alive]) ** 2
         length += alive
-        obs, _, terminated, truncated, info = envs.step(policy(obs))
+        obs, _, terminated, truncated, info = envs.step(policy(student_input(obs, info, cfg)))
         crashed |= alive & terminated
         alive &= ~(terminated | truncated)
         k += 1
@@ -589,12 +620,12 @@ def time_expert_call(scenario: str = "smooth", steps: int = 1000, cfg: Config | 
 def save_student(student: Student, cfg: Config, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     torch.save({"state_dict": student.state_dict(), "hidden": list(cfg.hidden), "obs_clip": cfg.obs_clip,
-                "config": asdict(cfg)}, path)
+                "in_dim": student.in_dim, "config": asdict(cfg)}, path)
 
 
 def load_student(path: Path) -> Student:
     blob = torch.load(path, weights_only=False)
-    student = Student(tuple(blob["hidden"]), blob["obs_clip"])
+    student = Student(tuple(blob["hidden"]), blob["obs_clip"], blob.get("in_dim", OBS_DIM))
     student.load_state_dict(blob["state_dict"])
     return student
 
@@ -659,7 +690,7 @@ def final_report(res: Result, out: Path | None) -> tuple[dict, dict, dict]:
     tb = rotorgym.rollout_batch("random", cfg.expert, seeds, controller_options=cfg.expert_options, **cfg.env_kwargs)
     t_rms, t_crash = tb.average_rms, tb.terminated.astype(bool)
     both = ~rnd["crashed"] & ~t_crash
-    obs0 = gym.make(ENV_ID, scenario="smooth", **cfg.env_kwargs).reset(seed=0)[0]
+    obs0 = student_input(*gym.make(ENV_ID, scenario="smooth", **cfg.env_kwargs).reset(seed=0), cfg)
     native_time = time_one_obs(policy, obs0)
     np_time = time_one_obs(numpy_policy(res.student), obs0)
     native_batch = time_native_batch(policy, obs0)
@@ -761,26 +792,40 @@ def describe_reference(kwargs: dict) -> str:
     return ", ".join(f"`{k}={v:g}` {units.get(k, '')}".strip() for k, v in kwargs.items()) or "the default"
 
 
-def write_markdown(rep: dict, path: Path, command: str, plot: Path | None) -> None:
+def describe_plant(env_kwargs: dict, expert_options: dict) -> str:
+    """The plant and the teacher's options in words (empty for the thesis plant)."""
+    parts = [f"`{k}={v!r}`" for k, v in env_kwargs.items()]
+    parts += [f"teacher option `{k}={v!r}`" for k, v in expert_options.items()]
+    return ", ".join(parts)
+
+
+def write_markdown(rep: dict, path: Path, command: str, plot: Path | None, csv_path: Path | None = None) -> None:
     """The README material: the figures of ``rep``, with the command that made them."""
     cfg, tr, t, r = rep["config"], rep["training"], rep["timing"], rep["random"]
-    hidden = " -> ".join(str(h) for h in [OBS_DIM, *cfg["hidden"], ACT_DIM])
+    hidden = " -> ".join(str(h) for h in [OBS_DIM + (ROTOR_DIM if cfg.get("rotor_input") else 0), *cfg["hidden"], ACT_DIM])
+    plant = describe_plant(cfg["env_kwargs"], cfg["expert_options"])
+    rollout_kw = "".join(f", {k}={v!r}" for k, v in cfg["env_kwargs"].items())
+    if cfg["expert_options"]:
+        rollout_kw += f", controller_options={cfg['expert_options']!r}"
+    load = [row["load_average"] for row in rep["rounds"] if "load_average" in row]
     out = [
-        "## Distilling the NMPC into an MLP (behaviour cloning + DAgger)",
+        "## Distilling the NMPC into an MLP (behaviour cloning + DAgger)" + (f" on {plant}" if plant else ""),
         "",
         f"`examples/distill.py` trains a {hidden} tanh MLP ({tr['parameters']:,} parameters) to imitate the "
         f"`{cfg['expert']}` teacher on `rotorgym/Track-v0` with `scenario=\"random\"` only: one behaviour-cloning "
         f"round (the teacher flies) and {cfg['dagger_iters']} DAgger iterations (each env and step applies the "
         f"teacher's action with probability {cfg['beta0']}^i, the student's otherwise; the batched expert labels "
         f"every visited state), {cfg['num_envs']} envs x {cfg['steps']} steps per round, "
-        f"{tr['samples']:,} labelled states in all. Half the envs fly default `random` references and half "
+        + ("the student's inputs being the observation and the four rotor speeds (`info[\"rotor_speed\"]`, krad/s), "
+           if cfg.get("rotor_input") else "")
+        + f"{tr['samples']:,} labelled states in all. Half the envs fly default `random` references and half "
         f"wider ones ({describe_reference(cfg['train_references'][-1])}); in each half, "
         f"{cfg['perturbed_fraction'] * 100:.0f} % start off the reference's start (up to "
         f"{', '.join(f'{v:g}' for v in START_BOUND[::3])} in m, rad, m/s, rad/s), and every applied action "
         f"carries Gaussian noise of std {cfg['action_noise']:g} (normalized thrust). Evaluated on the "
         f"thesis scenarios (seed 0) and on {r['episodes']} held-out random references (seeds {r['seeds']}; "
         f"training seeds start at {TRAIN_SEED:,}); the teacher is flown in the same run "
-        f"(`rotorgym.rollout(scenario, \"{cfg['expert']}\", 0)`, `rotorgym.rollout_batch` for the random ones).",
+        f"(`rotorgym.rollout(scenario, \"{cfg['expert']}\", 0{rollout_kw})`, `rotorgym.rollout_batch` for the random ones).",
         "",
         "| scenario | student average RMS (cm) | NMPC teacher (cm) | student / teacher | student crashed |",
         "|---|---:|---:|---:|---|",
@@ -824,10 +869,12 @@ def write_markdown(rep: dict, path: Path, command: str, plot: Path | None) -> No
         "",
         f"Training wall time: {tr['wall_s']:.0f} s ({tr['collect_s']:.0f} s flying and labelling, of which "
         f"{tr.get('expert_s', float('nan')):.0f} s inside the batched expert; {tr['fit_s']:.0f} s fitting; "
-        f"{tr['eval_during_training_s']:.0f} s evaluating between rounds), one torch thread, on a 2-core machine "
-        f"shared with other work (timings are from that machine and vary with its load).",
+        f"{tr['eval_during_training_s']:.0f} s evaluating between rounds), one torch thread, on a "
+        f"{os.cpu_count()}-core machine shared with other work"
+        + (f" (1-minute load average {min(load):.1f}-{max(load):.1f} at the rounds' ends)" if load else "")
+        + " (timings are from that machine and vary with its load).",
         "",
-        "Per round (`docs/distill_rounds.csv`):",
+        f"Per round (`{csv_path or 'docs/distill_rounds.csv'}`):",
         "",
         "| round | beta | samples | teacher-labelled MSE on the new states before fitting | thesis RMS smooth / helix / lines / spiral (cm) | held-out random RMS (cm) |",
         "|---|---:|---:|---:|---|---:|",
@@ -864,6 +911,8 @@ def main() -> None:
     parser.add_argument("--airframe", default=None, help="airframe preset of every env (thesis, the default, or cf2x)")
     parser.add_argument("--action-mode", choices=("motor", "ctbr", "attitude"), default=None,
                         help="action mode of every env (default motor); the teacher acts in it")
+    parser.add_argument("--rotor-input", action="store_true",
+                        help="give the student the rotor speeds (info['rotor_speed']) beside the observation")
     parser.add_argument("--qp-solver", choices=("clarabel", "active_set"), default=None,
                         help="the teacher's QP solver (expert option qp_solver) for its labels and its "
                              "evaluation rollouts (default: the expert's, clarabel)")
@@ -881,23 +930,31 @@ def main() -> None:
         overrides["env_kwargs"] = plant
     if args.qp_solver is not None:
         overrides["expert_options"] = {"qp_solver": args.qp_solver}
+    if args.rotor_input:
+        overrides["rotor_input"] = True
     cfg = Config(seed=args.seed, **overrides)
     print(f"{ENV_ID} scenario=random {cfg.env_kwargs or ''}, teacher {cfg.expert} {cfg.expert_options or ''}: {cfg.num_envs} envs x {cfg.steps} steps per round, "
-          f"BC + {cfg.dagger_iters} DAgger iterations (beta0 {cfg.beta0}), MLP {cfg.hidden}, "
+          f"BC + {cfg.dagger_iters} DAgger iterations (beta0 {cfg.beta0}), MLP {cfg.hidden}{' + rotor-speed inputs' if cfg.rotor_input else ''}, "
           f"{cfg.threads} torch thread(s); seed {cfg.seed}", flush=True)
+    load_before = os.getloadavg()
     res = train(cfg, log=lambda s: print(s, flush=True))
+    load_after_training = os.getloadavg()
     save_student(res.student, cfg, args.out)
     print(f"trained in {res.wall_s:.1f} s; student saved to {args.out}", flush=True)
     rep, student_runs, teacher_runs = final_report(res, args.out)
     print(describe_report(rep))
     rep["wall_command_s"] = time.perf_counter() - command_start
+    rep["machine"] = {"cpu_count": os.cpu_count(), "load_average_1_5_15_before": list(load_before),
+                      "load_average_1_5_15_after_training": list(load_after_training),
+                      "load_average_1_5_15_at_end": list(os.getloadavg())}
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(rep, indent=2, default=float) + "\n")
     if args.csv:
         write_csv(res.rows, args.csv)
     if args.plot:
-        title = (f"examples/distill.py: NMPC teacher vs MLP student {cfg.hidden} (BC + {cfg.dagger_iters} DAgger "
+        plant = " ".join(f"{k}={v}" for k, v in {**cfg.env_kwargs, **cfg.expert_options}.items())
+        title = (f"examples/distill.py{' ' + plant if plant else ''}: NMPC teacher vs MLP student {cfg.hidden} (BC + {cfg.dagger_iters} DAgger "
                  f"iterations on random references, {rep['training']['samples']:,} samples, seed {cfg.seed}); "
                  f"reference dashed")
         plot_paths(student_runs, teacher_runs, args.plot, title)
@@ -906,7 +963,7 @@ def main() -> None:
         import sys
 
         command = "python " + " ".join(shlex.quote(a) for a in sys.argv)
-        write_markdown(rep, args.md, command, args.plot)
+        write_markdown(rep, args.md, command, args.plot, args.csv)
 
 
 if __name__ == "__main__":
