@@ -6,6 +6,12 @@
     python examples/distill.py --quick        # a small smoke run (about a minute)
     python examples/distill.py --airframe cf2x --action-mode ctbr --json docs/distill_metrics_cf2x_ctbr.json
 
+On the Crazyflie (``--airframe cf2x``: motor lag on, as shipped) the script applies
+``CF2X_RECIPE`` unless flags say otherwise: the four rotor speeds (``info["rotor_speed"]``)
+as further student inputs (``--rotor-input``: on lagging motors they are states of the
+plant the teacher plans from, and the observation does not hold them), a 256 x 256
+student, 7 DAgger iterations and the teacher's active-set QP (docs/distill-crazyflie.md).
+
 The student is an MLP (34 -> 64 -> 64 -> 4, tanh; inputs normalized by the mean and std of
 the aggregated dataset, clipped to 10 std; output clipped to the action box) that regresses
 the teacher's action with MSE (Adam, written out as in examples/train_fast.py). Training uses ``rotorgym/Track-v0`` with
@@ -149,6 +155,13 @@ class Config:
     #: beyond. Evaluation flies the default ``random``.
     train_references: tuple = field(default_factory=lambda: ({}, dict(WIDE_REFERENCE)))
 
+
+#: The Crazyflie recipe (``--airframe cf2x``, motor lag on as shipped; docs/distill-crazyflie.md):
+#: the rotor speeds as student inputs (the lagging rotors are states the teacher plans from),
+#: a wider student for the teacher's near bang-bang labels in transients, more DAgger
+#: iterations, and the active-set QP (the same tracking, about 5x the label rate). Flags
+#: given on the command line win; ``--quick`` keeps its small run.
+CF2X_RECIPE = dict(rotor_input=True, hidden=(256, 256), dagger_iters=7, expert_options={"qp_solver": "active_set"})
 
 QUICK = dict(num_envs=32, steps=300, dagger_iters=2, bc_updates=400, dagger_updates=300, eval_random=8, eval_random_final=8)
 
@@ -871,7 +884,7 @@ def write_markdown(rep: dict, path: Path, command: str, plot: Path | None, csv_p
         f"{tr.get('expert_s', float('nan')):.0f} s inside the batched expert; {tr['fit_s']:.0f} s fitting; "
         f"{tr['eval_during_training_s']:.0f} s evaluating between rounds), one torch thread, on a "
         f"{os.cpu_count()}-core machine shared with other work"
-        + (f" (1-minute load average {min(load):.1f}-{max(load):.1f} at the rounds' ends)" if load else "")
+        + (f", 1-minute load average {min(load):.1f}-{max(load):.1f} at the rounds' ends" if load else "")
         + " (timings are from that machine and vary with its load).",
         "",
         f"Per round (`{csv_path or 'docs/distill_rounds.csv'}`):",
@@ -881,7 +894,13 @@ def write_markdown(rep: dict, path: Path, command: str, plot: Path | None, csv_p
     ]
     for row in rep["rounds"]:
         per = " / ".join(f"{row[f'rms_{s}_m'] * 100:.2f}" for s in SCENARIOS) if "rms_smooth_m" in row else ""
-        rr = f"{row['random_rms_mean_m'] * 100:.2f}" if "random_rms_mean_m" in row else ""
+        if row.get("scenario_crashes"):
+            per += f" ({row['scenario_crashes']} crashed)"
+        rr = ""
+        if "random_rms_mean_m" in row:
+            rate = row.get("random_crash_rate", 0.0)
+            rr = ("all crashed" if rate >= 1.0 else f"{row['random_rms_mean_m'] * 100:.2f}"
+                  + (f" ({rate * 100:.0f} % crashed)" if rate > 0.0 else ""))
         out.append(f"| {row['round']} ({row['kind']}) | {row['beta']:.3g} | {row['samples']:,} | {row['mse_new_before']:.2e} | {per} | {rr} |")
     out += ["", f"Command (`{rep['wall_command_s']:.0f} s` wall for the whole command, evaluation and plot included):", "",
             "```", command, "```", ""]
@@ -891,7 +910,27 @@ def write_markdown(rep: dict, path: Path, command: str, plot: Path | None, csv_p
     path.write_text("\n".join(out))
 
 
-def main() -> None:
+def config_from_args(args: argparse.Namespace) -> Config:
+    overrides = dict(QUICK) if args.quick else {}
+    if args.airframe == "cf2x" and not args.quick:
+        overrides.update(CF2X_RECIPE)
+    for name in ("num_envs", "dagger_iters", "steps", "bc_updates", "dagger_updates", "perturbed_fraction", "beta0"):
+        v = getattr(args, name)
+        if v is not None:
+            overrides[name] = v
+    if args.hidden is not None:
+        overrides["hidden"] = tuple(args.hidden)
+    plant = {k: v for k, v in (("airframe", args.airframe), ("action_mode", args.action_mode)) if v is not None}
+    if plant:
+        overrides["env_kwargs"] = plant
+    if args.qp_solver is not None:
+        overrides["expert_options"] = {"qp_solver": args.qp_solver}
+    if args.rotor_input is not None:
+        overrides["rotor_input"] = args.rotor_input
+    return Config(seed=args.seed, **overrides)
+
+
+def make_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--quick", action="store_true", help="a small configuration for a smoke test")
@@ -911,28 +950,19 @@ def main() -> None:
     parser.add_argument("--airframe", default=None, help="airframe preset of every env (thesis, the default, or cf2x)")
     parser.add_argument("--action-mode", choices=("motor", "ctbr", "attitude"), default=None,
                         help="action mode of every env (default motor); the teacher acts in it")
-    parser.add_argument("--rotor-input", action="store_true",
-                        help="give the student the rotor speeds (info['rotor_speed']) beside the observation")
+    parser.add_argument("--rotor-input", action=argparse.BooleanOptionalAction, default=None,
+                        help="give the student the rotor speeds (info['rotor_speed']) beside the observation "
+                             "(default: on with --airframe cf2x, see CF2X_RECIPE)")
     parser.add_argument("--qp-solver", choices=("clarabel", "active_set"), default=None,
                         help="the teacher's QP solver (expert option qp_solver) for its labels and its "
-                             "evaluation rollouts (default: the expert's, clarabel)")
-    args = parser.parse_args()
+                             "evaluation rollouts (default: the expert's, clarabel; active_set with --airframe cf2x)")
+    return parser
+
+
+def main() -> None:
+    args = make_parser().parse_args()
     command_start = time.perf_counter()
-    overrides = dict(QUICK) if args.quick else {}
-    for name in ("num_envs", "dagger_iters", "steps", "bc_updates", "dagger_updates", "perturbed_fraction", "beta0"):
-        v = getattr(args, name)
-        if v is not None:
-            overrides[name] = v
-    if args.hidden is not None:
-        overrides["hidden"] = tuple(args.hidden)
-    plant = {k: v for k, v in (("airframe", args.airframe), ("action_mode", args.action_mode)) if v is not None}
-    if plant:
-        overrides["env_kwargs"] = plant
-    if args.qp_solver is not None:
-        overrides["expert_options"] = {"qp_solver": args.qp_solver}
-    if args.rotor_input:
-        overrides["rotor_input"] = True
-    cfg = Config(seed=args.seed, **overrides)
+    cfg = config_from_args(args)
     print(f"{ENV_ID} scenario=random {cfg.env_kwargs or ''}, teacher {cfg.expert} {cfg.expert_options or ''}: {cfg.num_envs} envs x {cfg.steps} steps per round, "
           f"BC + {cfg.dagger_iters} DAgger iterations (beta0 {cfg.beta0}), MLP {cfg.hidden}{' + rotor-speed inputs' if cfg.rotor_input else ''}, "
           f"{cfg.threads} torch thread(s); seed {cfg.seed}", flush=True)

@@ -117,3 +117,26 @@ def test_same_seed_same_weights(ds):
     for k in a:
         assert torch.equal(a[k], b[k]), k
     assert any(not torch.equal(a[k], c[k]) for k in a)
+
+
+def test_rotor_input_records_the_rotor_speeds_on_the_crazyflie(ds):
+    # On the lagging Crazyflie the student's inputs are the observation and the rotor
+    # speeds (krad/s); replaying env 0 of the DAgger round in a single env gives both.
+    cfg = tiny(ds, seed=4, num_envs=4, steps=40, bc_updates=50, dagger_updates=30, rotor_input=True,
+               env_kwargs={"airframe": "cf2x", "action_mode": "ctbr"}, expert_options={"qp_solver": "active_set"})
+    run = ds.train(cfg, log=lambda s: None, evaluate_each_round=False)
+    rd = run.rounds[1]
+    assert rd.obs.shape[-1] == ds.OBS_DIM + ds.ROTOR_DIM == run.student.in_dim
+    env = gym.make(ds.ENV_ID, scenario="random", airframe="cf2x", action_mode="ctbr", **rd.env_kwargs[0])
+    obs, info = env.reset(seed=rd.seed, options={"initial_state": rd.initial_state[0]})
+    for t in range(rd.obs.shape[0]):
+        np.testing.assert_array_equal(rd.obs[t, 0, : ds.OBS_DIM], obs)
+        np.testing.assert_allclose(rd.obs[t, 0, ds.OBS_DIM :], info["rotor_speed"] * ds.ROTOR_SCALE, rtol=1e-6)
+        obs, _, terminated, truncated, info = env.step(rd.applied[t, 0])
+        if terminated or truncated:
+            break
+    env.close()
+    policy = ds.native_policy(run.student)
+    with torch.no_grad():
+        want = run.student(torch.from_numpy(rd.obs[5])).clamp(-1.0, 1.0).numpy()
+    np.testing.assert_allclose(policy(rd.obs[5]), want, atol=2e-5)
