@@ -835,7 +835,7 @@ def write_markdown(rep: dict, path: Path, command: str, plot: Path | None, csv_p
         f"wider ones ({describe_reference(cfg['train_references'][-1])}); in each half, "
         f"{cfg['perturbed_fraction'] * 100:.0f} % start off the reference's start (up to "
         f"{', '.join(f'{v:g}' for v in START_BOUND[::3])} in m, rad, m/s, rad/s), and every applied action "
-        f"carries Gaussian noise of std {cfg['action_noise']:g} (normalized thrust). Evaluated on the "
+        f"carries Gaussian noise of std {cfg['action_noise']:g} (in the normalized action). Evaluated on the "
         f"thesis scenarios (seed 0) and on {r['episodes']} held-out random references (seeds {r['seeds']}; "
         f"training seeds start at {TRAIN_SEED:,}); the teacher is flown in the same run "
         f"(`rotorgym.rollout(scenario, \"{cfg['expert']}\", 0{rollout_kw})`, `rotorgym.rollout_batch` for the random ones).",
