@@ -69,6 +69,7 @@ test: cargo-test pytest train-test
 # the same build in a temporary directory as part of `make test`.
 docs: $(VENV)/.installed
 	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --site-dir site
+
 # Rust: rustfmt and clippy on every feature set. Python (tools pinned in
 # requirements-dev.txt): ruff and mypy --strict on the package (settings in pyproject.toml),
 # and stubtest holding python/rotorgym/_native.pyi to the built extension.
