@@ -149,64 +149,72 @@ const CF2X_KM_RPM: f64 = 7.94e-12;
 /// The preset `name` (`"thesis"` or `"cf2x"`).
 pub fn airframe(name: &str) -> Result<Airframe> {
     match name {
-        "thesis" => Ok(with_substeps(Airframe {
-            name: "thesis",
-            description: "the ideal quadrotor of the thesis (0.482 kg, plus layout)",
-            params: QuadParams::default(),
-            motor_time_constant: 0.0,
-            substeps: 0,
-            inner_loop_substeps: 0,
-            solver_iterations: 2,
-            gains: InnerLoopGains {
-                rate: [20.0, 20.0, 10.0],
-                rate_damping: [0.0; 3],
-                attitude: 6.0,
-            },
-            // Roll/pitch rate limits wide enough not to clip the experts: SDRE on `lines`
-            // reaches |p|, |q| ≈ 8.5 rad/s (8 rad/s clipped it); yaw stays below 0.4 rad/s.
-            limits: CommandLimits {
-                rates: [12.0, 12.0, 3.0],
-                tilt: 0.8,
-            },
-            sources: THESIS_SOURCES,
-        })),
-        "cf2x" => {
-            let rpm_per_rad_s = 60.0 / (2.0 * std::f64::consts::PI);
-            let mass = 0.027;
-            let gravity = 9.81;
-            Ok(with_substeps(Airframe {
-                name: "cf2x",
-                description: "Bitcraze Crazyflie 2.x (27 g, X layout)",
-                params: QuadParams {
-                    mass,
-                    inertia: [1.4e-5, 1.4e-5, 2.17e-5],
-                    arm: 0.0397,
-                    yaw_coeff: CF2X_KM_RPM / CF2X_KF_RPM,
-                    f_max: 2.25 * mass * gravity / 4.0,
-                    gravity,
-                    frame: [0.092, 0.092, 0.03],
-                    dt: 0.01,
-                    layout: RotorLayout::X,
-                    thrust_coefficient: CF2X_KF_RPM * rpm_per_rad_s * rpm_per_rad_s,
-                    rotor_radius: 0.0231,
-                },
-                motor_time_constant: 0.15,
-                substeps: 0,
-                inner_loop_substeps: 0,
-                solver_iterations: 2,
-                gains: InnerLoopGains {
-                    rate: [30.0, 30.0, 15.0],
-                    rate_damping: [2.0, 2.0, 1.0],
-                    attitude: 5.0,
-                },
-                limits: CommandLimits {
-                    rates: [10.0, 10.0, 3.0],
-                    tilt: 0.5,
-                },
-                sources: CF2X_SOURCES,
-            }))
-        }
+        "thesis" => Ok(with_substeps(thesis())),
+        "cf2x" => Ok(with_substeps(cf2x())),
         other => Err(crate::keywords::unknown("airframe", other, &AIRFRAME_NAMES)),
+    }
+}
+
+/// The thesis airframe before its substeps are set (SI units, plus layout).
+fn thesis() -> Airframe {
+    Airframe {
+        name: "thesis",
+        description: "the ideal quadrotor of the thesis (0.482 kg, plus layout)",
+        params: QuadParams::default(),
+        motor_time_constant: 0.0,
+        substeps: 0,
+        inner_loop_substeps: 0,
+        solver_iterations: 2,
+        gains: InnerLoopGains {
+            rate: [20.0, 20.0, 10.0],
+            rate_damping: [0.0; 3],
+            attitude: 6.0,
+        },
+        // Roll/pitch rate limits wide enough not to clip the experts: SDRE on `lines`
+        // reaches |p|, |q| ≈ 8.5 rad/s (8 rad/s clipped it); yaw stays below 0.4 rad/s.
+        limits: CommandLimits {
+            rates: [12.0, 12.0, 3.0],
+            tilt: 0.8,
+        },
+        sources: THESIS_SOURCES,
+    }
+}
+
+/// The Crazyflie 2.x before its substeps are set (SI units, X layout; k_f in N/(rad/s)²).
+fn cf2x() -> Airframe {
+    let rpm_per_rad_s = 60.0 / (2.0 * std::f64::consts::PI);
+    let mass = 0.027;
+    let gravity = 9.81;
+    Airframe {
+        name: "cf2x",
+        description: "Bitcraze Crazyflie 2.x (27 g, X layout)",
+        params: QuadParams {
+            mass,
+            inertia: [1.4e-5, 1.4e-5, 2.17e-5],
+            arm: 0.0397,
+            yaw_coeff: CF2X_KM_RPM / CF2X_KF_RPM,
+            f_max: 2.25 * mass * gravity / 4.0,
+            gravity,
+            frame: [0.092, 0.092, 0.03],
+            dt: 0.01,
+            layout: RotorLayout::X,
+            thrust_coefficient: CF2X_KF_RPM * rpm_per_rad_s * rpm_per_rad_s,
+            rotor_radius: 0.0231,
+        },
+        motor_time_constant: 0.15,
+        substeps: 0,
+        inner_loop_substeps: 0,
+        solver_iterations: 2,
+        gains: InnerLoopGains {
+            rate: [30.0, 30.0, 15.0],
+            rate_damping: [2.0, 2.0, 1.0],
+            attitude: 5.0,
+        },
+        limits: CommandLimits {
+            rates: [10.0, 10.0, 3.0],
+            tilt: 0.5,
+        },
+        sources: CF2X_SOURCES,
     }
 }
 

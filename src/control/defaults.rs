@@ -165,6 +165,20 @@ fn check_weight(name: &str, v: f64, allow_zero: bool) -> Result<()> {
 impl ControllerOptions {
     /// Checks every given override.
     pub fn validate(&self) -> Result<()> {
+        self.validate_weights()?;
+        self.validate_horizons()?;
+        if let Some(a) = self.alpha {
+            if !(a.is_finite() && (0.0..=1.0).contains(&a)) {
+                return Err(Error::InvalidParameter(format!(
+                    "alpha must be in [0, 1], got {a}"
+                )));
+            }
+        }
+        self.validate_angles()
+    }
+
+    /// Checks the weight overrides `q`, `r`, `q_diag` and `r_diag`.
+    fn validate_weights(&self) -> Result<()> {
         if let Some(q) = self.q {
             check_weight("q", q, false)?;
         }
@@ -181,6 +195,11 @@ impl ControllerOptions {
                 check_weight(&format!("r_diag[{i}]"), *v, false)?;
             }
         }
+        Ok(())
+    }
+
+    /// Checks the prediction horizon N and the control horizon M ≤ N (steps).
+    fn validate_horizons(&self) -> Result<()> {
         if let Some(n) = self.horizon {
             if !(1..=400).contains(&n) {
                 return Err(Error::InvalidParameter(format!(
@@ -202,13 +221,11 @@ impl ControllerOptions {
                 }
             }
         }
-        if let Some(a) = self.alpha {
-            if !(a.is_finite() && (0.0..=1.0).contains(&a)) {
-                return Err(Error::InvalidParameter(format!(
-                    "alpha must be in [0, 1], got {a}"
-                )));
-            }
-        }
+        Ok(())
+    }
+
+    /// Checks the angle limits (rad): roll, pitch, yaw error and the pitch guard.
+    fn validate_angles(&self) -> Result<()> {
         for (name, v) in [
             ("max_roll", self.max_roll),
             ("max_pitch", self.max_pitch),
