@@ -213,6 +213,38 @@ where
         + Allocator<M>,
 {
     check_finite(a, b, q, r)?;
+    let hk = doubling(a, b, q, r)?;
+    // Newton (Hewer) polish: solve the Stein equation of the current gain by one more
+    // doubling (Smith) sweep; accept only if it lowers the residual.
+    let p_norm = hk.norm();
+    let p = polished(
+        hk,
+        p_norm,
+        |p| dare_residual(a, b, q, r, p).norm(),
+        |p| hewer_step(a, b, q, r, p),
+    );
+    // Stabilizing check: spectral radius of A − BK below 1 (via ‖(A − BK)^2^j‖ decay).
+    let k = gain_from_p(a, b, r, &p)?;
+    let acl = a - b * &k;
+    if !is_schur(&acl) {
+        return Err(failure::not_stabilizing());
+    }
+    Ok(p)
+}
+
+/// The doubling iteration of the DARE from A, B, Q, R (the shapes of [`dare_sized`]):
+/// its converged iterate H_k, the unpolished stabilizing solution P.
+fn doubling<D, M>(a: &Square<D>, b: &Tall<D, M>, q: &Square<D>, r: &Square<M>) -> Result<Square<D>>
+where
+    D: DimMin<D, Output = D>,
+    M: DimMin<M, Output = M>,
+    DefaultAllocator: Allocator<D, D>
+        + Allocator<D, M>
+        + Allocator<M, D>
+        + Allocator<M, M>
+        + Allocator<D>
+        + Allocator<M>,
+{
     let (n, _) = a.shape_generic();
     let r_inv_bt = r
         .clone()
@@ -250,22 +282,7 @@ where
     if !converged {
         return Err(failure::not_converged());
     }
-    // Newton (Hewer) polish: solve the Stein equation of the current gain by one more
-    // doubling (Smith) sweep; accept only if it lowers the residual.
-    let p_norm = hk.norm();
-    let p = polished(
-        hk,
-        p_norm,
-        |p| dare_residual(a, b, q, r, p).norm(),
-        |p| hewer_step(a, b, q, r, p),
-    );
-    // Stabilizing check: spectral radius of A − BK below 1 (via ‖(A − BK)^2^j‖ decay).
-    let k = gain_from_p(a, b, r, &p)?;
-    let acl = a - b * &k;
-    if !is_schur(&acl) {
-        return Err(failure::not_stabilizing());
-    }
-    Ok(p)
+    Ok(hk)
 }
 
 /// One Hewer step: P₁ solves P₁ = Acl' P₁ Acl + Q + K'RK with K the gain of `p`.

@@ -74,6 +74,29 @@ fn lqr<const N: usize>(
             return Err(failure::non_finite(name));
         }
     }
+    let hk = doubling(a, b, q, r)?;
+    let p = polished(
+        hk,
+        norm(&hk),
+        |p| norm(&residual(a, b, q, r, p)),
+        |p| hewer_step(a, b, q, r, p),
+    );
+    let k = gain(a, b, r, &p).ok_or_else(failure::singular_gain)?;
+    if !is_schur(&sub(a, &mul(b, &k))) {
+        return Err(failure::not_stabilizing());
+    }
+    Ok((k, p))
+}
+
+/// The structured doubling iteration from A, B, Q, R: its converged iterate H_k, the
+/// unpolished stabilizing DARE solution P.
+#[inline(always)]
+fn doubling<const N: usize>(
+    a: &Mat<N, N>,
+    b: &Mat<N, M>,
+    q: &Mat<N, N>,
+    r: &Mat<M, M>,
+) -> Result<Mat<N, N>> {
     let r_inv_bt = Lu::new(r)
         .ok_or_else(failure::singular_r)?
         .solve(&transpose(b));
@@ -106,17 +129,7 @@ fn lqr<const N: usize>(
     if !converged {
         return Err(failure::not_converged());
     }
-    let p = polished(
-        hk,
-        norm(&hk),
-        |p| norm(&residual(a, b, q, r, p)),
-        |p| hewer_step(a, b, q, r, p),
-    );
-    let k = gain(a, b, r, &p).ok_or_else(failure::singular_gain)?;
-    if !is_schur(&sub(a, &mul(b, &k))) {
-        return Err(failure::not_stabilizing());
-    }
-    Ok((k, p))
+    Ok(hk)
 }
 
 /// (B'PB + R) and B'PA at `p`.
