@@ -147,7 +147,6 @@ impl<'a> BoxQp<'a> {
     pub(super) fn solve(&mut self) -> (Option<DVector<f64>>, u32) {
         let nz = self.f.len();
         let (lb, ub) = (self.lb, self.ub);
-        let tol_z = 1e-9;
         // −1: held on lb, +1: held on ub, 0: free.
         let mut side: Vec<i8> = self
             .z_unc
@@ -159,35 +158,12 @@ impl<'a> BoxQp<'a> {
         let mut trials = BLOCK_TRIALS;
         let mut moves = Vec::with_capacity(nz);
         for it in 1..=PIVOT_MAX_ITER {
-            fixed.clear();
-            values.clear();
-            free.clear();
-            for (i, s) in side.iter().enumerate() {
-                match s {
-                    0 => free.push(i),
-                    _ => {
-                        fixed.push(i);
-                        values.push(if *s > 0 { ub } else { lb });
-                    }
-                }
-            }
+            self.working_set(&side, &mut fixed, &mut values, &mut free);
             let Some(mut z) = self.with_fixed(&fixed, &values, &free) else {
                 return (None, it);
             };
             let g = self.gradient(&z);
-            moves.clear();
-            for i in 0..nz {
-                let next = match side[i] {
-                    0 if z[i] > ub + tol_z => 1,
-                    0 if z[i] < lb - tol_z => -1,
-                    1 if g[i] > self.tol_g => 0,
-                    -1 if g[i] < -self.tol_g => 0,
-                    s => s,
-                };
-                if next != side[i] {
-                    moves.push((i, next));
-                }
-            }
+            self.infeasible_moves(&side, &z, &g, &mut moves);
             if moves.is_empty() {
                 for v in z.iter_mut() {
                     *v = v.clamp(lb, ub);
@@ -207,5 +183,57 @@ impl<'a> BoxQp<'a> {
             }
         }
         (None, PIVOT_MAX_ITER)
+    }
+
+    /// The working set of `side` (−1: held on lb, +1: held on ub, 0: free): the held
+    /// inputs into `fixed` with their bound values (N) into `values`, the others into `free`.
+    fn working_set(
+        &self,
+        side: &[i8],
+        fixed: &mut Vec<usize>,
+        values: &mut Vec<f64>,
+        free: &mut Vec<usize>,
+    ) {
+        let (lb, ub) = (self.lb, self.ub);
+        fixed.clear();
+        values.clear();
+        free.clear();
+        for (i, s) in side.iter().enumerate() {
+            match s {
+                0 => free.push(i),
+                _ => {
+                    fixed.push(i);
+                    values.push(if *s > 0 { ub } else { lb });
+                }
+            }
+        }
+    }
+
+    /// The infeasible inputs of the minimizer `z` (N) with gradient `g` for the working
+    /// set `side`, each with the side it moves to, into `moves`: a free input beyond a
+    /// bound (by more than 1e-9 N) goes onto it, a held one whose gradient pulls it off its
+    /// bound goes free.
+    fn infeasible_moves(
+        &self,
+        side: &[i8],
+        z: &DVector<f64>,
+        g: &DVector<f64>,
+        moves: &mut Vec<(usize, i8)>,
+    ) {
+        let (lb, ub) = (self.lb, self.ub);
+        let tol_z = 1e-9;
+        moves.clear();
+        for i in 0..self.f.len() {
+            let next = match side[i] {
+                0 if z[i] > ub + tol_z => 1,
+                0 if z[i] < lb - tol_z => -1,
+                1 if g[i] > self.tol_g => 0,
+                -1 if g[i] < -self.tol_g => 0,
+                s => s,
+            };
+            if next != side[i] {
+                moves.push((i, next));
+            }
+        }
     }
 }

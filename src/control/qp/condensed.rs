@@ -79,6 +79,34 @@ fn qd_times<const NX: usize>(q: &SVector<f64, NX>, x: &SMatrix<f64, NX, 4>) -> S
     SMatrix::<f64, NX, 4>::from_fn(|r, c| q[r] * x[(r, c)])
 }
 
+/// xᵀ diag(q) (4 × NX) for a diagonal state weight `q`.
+fn q_weighted_transpose<const NX: usize>(
+    q: &SVector<f64, NX>,
+    x: &SMatrix<f64, NX, 4>,
+) -> SMatrix<f64, 4, NX> {
+    let mut t = x.transpose();
+    for c in 0..NX {
+        let w = q[c];
+        for rr in 0..4 {
+            t[(rr, c)] *= w;
+        }
+    }
+    t
+}
+
+/// Adds the 4 × 4 block `blk` at block (i, j) of the Hessian `h` and, off the diagonal,
+/// its transpose at block (j, i).
+fn add_block(h: &mut DMatrix<f64>, i: usize, j: usize, blk: &Mat4) {
+    for rr in 0..4 {
+        for cc in 0..4 {
+            h[(4 * i + rr, 4 * j + cc)] += blk[(rr, cc)];
+            if i != j {
+                h[(4 * j + cc, 4 * i + rr)] += blk[(rr, cc)];
+            }
+        }
+    }
+}
+
 with_avx2!(
     /// `g[k]` = A^k B and `sums[k]` = Σ_{l ≤ k} A^l B, k < N (the slices' length).
     input_responses<const NX: usize> => input_responses_at(a: &Mat<NX, NX>, b: &Mat<NX, 4>, g: &mut [SMatrix<f64, NX, 4>], sums: &mut [SMatrix<f64, NX, 4>])
@@ -203,34 +231,25 @@ impl<const NX: usize, B: QpBackend> CondensedMpcQp<NX, B> {
     pub fn set_model(&mut self, a: &SMatrix<f64, NX, NX>, b: &SMatrix<f64, NX, 4>) {
         self.a = *a;
         self.b = *b;
+        input_responses(&from_smatrix(a), &from_smatrix(b), &mut self.g, &mut self.s);
+        let gq: Vec<Mat<4, NX>> = self
+            .g
+            .iter()
+            .map(|g| from_smatrix(&q_weighted_transpose(&self.qd, g)))
+            .collect();
+        self.h.as_mut_slice().fill(0.0);
+        self.add_free_move_blocks(&gq);
+        self.add_held_column();
+        self.add_input_weights();
+        self.backend.hessian_changed();
+        self.chol_valid = None;
+    }
+
+    /// Adds the free-move blocks H_ij, i ≤ j < M−1, of the Hessian (and their mirrors) from
+    /// the input responses G_l and `gq` = G_lᵀ Q.
+    fn add_free_move_blocks(&mut self, gq: &[Mat<4, NX>]) {
         let n = self.spec.n;
         let m = self.spec.m;
-        let qd = self.qd;
-        input_responses(&from_smatrix(a), &from_smatrix(b), &mut self.g, &mut self.s);
-        let qt = |x: &SMatrix<f64, NX, 4>| -> SMatrix<f64, 4, NX> {
-            let mut t = x.transpose();
-            for c in 0..NX {
-                let w = qd[c];
-                for rr in 0..4 {
-                    t[(rr, c)] *= w;
-                }
-            }
-            t
-        };
-        let gq: Vec<Mat<4, NX>> = self.g.iter().map(|g| from_smatrix(&qt(g))).collect();
-        let h = &mut self.h;
-        h.as_mut_slice().fill(0.0);
-        let put = |h: &mut DMatrix<f64>, i: usize, j: usize, blk: &Mat4| {
-            for rr in 0..4 {
-                for cc in 0..4 {
-                    h[(4 * i + rr, 4 * j + cc)] += blk[(rr, cc)];
-                    if i != j {
-                        h[(4 * j + cc, 4 * i + rr)] += blk[(rr, cc)];
-                    }
-                }
-            }
-        };
-        // Free-move blocks i ≤ j < M−1.
         let mut prefix = Vec::with_capacity(n);
         for d in 0..m.saturating_sub(1) {
             // prefix[L] = Σ_{l=0}^{L} G_{l+d}' Q G_l, needed for L = N−1−j, j = d..M−2.
@@ -240,29 +259,40 @@ impl<const NX: usize, B: QpBackend> CondensedMpcQp<NX, B> {
                 let i = j - d;
                 // H_ij with i ≤ j: Σ_{mm=0}^{N−1−j} G_{mm+d}' Q G_mm, i is the earlier move.
                 let blk = small::to_smatrix(&prefix[n - 1 - j]);
-                put(h, i, j, &blk);
+                add_block(&mut self.h, i, j, &blk);
             }
         }
-        // Held column j = M−1: H_{i,M−1} = Σ_{k=M}^{N} G_{k−1−i}' Q S_{k−M} = B' Λ_{i+1}
-        // with the adjoint Λ_l = [l ≥ M] Q S_{l−M} + A' Λ_{l+1}, Λ_{N+1} = 0.
+    }
+
+    /// Adds the held column j = M−1 of the Hessian (and its mirror row):
+    /// H_{i,M−1} = Σ_{k=M}^{N} G_{k−1−i}' Q S_{k−M} = B' Λ_{i+1} with the adjoint
+    /// Λ_l = [l ≥ M] Q S_{l−M} + A' Λ_{l+1}, Λ_{N+1} = 0.
+    fn add_held_column(&mut self) {
+        let n = self.spec.n;
+        let m = self.spec.m;
         let j = m - 1;
         let at = self.a.transpose();
         let mut lambda = SMatrix::<f64, NX, 4>::zeros();
         for l in (1..=n).rev() {
             lambda = at * lambda;
             if l >= m {
-                lambda += qd_times(&qd, &self.s[l - m]);
+                lambda += qd_times(&self.qd, &self.s[l - m]);
             }
             if l <= j {
-                put(h, l - 1, j, &(b.transpose() * lambda));
+                add_block(&mut self.h, l - 1, j, &(self.b.transpose() * lambda));
             }
         }
         let mut acc = Mat4::zeros();
         for k in m..=n {
-            acc += qt(&self.s[k - m]) * self.s[k - m];
+            acc += q_weighted_transpose(&self.qd, &self.s[k - m]) * self.s[k - m];
         }
-        put(h, j, j, &acc);
-        // R̄ (eq. 3.13).
+        add_block(&mut self.h, j, j, &acc);
+    }
+
+    /// Adds R̄ (eq. 3.13), the input-move weights (1/N²), to the Hessian.
+    fn add_input_weights(&mut self) {
+        let m = self.spec.m;
+        let h = &mut self.h;
         for jj in 0..m {
             for c in 0..4 {
                 let w = self.spec.r[c];
@@ -273,8 +303,6 @@ impl<const NX: usize, B: QpBackend> CondensedMpcQp<NX, B> {
                 }
             }
         }
-        self.backend.hessian_changed();
-        self.chol_valid = None;
     }
 
     /// The dense Hessian H of J = z'Hz + 2 f'z + c (for tests).
@@ -359,25 +387,57 @@ impl<const NX: usize, B: QpBackend> CondensedMpcQp<NX, B> {
         }
         let mut active_set_iterations = 0;
         if self.shortcut {
-            if let Some(z) = self.unconstrained_optimum(&f) {
-                let z = if self.within_bounds(&z) {
-                    Some(z)
-                } else if self.active_set {
-                    let chol = &self.chol;
-                    let (z, it) = BoxQp::new(&self.h, chol, &f, &z, &self.spec).solve();
-                    active_set_iterations = it;
-                    z
-                } else {
-                    None
-                };
-                if let Some(z) = z.filter(|z| !self.angles_violated(x0, z.as_slice())) {
-                    let mut sol =
-                        self.solution(z.as_slice(), &f, c, 0, SolverStatus::Solved, false);
-                    sol.active_set_iterations = active_set_iterations;
-                    return Ok(sol);
-                }
+            let (sol, it) = self.shortcut_solution(x0, &f, c);
+            active_set_iterations = it;
+            if let Some(sol) = sol {
+                return Ok(sol);
             }
         }
+        let mut sol = self.backend_solution(x0, &f, c)?;
+        sol.active_set_iterations = active_set_iterations;
+        Ok(sol)
+    }
+
+    /// The exact shortcuts from `x0` with linear term `f` and constant `c`: the
+    /// unconstrained minimizer when it meets every bound, else (when enabled) the certified
+    /// active-set optimum of the box-constrained QP, either only if its predicted angles
+    /// stay within the limits; with the active-set iterations spent.
+    fn shortcut_solution(
+        &mut self,
+        x0: &SVector<f64, NX>,
+        f: &DVector<f64>,
+        c: f64,
+    ) -> (Option<QpSolution>, u32) {
+        let mut active_set_iterations = 0;
+        if let Some(z) = self.unconstrained_optimum(f) {
+            let z = if self.within_bounds(&z) {
+                Some(z)
+            } else if self.active_set {
+                let chol = &self.chol;
+                let (z, it) = BoxQp::new(&self.h, chol, f, &z, &self.spec).solve();
+                active_set_iterations = it;
+                z
+            } else {
+                None
+            };
+            if let Some(z) = z.filter(|z| !self.angles_violated(x0, z.as_slice())) {
+                let mut sol = self.solution(z.as_slice(), f, c, 0, SolverStatus::Solved, false);
+                sol.active_set_iterations = active_set_iterations;
+                return (Some(sol), active_set_iterations);
+            }
+        }
+        (None, active_set_iterations)
+    }
+
+    /// The backend's solution from `x0` with linear term `f` and constant `c`: the
+    /// box-constrained QP, then, if its predicted angles break a limit, the QP with the
+    /// angle rows. A failed solve resets the backend.
+    fn backend_solution(
+        &mut self,
+        x0: &SVector<f64, NX>,
+        f: &DVector<f64>,
+        c: f64,
+    ) -> Result<QpSolution> {
         let q: Vec<f64> = f.iter().map(|v| 2.0 * v).collect();
         let BackendSolve {
             mut z,
@@ -401,9 +461,7 @@ impl<const NX: usize, B: QpBackend> CondensedMpcQp<NX, B> {
             // A failed solve can leave the backend's internal state off; start afresh.
             self.backend.reset();
         }
-        let mut sol = self.solution(&z, &f, c, iterations, status, used_angle_rows);
-        sol.active_set_iterations = active_set_iterations;
-        Ok(sol)
+        Ok(self.solution(&z, f, c, iterations, status, used_angle_rows))
     }
 
     /// The unconstrained minimizer −H⁻¹f; `None` when H has no Cholesky factor or the
