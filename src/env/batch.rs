@@ -10,6 +10,7 @@
 //! terminated or truncated ignores its action, resets it (continuing its random stream) and
 //! reports reward 0, `terminated = truncated = false` and the reset observation.
 
+use nalgebra::Vector3;
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
@@ -30,6 +31,10 @@ pub const MAX_BODIES_PER_WORLD: usize = 128;
 
 /// How many environments ahead of the one being stepped a chunk asks for the memory of.
 const PREFETCH_AHEAD: usize = 4;
+
+/// A recorded environment before a step: (state, step, t in s, reference position in
+/// NED m).
+type BeforeStep = (State, u64, f64, Vector3<f64>);
 
 /// One worker's share: a rapier world with its bodies and their episodes.
 struct Chunk {
@@ -428,6 +433,26 @@ impl BatchEnv {
             return Err(Error::NotReset);
         }
         self.check_buffers(out)?;
+        self.check_actions(actions)?;
+        let action_parts = self.split_actions(actions);
+        let before = self.recorded_before();
+        let outs = self.chunk_outputs(out);
+        if self.chunks.len() == 1 {
+            let mut o = outs.into_iter().next().expect("one chunk");
+            self.chunks[0].step(action_parts[0], &mut o);
+        } else {
+            self.chunks
+                .par_iter_mut()
+                .zip(outs.into_par_iter())
+                .zip(action_parts.into_par_iter())
+                .for_each(|((chunk, mut o), a)| chunk.step(a, &mut o));
+        }
+        self.record_step(before, out);
+        Ok(())
+    }
+
+    /// Refuses `actions` unless they are `num_envs × 4` valid normalized thrusts.
+    fn check_actions(&self, actions: &[f32]) -> Result<()> {
         if actions.len() != self.num_envs * 4 {
             return Err(Error::InvalidAction(format!(
                 "expected {} × 4 actions, got {} values",
@@ -438,22 +463,28 @@ impl BatchEnv {
         for (i, a) in actions.chunks_exact(4).enumerate() {
             check_action(a).map_err(|e| Error::InvalidAction(format!("environment {i}: {e}")))?;
         }
+        Ok(())
+    }
+
+    /// `actions` split into the consecutive parts of the chunks (4 values an environment).
+    fn split_actions<'a>(&self, actions: &'a [f32]) -> Vec<&'a [f32]> {
         let sizes = self.chunk_sizes();
-        let action_parts: Vec<&[f32]> = {
-            let mut rest = actions;
-            sizes
-                .iter()
-                .map(|&n| {
-                    let (head, tail) = rest.split_at(n * 4);
-                    rest = tail;
-                    head
-                })
-                .collect()
-        };
-        // What the recorders need from before the step: (state, step, t, reference), or
-        // None for an environment that this step autoresets.
-        let before: Vec<_> = self
-            .recorded
+        let mut rest = actions;
+        sizes
+            .iter()
+            .map(|&n| {
+                let (head, tail) = rest.split_at(n * 4);
+                rest = tail;
+                head
+            })
+            .collect()
+    }
+
+    /// What the recorders need from before the step, per recorded environment: (state,
+    /// step, t in s, reference position in NED m), or None for an environment that this
+    /// step autoresets.
+    fn recorded_before(&self) -> Vec<Option<BeforeStep>> {
+        self.recorded
             .iter()
             .map(|r| {
                 let chunk = &self.chunks[r.chunk];
@@ -467,18 +498,12 @@ impl BatchEnv {
                     )
                 })
             })
-            .collect();
-        let outs = self.chunk_outputs(out);
-        if self.chunks.len() == 1 {
-            let mut o = outs.into_iter().next().expect("one chunk");
-            self.chunks[0].step(action_parts[0], &mut o);
-        } else {
-            self.chunks
-                .par_iter_mut()
-                .zip(outs.into_par_iter())
-                .zip(action_parts.into_par_iter())
-                .for_each(|((chunk, mut o), a)| chunk.step(a, &mut o));
-        }
+            .collect()
+    }
+
+    /// Records the step just taken from `before` ([`Self::recorded_before`]) and the
+    /// rewards in `out`; an autoreset environment's recording begins its new episode.
+    fn record_step(&mut self, before: Vec<Option<BeforeStep>>, out: &BatchOutput) {
         for (r, before) in self.recorded.iter_mut().zip(before) {
             let chunk = &self.chunks[r.chunk];
             match before {
@@ -493,6 +518,5 @@ impl BatchEnv {
                 None => r.recording.begin(&chunk.episodes[r.local], r.seed),
             }
         }
-        Ok(())
     }
 }

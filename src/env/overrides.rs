@@ -124,6 +124,19 @@ impl EnvConfig {
     /// Applies one keyword override. The configuration is validated as a whole by
     /// [`EnvConfig::validate`] once all overrides are applied.
     pub fn apply(&mut self, key: &str, value: &ParamValue) -> Result<()> {
+        if self.apply_params(key, value)?
+            || self.apply_physics(key, value)?
+            || self.apply_action(key, value)?
+            || self.apply_episode(key, value)?
+        {
+            return Ok(());
+        }
+        let names: Vec<&str> = OVERRIDES.iter().map(|(n, _)| *n).collect();
+        Err(unknown("parameter", key, &names))
+    }
+
+    /// Applies `key` if it names a plant parameter (SI units); whether it does.
+    fn apply_params(&mut self, key: &str, value: &ParamValue) -> Result<bool> {
         let p = &mut self.params;
         match key {
             "mass" => p.mass = value.number(key)?,
@@ -137,6 +150,18 @@ impl EnvConfig {
             "gravity" => p.gravity = value.number(key)?,
             "frame" => p.frame = value.list::<3>(key)?,
             "dt" => p.dt = value.number(key)?,
+            "rotor_layout" => self.params.layout = RotorLayout::parse(value.text(key)?)?,
+            "thrust_coefficient" => self.params.thrust_coefficient = value.number(key)?,
+            "rotor_radius" => self.params.rotor_radius = value.number(key)?,
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+
+    /// Applies `key` if it names a physics setting, plant effect or the randomization;
+    /// whether it does.
+    fn apply_physics(&mut self, key: &str, value: &ParamValue) -> Result<bool> {
+        match key {
             "substeps" => self.physics.substeps = value.count(key)?,
             "solver_iterations" => self.physics.solver_iterations = value.count(key)?,
             "motor_time_constant" => {
@@ -148,6 +173,24 @@ impl EnvConfig {
             "rotor_drag" => self.physics.effects.rotor_drag = value.number(key)?,
             "ground_effect" => self.physics.effects.ground_effect = value.boolean(key)?,
             "turbulence" => self.physics.effects.turbulence = value.number(key)?,
+            "randomize" => self.randomization = Randomization::parse(value.table(key)?)?,
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+
+    /// Applies `key` if it names an action-path setting (mode, inner loops, delay), the
+    /// sensor noise or the airframe (checked only); whether it does.
+    fn apply_action(&mut self, key: &str, value: &ParamValue) -> Result<bool> {
+        match key {
+            "airframe" => {
+                let name = value.text(key)?;
+                if name != self.airframe {
+                    return Err(Error::InvalidParameter(format!(
+                        "airframe={name:?} must be given once, before other parameters"
+                    )));
+                }
+            }
             "sensor_noise" => {
                 let scale = value.number(key)?;
                 if !(scale.is_finite() && scale >= 0.0) {
@@ -157,15 +200,6 @@ impl EnvConfig {
                 }
                 self.sensor_noise = scale;
             }
-            "airframe" => {
-                let name = value.text(key)?;
-                if name != self.airframe {
-                    return Err(Error::InvalidParameter(format!(
-                        "airframe={name:?} must be given once, before other parameters"
-                    )));
-                }
-            }
-            "rotor_layout" => self.params.layout = RotorLayout::parse(value.text(key)?)?,
             "action_mode" => self.action.mode = ActionMode::parse(value.text(key)?)?,
             "rate_limits" => self.action.limits.rates = value.list::<3>(key)?,
             "max_tilt" => self.action.limits.tilt = value.number(key)?,
@@ -173,9 +207,15 @@ impl EnvConfig {
             "rate_damping" => self.action.gains.rate_damping = value.list::<3>(key)?,
             "attitude_gain" => self.action.gains.attitude = value.number(key)?,
             "action_delay" => self.action_delay = value.whole(key)?,
-            "thrust_coefficient" => self.params.thrust_coefficient = value.number(key)?,
-            "rotor_radius" => self.params.rotor_radius = value.number(key)?,
-            "randomize" => self.randomization = Randomization::parse(value.table(key)?)?,
+            _ => return Ok(false),
+        }
+        Ok(true)
+    }
+
+    /// Applies `key` if it names a flight-volume, random-reference or reward setting;
+    /// whether it does.
+    fn apply_episode(&mut self, key: &str, value: &ParamValue) -> Result<bool> {
+        match key {
             "half_width" => self.volume.half_width = value.number(key)?,
             "ceiling" => self.volume.ceiling = value.number(key)?,
             "max_tracking_error" => self.volume.max_tracking_error = value.number(key)?,
@@ -190,12 +230,9 @@ impl EnvConfig {
             "reward_rates" => self.reward.rates = value.number(key)?,
             "reward_action" => self.reward.action = value.number(key)?,
             "reward_crash" => self.reward.crash = value.number(key)?,
-            _ => {
-                let names: Vec<&str> = OVERRIDES.iter().map(|(n, _)| *n).collect();
-                return Err(unknown("parameter", key, &names));
-            }
+            _ => return Ok(false),
         }
-        Ok(())
+        Ok(true)
     }
 
     /// Builds a configuration for `task` from keyword overrides, validated. The airframe
