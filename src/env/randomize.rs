@@ -65,6 +65,81 @@ fn sample<R: Rng>(spread: Spread, nominal: f64, rng: &mut R) -> f64 {
     }
 }
 
+/// The spread `value` of the randomized parameter `name`: a number is a relative
+/// half-width h, 0 ≤ h < 1; a list of two numbers an absolute range (see
+/// [`Randomization::parse`]).
+fn parse_spread(name: &'static str, value: &ParamValue) -> Result<Spread> {
+    Ok(match value {
+        ParamValue::Number(_) if name == "action_delay" => {
+            return Err(invalid(
+                "randomize action_delay takes a range [lo, hi] of whole control \
+                 steps, not a relative half-width"
+                    .into(),
+            ))
+        }
+        ParamValue::Number(h) if h.is_finite() && (0.0..1.0).contains(h) => Spread::Relative(*h),
+        ParamValue::Number(h) => {
+            return Err(invalid(format!(
+                "randomize {name}: a relative half-width must satisfy 0 ≤ h < 1, got {h}"
+            )))
+        }
+        ParamValue::List(v) if v.len() == 2 => parse_range(name, v[0], v[1])?,
+        ParamValue::List(v) => {
+            return Err(invalid(format!(
+                "randomize {name} takes a relative half-width (a number) or a range \
+                 [lo, hi], got a list of {} numbers",
+                v.len()
+            )))
+        }
+        other => {
+            return Err(invalid(format!(
+                "randomize {name} takes a relative half-width (a number) or a range \
+                 [lo, hi], got {}",
+                other.kind()
+            )))
+        }
+    })
+}
+
+/// The absolute range `[lo, hi]` (in the parameter's unit) of the randomized parameter
+/// `name`: finite, lo ≤ hi, and whole control steps for `action_delay`.
+fn parse_range(name: &'static str, lo: f64, hi: f64) -> Result<Spread> {
+    if !(lo.is_finite() && hi.is_finite() && (hi - lo).is_finite()) {
+        return Err(invalid(format!(
+            "randomize {name}: range bounds must be finite, got [{lo}, {hi}]"
+        )));
+    }
+    if lo > hi {
+        return Err(invalid(format!(
+            "randomize {name}: range [{lo}, {hi}] has lo > hi"
+        )));
+    }
+    if name == "action_delay" && (lo.fract() != 0.0 || hi.fract() != 0.0) {
+        return Err(invalid(format!(
+            "randomize action_delay: range [{lo}, {hi}] must be whole control steps"
+        )));
+    }
+    Ok(Spread::Range(lo, hi))
+}
+
+/// Refuses `inertia` or `wind` given together with one of their components in the parsed
+/// entries `out` (rank, name, spread).
+fn check_overlaps(out: &[(usize, &'static str, Spread)]) -> Result<()> {
+    for (group, members) in [
+        ("inertia", ["ixx", "iyy", "izz"]),
+        ("wind", ["wind_north", "wind_east", "wind_down"]),
+    ] {
+        let has = |n: &str| out.iter().any(|e| e.1 == n);
+        if let Some(m) = members.iter().find(|m| has(m)).filter(|_| has(group)) {
+            return Err(invalid(format!(
+                "randomize {group} and {m} are both given: {group} spreads all three \
+                 components; give one or the other"
+            )));
+        }
+    }
+    Ok(())
+}
+
 impl Randomization {
     /// Parses a `randomize=` dict: a number is a relative half-width h with 0 ≤ h < 1; a
     /// list of two finite numbers is an absolute range `[lo, hi]` with lo ≤ hi.
@@ -78,73 +153,13 @@ impl Randomization {
                 return Err(unknown("randomize parameter", key, &PLANT_KEYS));
             };
             let name = PLANT_KEYS[rank];
-            let spread = match value {
-                ParamValue::Number(_) if name == "action_delay" => {
-                    return Err(invalid(
-                        "randomize action_delay takes a range [lo, hi] of whole control \
-                         steps, not a relative half-width"
-                            .into(),
-                    ))
-                }
-                ParamValue::Number(h) if h.is_finite() && (0.0..1.0).contains(h) => {
-                    Spread::Relative(*h)
-                }
-                ParamValue::Number(h) => {
-                    return Err(invalid(format!(
-                        "randomize {name}: a relative half-width must satisfy 0 ≤ h < 1, got {h}"
-                    )))
-                }
-                ParamValue::List(v) if v.len() == 2 => {
-                    let (lo, hi) = (v[0], v[1]);
-                    if !(lo.is_finite() && hi.is_finite() && (hi - lo).is_finite()) {
-                        return Err(invalid(format!(
-                            "randomize {name}: range bounds must be finite, got [{lo}, {hi}]"
-                        )));
-                    }
-                    if lo > hi {
-                        return Err(invalid(format!(
-                            "randomize {name}: range [{lo}, {hi}] has lo > hi"
-                        )));
-                    }
-                    if name == "action_delay" && (lo.fract() != 0.0 || hi.fract() != 0.0) {
-                        return Err(invalid(format!(
-                            "randomize action_delay: range [{lo}, {hi}] must be whole control steps"
-                        )));
-                    }
-                    Spread::Range(lo, hi)
-                }
-                ParamValue::List(v) => {
-                    return Err(invalid(format!(
-                        "randomize {name} takes a relative half-width (a number) or a range \
-                         [lo, hi], got a list of {} numbers",
-                        v.len()
-                    )))
-                }
-                other => {
-                    return Err(invalid(format!(
-                        "randomize {name} takes a relative half-width (a number) or a range \
-                         [lo, hi], got {}",
-                        other.kind()
-                    )))
-                }
-            };
+            let spread = parse_spread(name, value)?;
             if out.iter().any(|e| e.1 == name) {
                 return Err(invalid(format!("randomize {name} is given twice")));
             }
             out.push((rank, name, spread));
         }
-        for (group, members) in [
-            ("inertia", ["ixx", "iyy", "izz"]),
-            ("wind", ["wind_north", "wind_east", "wind_down"]),
-        ] {
-            let has = |n: &str| out.iter().any(|e| e.1 == n);
-            if let Some(m) = members.iter().find(|m| has(m)).filter(|_| has(group)) {
-                return Err(invalid(format!(
-                    "randomize {group} and {m} are both given: {group} spreads all three \
-                     components; give one or the other"
-                )));
-            }
-        }
+        check_overlaps(&out)?;
         out.sort_by_key(|e| e.0);
         Ok(Self {
             entries: out.into_iter().map(|(_, n, s)| (n, s)).collect(),
@@ -190,20 +205,19 @@ impl Randomization {
                 "gravity_margin must be positive and finite, got {gravity_margin}"
             )));
         }
-        let nom = nominal.values();
+        let (lo, hi) = self.draw_box(&nominal.values())?;
+        check_box_signs(&lo, &hi)?;
+        self.check_hover_and_inertia(nominal, gravity_margin, &lo, &hi)
+    }
+
+    /// The box of possible draws, (lowest, highest) of each plant-vector entry (the units
+    /// of [`PLANT_VECTOR_NAMES`]) around the nominal plant vector `nom`.
+    fn draw_box(&self, nom: &[f64; 17]) -> Result<([f64; 17], [f64; 17])> {
+        let nom = *nom;
         let (mut lo, mut hi) = (nom, nom);
         for &(name, spread) in &self.entries {
             if name == "inertia" {
-                let (a, b) = match spread {
-                    Spread::Relative(h) => (1.0 - h, 1.0 + h),
-                    Spread::Range(a, b) => (a, b),
-                };
-                if a <= 0.0 {
-                    return Err(invalid(format!(
-                        "randomize inertia: the factor range [{a}, {b}] (dimensionless, on all \
-                         three moments) allows a non-positive inertia"
-                    )));
-                }
+                let (a, b) = inertia_factors(spread)?;
                 for i in 1..4 {
                     (lo[i], hi[i]) = (nom[i] * a, nom[i] * b);
                 }
@@ -226,27 +240,19 @@ impl Randomization {
                 };
             }
         }
-        for i in 0..17 {
-            let name = PLANT_VECTOR_NAMES[i];
-            if i < 7 && lo[i] <= 0.0 {
-                return Err(invalid(format!(
-                    "randomize allows a non-positive {name} (down to {})",
-                    lo[i]
-                )));
-            }
-            if ((7..=10).contains(&i) || i >= 14) && lo[i] < 0.0 {
-                return Err(invalid(format!(
-                    "randomize allows a negative {name} (down to {})",
-                    lo[i]
-                )));
-            }
-        }
-        if hi[16] > MAX_ACTION_DELAY as f64 {
-            return Err(invalid(format!(
-                "randomize action_delay: up to {} steps exceeds the maximum of {MAX_ACTION_DELAY}",
-                hi[16]
-            )));
-        }
+        Ok((lo, hi))
+    }
+
+    /// Refuses, when mass or f_max is randomized, a box (`lo`, `hi`) whose heaviest draw
+    /// cannot hover on its weakest rotors with `gravity_margin`, and, when a principal
+    /// moment is randomized, one where some draw breaks the triangle inequality of inertia.
+    fn check_hover_and_inertia(
+        &self,
+        nominal: &Plant,
+        gravity_margin: f64,
+        lo: &[f64; 17],
+        hi: &[f64; 17],
+    ) -> Result<()> {
         let g = nominal.params.gravity;
         if self.has(&["mass", "f_max"]) && 4.0 * lo[6] <= hi[0] * g * gravity_margin {
             return Err(invalid(format!(
@@ -311,6 +317,50 @@ impl Randomization {
         }
         plant
     }
+}
+
+/// The dimensionless range (a, b) of the common inertia factor of `spread`; refuses a
+/// non-positive a.
+fn inertia_factors(spread: Spread) -> Result<(f64, f64)> {
+    let (a, b) = match spread {
+        Spread::Relative(h) => (1.0 - h, 1.0 + h),
+        Spread::Range(a, b) => (a, b),
+    };
+    if a <= 0.0 {
+        return Err(invalid(format!(
+            "randomize inertia: the factor range [{a}, {b}] (dimensionless, on all \
+                 three moments) allows a non-positive inertia"
+        )));
+    }
+    Ok((a, b))
+}
+
+/// Refuses a box of possible draws (`lo`, `hi`, plant-vector units) that allows a
+/// non-positive mass, inertia, arm, yaw_coeff or f_max, a negative time constant, drag,
+/// turbulence, noise or delay, or an action delay above [`MAX_ACTION_DELAY`] steps.
+fn check_box_signs(lo: &[f64; 17], hi: &[f64; 17]) -> Result<()> {
+    for i in 0..17 {
+        let name = PLANT_VECTOR_NAMES[i];
+        if i < 7 && lo[i] <= 0.0 {
+            return Err(invalid(format!(
+                "randomize allows a non-positive {name} (down to {})",
+                lo[i]
+            )));
+        }
+        if ((7..=10).contains(&i) || i >= 14) && lo[i] < 0.0 {
+            return Err(invalid(format!(
+                "randomize allows a negative {name} (down to {})",
+                lo[i]
+            )));
+        }
+    }
+    if hi[16] > MAX_ACTION_DELAY as f64 {
+        return Err(invalid(format!(
+            "randomize action_delay: up to {} steps exceeds the maximum of {MAX_ACTION_DELAY}",
+            hi[16]
+        )));
+    }
+    Ok(())
 }
 
 #[cfg(test)]
