@@ -217,23 +217,7 @@ pub fn compare_closed_loop(
     config: &PhysicsConfig,
     rk4_substeps: usize,
 ) -> Result<(f64, f64)> {
-    let ideal = PlantEffects {
-        motor_time_constant: effects.motor_time_constant,
-        ..PlantEffects::default()
-    };
-    if *effects != ideal {
-        return Err(Error::InvalidParameter(
-            "compare_closed_loop: the analytic reference models the motor lag only; \
-             drag, ground effect, wind and turbulence must be off"
-                .into(),
-        ));
-    }
-    if rk4_substeps == 0 {
-        return Err(Error::InvalidParameter(
-            "compare_closed_loop: rk4_substeps must be at least 1".into(),
-        ));
-    }
-    gains.validate()?;
+    check_closed_loop_inputs(effects, gains, rk4_substeps)?;
     let config = PhysicsConfig {
         effects: *effects,
         ..*config
@@ -272,6 +256,33 @@ pub fn compare_closed_loop(
         }
     }
     Ok(state_error(&world.state(0), &x))
+}
+
+/// Refuses what [`compare_closed_loop`]'s reference cannot model: any plant effect but
+/// the motor lag, zero RK4 substeps, or invalid inner-loop gains.
+fn check_closed_loop_inputs(
+    effects: &PlantEffects,
+    gains: &InnerLoopGains,
+    rk4_substeps: usize,
+) -> Result<()> {
+    let ideal = PlantEffects {
+        motor_time_constant: effects.motor_time_constant,
+        ..PlantEffects::default()
+    };
+    if *effects != ideal {
+        return Err(Error::InvalidParameter(
+            "compare_closed_loop: the analytic reference models the motor lag only; \
+             drag, ground effect, wind and turbulence must be off"
+                .into(),
+        ));
+    }
+    if rk4_substeps == 0 {
+        return Err(Error::InvalidParameter(
+            "compare_closed_loop: rk4_substeps must be at least 1".into(),
+        ));
+    }
+    gains.validate()?;
+    Ok(())
 }
 
 /// Rotor √F (√N) at `t` (s) after starting at `start` under the constant command √F =

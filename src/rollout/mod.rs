@@ -14,7 +14,7 @@ use nalgebra::Vector3;
 
 use crate::control::{Controller, ControllerOptions};
 use crate::env::recording::reference_path;
-use crate::env::{thrust_to_action, Env, EnvConfig};
+use crate::env::{thrust_to_action, Env, EnvConfig, Episode, Snapshot, StepReport};
 use crate::error::{Error, Result};
 use crate::flight::ActionMode;
 use crate::log::{EpisodeMeta, Frame, NullRecorder, Recorder};
@@ -59,6 +59,65 @@ impl RolloutData {
         }
         sum.map(|v| (v / n).sqrt())
     }
+
+    /// Appends the step from `snap` (the state and reference at t_k) to `next`: the thrust
+    /// applied over it (N), its reward and the controller's `solve_time` (s). Returns
+    /// whether it ended the episode early, recording why.
+    fn push_step(
+        &mut self,
+        snap: &Snapshot,
+        next: &Snapshot,
+        report: &StepReport,
+        solve_time: f64,
+    ) -> bool {
+        self.t.push(snap.t);
+        self.state.push(snap.state);
+        self.reference.push(snap.reference);
+        self.thrust.push(next.thrust);
+        self.reward.push(report.reward);
+        self.solve_time.push(solve_time);
+        if report.terminated {
+            self.terminated = true;
+            self.termination = report.cause.map(|c| c.as_str());
+        }
+        report.terminated
+    }
+}
+
+/// Begins `recorder`'s episode of `env` (just reset with `seed`) flown by `controller`.
+fn begin_recording(
+    env: &Env,
+    config: &EnvConfig,
+    controller: &dyn Controller,
+    seed: u64,
+    recorder: &mut dyn Recorder,
+) {
+    let path = reference_path(env.episode());
+    recorder.begin(&EpisodeMeta {
+        scenario: env.episode().reference().name(),
+        controller: controller.name(),
+        seed,
+        params: &config.params,
+        reference_path: &path,
+    });
+}
+
+/// The rotor thrusts (N) `controller` plans from the measured state of `snap` at its time
+/// t (s) on `episode`'s reference; refuses a non-finite thrust.
+fn finite_act(
+    controller: &mut dyn Controller,
+    snap: &Snapshot,
+    episode: &Episode,
+) -> Result<Thrust> {
+    let thrust = controller.act(&snap.measurement, snap.t, episode.reference());
+    if thrust.iter().any(|f| !f.is_finite()) {
+        return Err(Error::Numerical(format!(
+            "controller {} produced a non-finite thrust at t = {} s",
+            controller.name(),
+            snap.t
+        )));
+    }
+    Ok(thrust)
 }
 
 /// Flies one episode of `config` with `controller` from the task's own start (seeded by
@@ -73,14 +132,7 @@ pub fn rollout(
     let mut snap = env.reset(Some(seed), None);
     controller.reset();
     let steps = env.episode().max_steps() as usize;
-    let path = reference_path(env.episode());
-    recorder.begin(&EpisodeMeta {
-        scenario: env.episode().reference().name(),
-        controller: controller.name(),
-        seed,
-        params: &config.params,
-        reference_path: &path,
-    });
+    begin_recording(&env, config, controller, seed, recorder);
     let mut data = RolloutData::default();
     // The default plant in motor mode takes the planned thrusts exactly; other modes, a
     // delay or a randomized plant go through the environment's action path.
@@ -89,14 +141,7 @@ pub fn rollout(
         && config.randomization.is_empty();
     let actions = ExpertActions::new(config);
     for step in 0..steps {
-        let thrust = controller.act(&snap.measurement, snap.t, env.episode().reference());
-        if thrust.iter().any(|f| !f.is_finite()) {
-            return Err(Error::Numerical(format!(
-                "controller {} produced a non-finite thrust at t = {} s",
-                controller.name(),
-                snap.t
-            )));
-        }
+        let thrust = finite_act(controller, &snap, env.episode())?;
         let diag = controller.diagnostics();
         let (next, report) = if direct {
             env.step_thrust(&thrust_to_action(&thrust, config.params.f_max), thrust)
@@ -112,18 +157,11 @@ pub fn rollout(
             reward: report.reward,
             solve_time: Some(diag.last_solve_time),
         });
-        data.t.push(snap.t);
-        data.state.push(snap.state);
-        data.reference.push(snap.reference);
-        data.thrust.push(next.thrust);
-        data.reward.push(report.reward);
-        data.solve_time.push(diag.last_solve_time);
+        let ended = data.push_step(&snap, &next, &report, diag.last_solve_time);
         // What the rotors really did is the controller's previous input.
         controller.observe(&next.thrust);
         snap = next;
-        if report.terminated {
-            data.terminated = true;
-            data.termination = report.cause.map(|c| c.as_str());
+        if ended {
             break;
         }
     }
@@ -153,17 +191,10 @@ pub fn rollout_policy(
     for _ in 0..env.episode().max_steps() {
         let (action, _) = policy.act_applied(env.episode(), &snap.measurement, snap.t, applied)?;
         let (next, report) = env.step(&action)?;
-        data.t.push(snap.t);
-        data.state.push(snap.state);
-        data.reference.push(snap.reference);
-        data.thrust.push(next.thrust);
-        data.reward.push(report.reward);
-        data.solve_time.push(0.0);
+        let ended = data.push_step(&snap, &next, &report, 0.0);
         applied = Some(next.thrust);
         snap = next;
-        if report.terminated {
-            data.terminated = true;
-            data.termination = report.cause.map(|c| c.as_str());
+        if ended {
             break;
         }
     }

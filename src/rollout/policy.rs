@@ -87,15 +87,44 @@ impl ExpertPolicy {
         if self.known_plant
             && (*true_params != self.plant || true_actuators != self.plant_actuators)
         {
-            let mut config = self.config.clone();
-            config.params = true_params.clone();
-            config.physics.effects.motor_time_constant = true_actuators.motor_time_constant;
-            config.action_delay = true_actuators.action_delay;
-            self.controller = make_expert(&self.name, &config, &self.options)?;
-            self.plant = true_params.clone();
-            self.plant_actuators = true_actuators;
+            self.rebuild_on(true_params, true_actuators)?;
         }
         let step = episode.steps();
+        self.take_reports(step, t, true_params, true_actuators);
+        self.last_call = Some((step, t));
+        let plan = self.controller.act(state, t, episode.reference());
+        Ok((self.action_of(&plan, state), plan))
+    }
+
+    /// Rebuilds the controller on the true plant `params` with `actuators` (a privileged
+    /// expert meeting a new randomized plant).
+    fn rebuild_on(
+        &mut self,
+        params: &crate::model::QuadParams,
+        actuators: Actuators,
+    ) -> Result<()> {
+        let mut config = self.config.clone();
+        config.params = params.clone();
+        config.physics.effects.motor_time_constant = actuators.motor_time_constant;
+        config.action_delay = actuators.action_delay;
+        self.controller = make_expert(&self.name, &config, &self.options)?;
+        self.plant = params.clone();
+        self.plant_actuators = actuators;
+        Ok(())
+    }
+
+    /// Hands the controller what was reported since the last call, before it acts at
+    /// episode step `step` and time `t` (s) on the plant `true_params` with
+    /// `true_actuators`: at a new episode it starts afresh; within one it takes the applied
+    /// thrust and, on lagging motors, the measured rotor thrusts (F = k_f ω²), both in the
+    /// newtons of the plant it plans on.
+    fn take_reports(
+        &mut self,
+        step: u64,
+        t: f64,
+        true_params: &crate::model::QuadParams,
+        true_actuators: Actuators,
+    ) {
         let new_episode = match self.last_call {
             None => true,
             Some((last_step, last_t)) => step == 0 || step < last_step || t < last_t,
@@ -123,14 +152,18 @@ impl ExpertPolicy {
             let rotor = Thrust::from_fn(|i, _| kf * w[i] * w[i]);
             self.controller.set_rotor_thrust(&planning(rotor));
         }
-        self.last_call = Some((step, t));
-        let plan = self.controller.act(state, t, episode.reference());
+    }
+
+    /// The normalized action in [−1, 1]⁴ for the plan `plan` (N, the plant the controller
+    /// plans on) made from `state`: the plan on the nominal thrust scale through the
+    /// action mode, clamped, and 0 where not finite.
+    fn action_of(&self, plan: &Thrust, state: &State) -> [f32; 4] {
         // Commands are fractions of the thrust bound: a plan in the true plant's newtons
         // maps onto the nominal scale the action modes use.
         let nominal_plan = if self.plant.f_max != self.config.params.f_max {
             plan * (self.config.params.f_max / self.plant.f_max)
         } else {
-            plan
+            *plan
         };
         let scale = self.config.params.f_max / self.plant.f_max;
         let mut action =
@@ -143,7 +176,7 @@ impl ExpertPolicy {
                 0.0
             };
         }
-        Ok((action, plan))
+        action
     }
 
     /// [`ExpertPolicy::act`] after reporting `applied`, the rotor thrusts (N) applied over
