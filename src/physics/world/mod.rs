@@ -17,7 +17,11 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rapier3d_f64::prelude::*;
 
-use super::aero::{body_drag_world, ground_effect_factor, rotor_drag_body};
+mod build;
+mod rotors;
+
+use build::mass_properties;
+
 use super::convert::{
     from_rapier_rotation, from_rapier_vector, to_rapier_rotation, to_rapier_vector,
 };
@@ -248,87 +252,6 @@ pub struct QuadWorld {
 }
 
 impl QuadWorld {
-    /// Builds a world with `count` quadrotors, all at hover at the origin until set, each
-    /// flying the nominal plant `params` with `config.effects` until [`Self::set_plant`].
-    ///
-    /// The number of rapier steps per control period `params.dt` and rapier's internal
-    /// solver iterations come from `config`.
-    pub fn new(params: &QuadParams, config: &PhysicsConfig, count: usize) -> Result<Self> {
-        params.validate()?;
-        config.validate()?;
-        let substeps = config.substeps;
-        let h = params.dt / substeps as f64;
-        let mut world = PhysicsWorld {
-            gravity: Vector::new(0.0, 0.0, params.gravity),
-            ..PhysicsWorld::default()
-        };
-        world.integration_parameters.dt = h;
-        world.integration_parameters.num_solver_iterations = config.solver_iterations;
-        // Continuous collision detection is for fast thin bodies; a quadrotor at flight speeds
-        // moves a few centimetres a substep, far less than its 0.15 m height.
-        world.integration_parameters.max_ccd_substeps = 0;
-        // Position stabilization only corrects contact penetration; an episode ends at the
-        // first ground contact, so flight never needs it. Off, it saves a third of a step.
-        world
-            .integration_parameters
-            .num_internal_stabilization_iterations = 0;
-
-        let ground_body = world.insert_body(RigidBodyBuilder::fixed());
-        let ground = world.insert_collider(
-            // A slab whose top face is the plane z = 0. Unlike a half-space, its bounding box
-            // is finite, so the broad phase pairs a quadrotor with the ground only when it is
-            // near it, and the narrow phase skips bodies in flight.
-            ColliderBuilder::cuboid(GROUND_HALF_EXTENT, GROUND_HALF_EXTENT, 0.5)
-                .translation(Vector::new(0.0, 0.0, 0.5))
-                .collision_groups(InteractionGroups::new(
-                    GROUND_GROUP,
-                    QUAD_GROUP,
-                    InteractionTestMode::And,
-                )),
-            Some(ground_body),
-        );
-        let [lx, ly, lz] = params.frame;
-        let plant = Arc::new(BodyPlant::new(params, &config.effects, params.f_max, h));
-        let mut quads = Vec::with_capacity(count);
-        for _ in 0..count {
-            let body = world.insert_body(
-                RigidBodyBuilder::dynamic()
-                    .additional_mass_properties(mass_properties(params))
-                    .can_sleep(false),
-            );
-            let collider = world.insert_collider(
-                ColliderBuilder::cuboid(lx / 2.0, ly / 2.0, lz / 2.0)
-                    .density(0.0)
-                    .collision_groups(InteractionGroups::new(
-                        QUAD_GROUP,
-                        GROUND_GROUP,
-                        InteractionTestMode::And,
-                    )),
-                Some(body),
-            );
-            quads.push(QuadBody {
-                body,
-                collider,
-                collider_enabled: true,
-                plant: plant.clone(),
-                rotor_thrust: Thrust::repeat(params.hover_thrust()),
-                mean_thrust: Thrust::zeros(),
-                memory: LoopMemory::default(),
-                gust: (config.effects.turbulence > 0.0).then(|| GustState::new(0)),
-            });
-        }
-        let bounding_radius = 0.5 * (lx * lx + ly * ly + lz * lz).sqrt();
-        Ok(Self {
-            bounding_radius,
-            world,
-            quads,
-            ground,
-            params: params.clone(),
-            substeps,
-            flight_controller: None,
-        })
-    }
-
     /// Hints the CPU to fetch quadrotor `i`'s rigid body and its own record (no effect on
     /// results; see `simd::prefetch`).
     pub(crate) fn prefetch(&self, i: usize) {
@@ -475,92 +398,6 @@ impl QuadWorld {
         (s, q)
     }
 
-    /// Rotor thrust commands (N, on the nominal scale) for `command` at this substep.
-    fn thrust_command(&mut self, i: usize, command: &RotorCommand) -> Thrust {
-        match (command, &self.flight_controller) {
-            (RotorCommand::Thrust(f), _) => *f,
-            (_, Some(fc)) => {
-                let quad = &mut self.quads[i];
-                let body = &self.world.bodies[quad.body];
-                let attitude = from_rapier_rotation(body.rotation());
-                let rates = attitude.inverse_transform_vector(&from_rapier_vector(body.angvel()));
-                fc.thrust(command, &attitude, &rates, &mut quad.memory)
-            }
-            // Without inner loops a rate or attitude command cannot be tracked: hold hover.
-            (_, None) => Thrust::repeat(self.params.hover_thrust()),
-        }
-    }
-
-    fn apply_rotor_forces(&mut self, i: usize, command: &RotorCommand) {
-        let nominal = self.thrust_command(i, command);
-        let quad = &mut self.quads[i];
-        let plant = &quad.plant;
-        let command_n = if plant.thrust_scale != 1.0 {
-            nominal * plant.thrust_scale
-        } else {
-            nominal
-        };
-        let held = matches!(command, RotorCommand::Thrust(_));
-        let mut thrust = if plant.lag == 1.0 {
-            quad.rotor_thrust = command_n;
-            command_n
-        } else {
-            // First-order rotor speed: √F follows √F_cmd (ω ∝ √F for any k_f). The rotors
-            // end the substep at the exact solution; the body gets the substep's mean thrust.
-            let mut mean = Thrust::zeros();
-            for k in 0..4 {
-                let s = quad.rotor_thrust[k].max(0.0).sqrt();
-                let target = command_n[k].max(0.0).sqrt();
-                mean[k] = plant.motor_mean.mean(s, target);
-                let s = s + (target - s) * plant.lag;
-                quad.rotor_thrust[k] = s * s;
-            }
-            mean
-        };
-        // Hot path: stay in rapier's own vector types (no conversion per rotor).
-        let body = &mut self.world.bodies[quad.body];
-        let rotation = *body.rotation();
-        let a = &plant.arms;
-        if plant.effects.ground_effect {
-            let com = body.translation();
-            for k in 0..4 {
-                let rotor_z = com.z + (rotation * a[k]).z;
-                thrust[k] *= ground_effect_factor(-rotor_z, plant.params.rotor_radius);
-            }
-        }
-        if held && plant.lag == 1.0 && !plant.effects.ground_effect {
-            quad.mean_thrust = thrust;
-        } else {
-            quad.mean_thrust += thrust / self.substeps as f64;
-        }
-        body.reset_forces(false);
-        body.reset_torques(false);
-        // The wrench in the body frame from the one allocation matrix, rotated once: the
-        // collective thrust along −z_body and the moments (L, M, N) about the FRD axes.
-        let wrench = plant.allocation * thrust;
-        let moment = Vector3::new(wrench[1], wrench[2], wrench[3]);
-        body.add_force(rotation * Vector::new(0.0, 0.0, -wrench[0]), false);
-        body.add_torque(rotation * to_rapier_vector(&moment), false);
-        if plant.aero {
-            let e = &plant.effects;
-            let mut air = from_rapier_vector(body.linvel()) - Vector3::from(e.wind);
-            if let Some(g) = &mut quad.gust {
-                let gust = g.filter.step_with(&mut g.rng, &g.step, &g.scales);
-                air -= plant.gust_axes * gust;
-            }
-            let mut force = -e.drag * air;
-            if e.body_drag > 0.0 {
-                force += body_drag_world(e.body_drag, &air);
-            }
-            if e.rotor_drag > 0.0 {
-                let r = from_rapier_rotation(&rotation);
-                let air_body = r.inverse_transform_vector(&air);
-                force += r * rotor_drag_body(e.rotor_drag, thrust.sum(), &air_body);
-            }
-            body.add_force(to_rapier_vector(&force), false);
-        }
-    }
-
     /// Advances the world by one control period with rotor thrusts `thrusts[i]` (N) held on
     /// quadrotor `i`. `thrusts.len()` must equal [`Self::len`].
     pub fn step(&mut self, thrusts: &[Thrust]) {
@@ -638,13 +475,4 @@ impl QuadWorld {
             .contact_pair(self.ground, self.quads[i].collider)
             .is_some_and(|pair| pair.has_any_active_contact())
     }
-}
-
-/// Mass and principal inertia of a quadrotor body at its centre of gravity.
-fn mass_properties(params: &QuadParams) -> MassProperties {
-    MassProperties::new(
-        Vector::ZERO,
-        params.mass,
-        Vector::new(params.inertia[0], params.inertia[1], params.inertia[2]),
-    )
 }
