@@ -73,10 +73,16 @@ fn check_mode(mode: &str) {
             );
             let (ideal_crashed, ideal_avg) = average_rms(&ideal, expert, 0);
             if (expert, mode, *scenario) == ("mpc", "attitude", "smooth") {
-                assert!(ideal_crashed, "the MPC without lag now flies attitude smooth: hold it");
+                assert!(
+                    ideal_crashed,
+                    "the MPC without lag now flies attitude smooth: hold it"
+                );
                 continue;
             }
-            assert!(!ideal_crashed, "{expert} {mode} without lag crashed on {scenario}");
+            assert!(
+                !ideal_crashed,
+                "{expert} {mode} without lag crashed on {scenario}"
+            );
             assert!(
                 avg <= 2.0 * ideal_avg,
                 "{expert} {mode} {scenario}: {avg} m, without motor lag {ideal_avg} m"

@@ -204,6 +204,11 @@ impl RotorDeviation {
         }
     }
 
+    /// The rotor thrust deviations F − F_h now (N).
+    pub(crate) fn deviation(&self) -> &Vector4<f64> {
+        &self.deviation
+    }
+
     /// The state of a model of `NX` states for the 12-state `x`: `x` itself for 12 states,
     /// [x; F − F_h] for 16.
     pub(crate) fn lift<const NX: usize>(&self, x: &State) -> SVector<f64, NX> {

@@ -345,14 +345,18 @@ pub const TUNED_Q: [f64; 12] = [
 ];
 
 /// State weights of the `hover` task (every controller): [`TUNED_Q`] with roll and pitch
-/// 100 and the roll and pitch rates 10. `Hover-v0` starts up to ~1.7 m from its set point,
+/// 100 and the three body rates 10. `Hover-v0` starts up to ~1.7 m from its set point,
 /// tilted up to 0.3 rad and turning at up to 0.5 rad/s, where the tracking weights (tuned
 /// for errors of centimetres) saturate the rotors and drive the SDRE into a growing
 /// roll/pitch oscillation: `examples/expert_plants.rs all all motor,ctbr hover 100` gives
 /// SDRE 21, NMPC 19, blend 32 crashes of 100 on the thesis airframe with [`TUNED_Q`],
-/// none with these weights and [`HOVER_MAX_TILT`].
+/// none with these weights and [`HOVER_MAX_TILT`]. The yaw rate's weight (10, not the
+/// tracking weights' 1) is for the Crazyflie, whose yaw moment is small beside its roll and
+/// pitch moments: with weight 1 the NMPC let the yaw rate grow to 30 rad/s and lost the set
+/// point from 4 of 20 starts in motor mode (`expert_plants nmpc cf2x motor hover 20`),
+/// none with 10.
 pub const HOVER_Q: [f64; 12] = [
-    1000.0, 1000.0, 1000.0, 100.0, 100.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 1.0,
+    1000.0, 1000.0, 1000.0, 100.0, 100.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0,
 ];
 
 /// Roll and pitch limit on the NMPC's and the blend's predicted states in the `hover` task,

@@ -50,7 +50,7 @@ impl<const NX: usize> MpcCore<NX> {
             params: params.clone(),
             qp: build_qp(params, cfg)?,
             model,
-            fallback: LqrFallback::new(params, &cfg.weights.q, &cfg.weights.r)?,
+            fallback: fallback_for(params, cfg, &model)?,
             u_prev: Vector4::zeros(),
             rotor: RotorDeviation::new(params),
             refs: Vec::with_capacity(cfg.horizon),
@@ -111,7 +111,9 @@ impl<const NX: usize> MpcCore<NX> {
             state,
             self.pitch_guard,
         ) {
-            let f = self.fallback.act(state, &x_ref);
+            let f = self
+                .fallback
+                .act_with_rotors(state, &x_ref, self.rotor.deviation());
             self.u_prev = f - Thrust::repeat(self.params.hover_thrust());
             self.diag.record(
                 start.elapsed().as_secs_f64(),
@@ -136,6 +138,25 @@ impl<const NX: usize> MpcCore<NX> {
             &mut self.diag,
             start,
         )
+    }
+}
+
+/// The fallback law of an MPC predicting with `model`: the 12-state hover LQR with the
+/// MPC's weights for instantaneous thrust; with lagging motors the lag-aware hover LQR
+/// ([`LqrFallback::lagged`]) with the SDRE's weights and the lagged SDRE's input-weight
+/// factor ([`crate::control::defaults::LAGGED_SDRE_INPUT_WEIGHT_FACTOR`]), so that it is
+/// the lagged SDRE's law frozen at hover.
+fn fallback_for<const NX: usize>(
+    params: &QuadParams,
+    cfg: &ControllerConfig,
+    model: &Discretization<NX>,
+) -> Result<LqrFallback> {
+    if model.tau > 0.0 {
+        let factor = crate::control::defaults::LAGGED_SDRE_INPUT_WEIGHT_FACTOR;
+        let r = cfg.sdre_weights.r.map(|r| r * factor);
+        LqrFallback::lagged(params, &cfg.sdre_weights.q, &r, model.tau)
+    } else {
+        LqrFallback::new(params, &cfg.weights.q, &cfg.weights.r)
     }
 }
 
@@ -219,7 +240,7 @@ fn mpc_step<const NX: usize>(
         }
     }
     let fell_back = thrust.is_none();
-    let f = thrust.unwrap_or_else(|| fallback.act(state, x_ref_now));
+    let f = thrust.unwrap_or_else(|| fallback.act_with_rotors(state, x_ref_now, rotor.deviation()));
     *u_prev = f - Thrust::repeat(fh);
     diag.record(start.elapsed().as_secs_f64(), iterations, status, fell_back);
     f

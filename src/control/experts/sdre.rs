@@ -124,28 +124,7 @@ impl<const NX: usize> Sdre<NX> {
     }
 }
 
-/// Largest position error the SDRE acts on, m (see [`bounded_position_error`]).
-pub const MAX_POSITION_ERROR: f64 = 0.3;
-
-/// The state error `e` with its position part scaled down to a norm of at most
-/// [`MAX_POSITION_ERROR`] (unchanged, bit for bit, within it). The SDRE's gain is the LQR
-/// gain of the model frozen at the current state: a set point a metre away asks it for
-/// tilts and rates far outside the range where that model holds, and with its rotors
-/// saturated it overturns (`Hover-v0` starts up to ~1 m from the set point). Bounded, the
-/// quadrotor heads for the set point at the speed the gain gives a 0.3 m error and the law
-/// stays the LQR's near it. Every thesis scenario keeps its error far inside the bound.
-pub fn bounded_position_error(e: &State) -> State {
-    let n = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt();
-    if n.is_nan() || n <= MAX_POSITION_ERROR {
-        return *e;
-    }
-    let mut out = *e;
-    let s = MAX_POSITION_ERROR / n;
-    for i in 0..3 {
-        out[i] *= s;
-    }
-    out
-}
+pub use super::fallback::{bounded_position_error, MAX_POSITION_ERROR};
 
 impl<const NX: usize> Controller for Sdre<NX> {
     fn name(&self) -> &'static str {
