@@ -27,6 +27,8 @@ use crate::error::{Error, Result};
 type Square<D> = OMatrix<f64, D, D>;
 /// An n×m matrix (`D` = n states, `M` = m inputs).
 type Tall<D, M> = OMatrix<f64, D, M>;
+/// An m×n matrix (`M` = m inputs, `D` = n states), such as the gain K.
+type Wide<M, D> = OMatrix<f64, M, D>;
 
 /// Maximum number of doubling steps; quadratic convergence needs far fewer (about
 /// log2(1/(1 − ρ)) + 6 for a closed-loop spectral radius ρ).
@@ -169,10 +171,8 @@ where
     DefaultAllocator:
         Allocator<D, D> + Allocator<D, M> + Allocator<M, D> + Allocator<M, M> + Allocator<M>,
 {
-    let pb = p * b;
-    let s = r + b.transpose() * &pb;
-    let bpa = pb.transpose() * a;
-    let k = s.lu().solve(&bpa).unwrap_or_else(|| {
+    let (bpa, k) = gain_terms(a, b, r, p);
+    let k = k.unwrap_or_else(|| {
         OMatrix::from_element_generic(b.shape_generic().1, a.shape_generic().1, f64::NAN)
     });
     a.transpose() * p * a - p - bpa.transpose() * k + q
@@ -332,11 +332,27 @@ where
     DefaultAllocator:
         Allocator<D, D> + Allocator<D, M> + Allocator<M, D> + Allocator<M, M> + Allocator<M>,
 {
+    gain_terms(a, b, r, p).1.ok_or_else(failure::singular_gain)
+}
+
+/// B'PA and the gain K = (B'PB + R)⁻¹ B'PA at `p` (`None` when B'PB + R is singular).
+fn gain_terms<D, M>(
+    a: &Square<D>,
+    b: &Tall<D, M>,
+    r: &Square<M>,
+    p: &Square<D>,
+) -> (Wide<M, D>, Option<Wide<M, D>>)
+where
+    D: Dim,
+    M: DimMin<M, Output = M>,
+    DefaultAllocator:
+        Allocator<D, D> + Allocator<D, M> + Allocator<M, D> + Allocator<M, M> + Allocator<M>,
+{
     let pb = p * b;
     let s = r + b.transpose() * &pb;
-    s.lu()
-        .solve(&(pb.transpose() * a))
-        .ok_or_else(failure::singular_gain)
+    let bpa = pb.transpose() * a;
+    let k = s.lu().solve(&bpa);
+    (bpa, k)
 }
 
 /// Whether every eigenvalue of `m` lies strictly inside the unit circle, decided by
