@@ -75,6 +75,18 @@ pub(super) fn doubling_converged(change: f64, norm: f64) -> bool {
     change <= TOL * norm.max(f64::MIN_POSITIVE)
 }
 
+/// Runs `step`, one doubling step that tells whether the iteration has converged, until it
+/// has; [`failure::not_converged`] after [`MAX_DOUBLING`] steps.
+#[inline(always)]
+pub(super) fn until_converged(mut step: impl FnMut() -> Result<bool>) -> Result<()> {
+    for _ in 0..MAX_DOUBLING {
+        if step()? {
+            return Ok(());
+        }
+    }
+    Err(failure::not_converged())
+}
+
 /// The Newton (Hewer) polish of a doubling solution `p` (Frobenius norm `p_norm`): tried
 /// only when p's residual norm exceeds 1e-14 of `p_norm`, and kept only when it lowers it.
 pub(super) fn polished<P>(
@@ -256,8 +268,7 @@ where
     gk = (&gk + gk.transpose()) * 0.5;
     let mut hk = (q + q.transpose()) * 0.5;
     let eye = Square::<D>::identity_generic(n, n);
-    let mut converged = false;
-    for _ in 0..MAX_DOUBLING {
+    until_converged(|| {
         let w = &eye + &gk * &hk;
         let lu = w.lu();
         let wa = lu.solve(&ak).ok_or_else(failure::singular_doubling_step)?;
@@ -274,14 +285,8 @@ where
         hk = (&h_next + h_next.transpose()) * 0.5;
         gk = (&g_next + g_next.transpose()) * 0.5;
         ak = a_next;
-        if doubling_converged(dh, hn) {
-            converged = true;
-            break;
-        }
-    }
-    if !converged {
-        return Err(failure::not_converged());
-    }
+        Ok(doubling_converged(dh, hn))
+    })?;
     Ok(hk)
 }
 
@@ -361,16 +366,24 @@ pub fn is_schur<D: Dim>(m: &Square<D>) -> bool
 where
     DefaultAllocator: Allocator<D, D>,
 {
-    let mut x = m.clone();
+    squares_to_zero(m.clone(), |x| x.norm(), |x| x * x)
+}
+
+/// The test of [`is_schur`] for a matrix `m` of any form, given its Frobenius `norm` and its
+/// `square`: true once ‖M^(2^j)‖ < 1e-3, false once it is not finite or above 1e150, or
+/// after 40 squarings.
+#[inline(always)]
+pub(super) fn squares_to_zero<X>(m: X, norm: impl Fn(&X) -> f64, square: impl Fn(&X) -> X) -> bool {
+    let mut x = m;
     for _ in 0..40 {
-        let nrm = x.norm();
+        let nrm = norm(&x);
         if !nrm.is_finite() || nrm > 1e150 {
             return false;
         }
         if nrm < 1e-3 {
             return true;
         }
-        x = &x * &x;
+        x = square(&x);
     }
     false
 }

@@ -12,7 +12,9 @@
 
 use nalgebra::SMatrix;
 
-use super::riccati::{doubling_converged, failure, polished, MAX_DOUBLING};
+use super::riccati::{
+    doubling_converged, failure, polished, squares_to_zero, until_converged, MAX_DOUBLING,
+};
 use super::small::{
     add, from_smatrix, identity, mul, norm, sub, symmetric_part, to_smatrix, transpose, Lu, Mat,
 };
@@ -104,8 +106,7 @@ fn doubling<const N: usize>(
     let mut hk = symmetric_part(q);
     let mut ak = *a;
     let eye = identity::<N>();
-    let mut converged = false;
-    for _ in 0..MAX_DOUBLING {
+    until_converged(|| {
         let lu = Lu::new(&add(&eye, &mul(&gk, &hk))).ok_or_else(failure::singular_doubling_step)?;
         let wa = lu.solve(&ak);
         let wg = lu.solve(&gk);
@@ -121,14 +122,8 @@ fn doubling<const N: usize>(
         hk = symmetric_part(&h_next);
         gk = symmetric_part(&g_next);
         ak = a_next;
-        if doubling_converged(dh, hn) {
-            converged = true;
-            break;
-        }
-    }
-    if !converged {
-        return Err(failure::not_converged());
-    }
+        Ok(doubling_converged(dh, hn))
+    })?;
     Ok(hk)
 }
 
@@ -202,16 +197,5 @@ fn hewer_step<const N: usize>(
 /// Whether every eigenvalue of `m` lies strictly inside the unit circle (‖M^(2^j)‖ → 0).
 #[inline(always)]
 fn is_schur<const N: usize>(m: &Mat<N, N>) -> bool {
-    let mut x = *m;
-    for _ in 0..40 {
-        let nrm = norm(&x);
-        if !nrm.is_finite() || nrm > 1e150 {
-            return false;
-        }
-        if nrm < 1e-3 {
-            return true;
-        }
-        x = mul(&x, &x);
-    }
-    false
+    squares_to_zero(*m, norm, |x| mul(x, x))
 }
