@@ -98,23 +98,9 @@ pub(crate) fn expm_fixed<const N: usize>(m: &Mat<N, N>) -> Option<Mat<N, N>> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::small::test_matrices::{dynamic, max_diff, random};
     use super::*;
-    use rand::{Rng, SeedableRng};
-
-    fn random<const R: usize, const C: usize>(rng: &mut impl Rng) -> Mat<R, C> {
-        std::array::from_fn(|_| std::array::from_fn(|_| rng.random_range(-1.0..1.0)))
-    }
-
-    fn dynamic<const R: usize, const C: usize>(m: &Mat<R, C>) -> DMatrix<f64> {
-        DMatrix::from_fn(R, C, |i, j| m[j][i])
-    }
-
-    fn max_diff<const R: usize, const C: usize>(a: &Mat<R, C>, b: &DMatrix<f64>) -> f64 {
-        (0..R)
-            .flat_map(|i| (0..C).map(move |j| (i, j)))
-            .map(|(i, j)| (a[j][i] - b[(i, j)]).abs())
-            .fold(0.0, f64::max)
-    }
+    use rand::SeedableRng;
 
     #[test]
     fn exponential_matches_the_dynamic_one_and_the_closed_form() {

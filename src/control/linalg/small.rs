@@ -179,25 +179,45 @@ impl<const N: usize> Lu<N> {
     }
 }
 
+/// Random matrices and comparisons with nalgebra, for the tests of this module and of
+/// [`super::expm`].
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use rand::{Rng, SeedableRng};
+pub(super) mod test_matrices {
+    use super::Mat;
+    use nalgebra::DMatrix;
+    use rand::Rng;
 
-    fn random<const R: usize, const C: usize>(rng: &mut impl Rng) -> Mat<R, C> {
+    /// Entries uniform in [−1, 1).
+    pub(in crate::control::linalg) fn random<const R: usize, const C: usize>(
+        rng: &mut impl Rng,
+    ) -> Mat<R, C> {
         std::array::from_fn(|_| std::array::from_fn(|_| rng.random_range(-1.0..1.0)))
     }
 
-    fn dynamic<const R: usize, const C: usize>(m: &Mat<R, C>) -> DMatrix<f64> {
+    /// The same matrix as a `DMatrix`.
+    pub(in crate::control::linalg) fn dynamic<const R: usize, const C: usize>(
+        m: &Mat<R, C>,
+    ) -> DMatrix<f64> {
         DMatrix::from_fn(R, C, |i, j| m[j][i])
     }
 
-    fn max_diff<const R: usize, const C: usize>(a: &Mat<R, C>, b: &DMatrix<f64>) -> f64 {
+    /// The largest entry-wise difference of `a` and `b`.
+    pub(in crate::control::linalg) fn max_diff<const R: usize, const C: usize>(
+        a: &Mat<R, C>,
+        b: &DMatrix<f64>,
+    ) -> f64 {
         (0..R)
             .flat_map(|i| (0..C).map(move |j| (i, j)))
             .map(|(i, j)| (a[j][i] - b[(i, j)]).abs())
             .fold(0.0, f64::max)
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::test_matrices::{dynamic, max_diff, random};
+    use super::*;
+    use rand::SeedableRng;
 
     #[test]
     fn products_transposes_and_solves_match_nalgebra() {
