@@ -34,29 +34,41 @@ pub const PLANT_VECTOR_NAMES: [&str; 17] = [
     "action_delay",
 ];
 
+/// The keys of [`PLANT_KEYS`] that take a list of 3: each sets the three consecutive
+/// entries of the plant vector from the given index of [`PLANT_VECTOR_NAMES`] on
+/// (`inertia` = `[Ix, Iy, Iz]`, kg m²; `wind` = `[north, east, down]`, m/s).
+pub(crate) const PLANT_LISTS: [(&str, usize); 2] = [("inertia", 1), ("wind", 11)];
+
+/// The indices into the plant vector that the list key `key` sets, if it is one of
+/// [`PLANT_LISTS`].
+pub(crate) fn list_slots(key: &str) -> Option<std::ops::Range<usize>> {
+    PLANT_LISTS
+        .iter()
+        .find(|(k, _)| *k == key)
+        .map(|&(_, first)| first..first + 3)
+}
+
 /// Names accepted by [`Plant::with_fixed`]: the vector names plus the lists `inertia`
-/// (`[Ix, Iy, Iz]`, kg m²) and `wind` (`[north, east, down]`, m/s).
-pub const PLANT_KEYS: [&str; 19] = [
-    "mass",
-    "inertia",
-    "ixx",
-    "iyy",
-    "izz",
-    "arm",
-    "yaw_coeff",
-    "f_max",
-    "motor_time_constant",
-    "drag",
-    "body_drag",
-    "rotor_drag",
-    "wind",
-    "wind_north",
-    "wind_east",
-    "wind_down",
-    "turbulence",
-    "sensor_noise",
-    "action_delay",
-];
+/// (`[Ix, Iy, Iz]`, kg m²) and `wind` (`[north, east, down]`, m/s), each just before
+/// its components.
+pub const PLANT_KEYS: [&str; PLANT_VECTOR_NAMES.len() + PLANT_LISTS.len()] = plant_keys();
+
+/// [`PLANT_VECTOR_NAMES`] with each key of [`PLANT_LISTS`] inserted before its first
+/// component.
+const fn plant_keys() -> [&'static str; PLANT_VECTOR_NAMES.len() + PLANT_LISTS.len()] {
+    let mut keys = [""; PLANT_VECTOR_NAMES.len() + PLANT_LISTS.len()];
+    let (mut i, mut list) = (0, 0);
+    while i < PLANT_VECTOR_NAMES.len() {
+        if list < PLANT_LISTS.len() && PLANT_LISTS[list].1 == i {
+            keys[i + list] = PLANT_LISTS[list].0;
+            list += 1;
+        }
+        keys[i + list] = PLANT_VECTOR_NAMES[i];
+        i += 1;
+    }
+    assert!(list == PLANT_LISTS.len(), "PLANT_LISTS out of order");
+    keys
+}
 
 /// The plant one episode flies: physical parameters, effects, sensor noise and delay.
 #[derive(Clone, Debug, PartialEq)]
@@ -181,21 +193,15 @@ impl Plant {
     pub fn with_fixed(&self, fixed: &[(String, ParamValue)]) -> Result<Plant> {
         let mut plant = self.clone();
         for (key, value) in fixed {
-            let values: Vec<(&str, f64)> = match key.as_str() {
-                "inertia" => {
+            let values: Vec<(&str, f64)> = match (list_slots(key), key.as_str()) {
+                (Some(slots), _) => {
                     let v = value.list::<3>(key)?;
-                    vec![("ixx", v[0]), ("iyy", v[1]), ("izz", v[2])]
+                    PLANT_VECTOR_NAMES[slots].iter().copied().zip(v).collect()
                 }
-                "wind" => {
-                    let v = value.list::<3>(key)?;
-                    vec![
-                        ("wind_north", v[0]),
-                        ("wind_east", v[1]),
-                        ("wind_down", v[2]),
-                    ]
+                (None, name) if PLANT_VECTOR_NAMES.contains(&name) => {
+                    vec![(name, value.number(key)?)]
                 }
-                name if PLANT_VECTOR_NAMES.contains(&name) => vec![(name, value.number(key)?)],
-                other => return Err(unknown("plant parameter", other, &PLANT_KEYS)),
+                (None, other) => return Err(unknown("plant parameter", other, &PLANT_KEYS)),
             };
             for (name, v) in values {
                 if !v.is_finite() {
@@ -230,6 +236,22 @@ mod tests {
             Err(Error::InvalidParameter(msg)) => msg,
             other => panic!("expected InvalidParameter, got {other:?}"),
         }
+    }
+
+    #[test]
+    fn plant_keys_are_the_vector_names_with_each_list_before_its_components() {
+        assert_eq!(&PLANT_KEYS[..2], ["mass", "inertia"]);
+        assert_eq!(&PLANT_KEYS[2..5], &PLANT_VECTOR_NAMES[1..4]);
+        assert_eq!(PLANT_KEYS[12], "wind");
+        assert_eq!(&PLANT_KEYS[13..16], &PLANT_VECTOR_NAMES[11..14]);
+        let names: Vec<&str> = PLANT_KEYS
+            .into_iter()
+            .filter(|k| list_slots(k).is_none())
+            .collect();
+        assert_eq!(names, PLANT_VECTOR_NAMES);
+        assert_eq!(list_slots("inertia"), Some(1..4));
+        assert_eq!(list_slots("wind"), Some(11..14));
+        assert_eq!(list_slots("ixx"), None);
     }
 
     #[test]

@@ -15,7 +15,9 @@ use rand::Rng;
 use crate::error::{Error, Result};
 use crate::keywords::{unknown, ParamValue};
 
-use super::plant::{Plant, MAX_ACTION_DELAY, PLANT_KEYS, PLANT_VECTOR_NAMES};
+use super::plant::{
+    list_slots, Plant, MAX_ACTION_DELAY, PLANT_KEYS, PLANT_LISTS, PLANT_VECTOR_NAMES,
+};
 
 /// How one parameter is spread around the nominal plant.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,17 +43,14 @@ fn invalid(msg: String) -> Error {
 /// Indices into the plant vector that a randomization name drives.
 fn slots(name: &str) -> &'static [usize] {
     const ALL: [usize; 17] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16];
-    match name {
-        "inertia" => &ALL[1..4],
-        "wind" => &ALL[11..14],
-        _ => {
-            let i = PLANT_VECTOR_NAMES
-                .iter()
-                .position(|n| *n == name)
-                .unwrap_or(0);
-            &ALL[i..i + 1]
-        }
+    if let Some(slots) = list_slots(name) {
+        return &ALL[slots];
     }
+    let i = PLANT_VECTOR_NAMES
+        .iter()
+        .position(|n| *n == name)
+        .unwrap_or(0);
+    &ALL[i..i + 1]
 }
 
 /// One draw. Degenerate spreads (h = 0, lo == hi) give their value without consuming
@@ -125,10 +124,8 @@ fn parse_range(name: &'static str, lo: f64, hi: f64) -> Result<Spread> {
 /// Refuses `inertia` or `wind` given together with one of their components in the parsed
 /// entries `out` (rank, name, spread).
 fn check_overlaps(out: &[(usize, &'static str, Spread)]) -> Result<()> {
-    for (group, members) in [
-        ("inertia", ["ixx", "iyy", "izz"]),
-        ("wind", ["wind_north", "wind_east", "wind_down"]),
-    ] {
+    for (group, first) in PLANT_LISTS {
+        let members = &PLANT_VECTOR_NAMES[first..first + 3];
         let has = |n: &str| out.iter().any(|e| e.1 == n);
         if let Some(m) = members.iter().find(|m| has(m)).filter(|_| has(group)) {
             return Err(invalid(format!(
