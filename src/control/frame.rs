@@ -262,6 +262,19 @@ mod tests {
         Circle::standard()
     }
 
+    /// The state's components that a turn of the frame about the vertical leaves alone:
+    /// roll, pitch, body velocity and body rates.
+    const BODY_PARTS: [usize; 8] = [
+        idx::PHI,
+        idx::THETA,
+        idx::U,
+        idx::V,
+        idx::W,
+        idx::P,
+        idx::Q,
+        idx::R,
+    ];
+
     #[test]
     fn angle_errors_wrap_to_half_open_interval() {
         use std::f64::consts::{PI, TAU};
@@ -314,16 +327,7 @@ mod tests {
         assert!((xf[idx::Y] + x[idx::X]).abs() < 1e-15);
         assert_eq!(xf[idx::Z], x[idx::Z]);
         assert_eq!(xf[idx::PSI], 0.0);
-        for i in [
-            idx::PHI,
-            idx::THETA,
-            idx::U,
-            idx::V,
-            idx::W,
-            idx::P,
-            idx::Q,
-            idx::R,
-        ] {
+        for i in BODY_PARTS {
             assert_eq!(xf[i], x[i], "component {i}");
         }
         // The yaw error acted on is clamped to the bound: ψ' − ψ'_r = 0.5, and the
@@ -346,16 +350,7 @@ mod tests {
         x[idx::PSI] = 0.2;
         let f2 = ControlFrame::new(&x, 0.0, 0.5);
         let r2 = f2.reference(&p, &c, t);
-        for i in [
-            idx::PHI,
-            idx::THETA,
-            idx::U,
-            idx::V,
-            idx::W,
-            idx::P,
-            idx::Q,
-            idx::R,
-        ] {
+        for i in BODY_PARTS {
             assert_eq!(r2[i], rw[i], "component {i}");
         }
         assert_eq!(r2[idx::PSI], -0.2);
