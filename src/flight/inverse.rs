@@ -89,8 +89,7 @@ pub(super) fn plan_to_action_f64(
     let a0 = clip(wrench[0] / (2.0 * p.f_max) - 1.0);
     let w = crate::model::state::body_rates(state);
     let inertia = Vector3::from(p.inertia);
-    let moments = Vector3::new(wrench[1], wrench[2], wrench[3]);
-    let alpha = (moments - w.cross(&inertia.component_mul(&w))).component_div(&inertia);
+    let alpha = angular_acceleration(&wrench, &w, &inertia);
     let substeps = (p.dt / fc.substep()).round().max(1.0) as usize;
     let cascade = mode == ActionMode::Attitude;
     let cmd = match rotor {
@@ -109,6 +108,17 @@ pub(super) fn plan_to_action_f64(
     Some(attitude_action(fc, limits, state, &cmd, a0))
 }
 
+/// The angular acceleration I⁻¹ (M − ω × I ω) (rad/s²) of the body at rates `w` under the
+/// moments M (rows L, M, N) of `wrench`, with principal `inertia`.
+fn angular_acceleration(
+    wrench: &Vector4<f64>,
+    w: &Vector3<f64>,
+    inertia: &Vector3<f64>,
+) -> Vector3<f64> {
+    let moments = Vector3::new(wrench[1], wrench[2], wrench[3]);
+    (moments - w.cross(&inertia.component_mul(w))).component_div(inertia)
+}
+
 /// The rate command c (rad/s) of the lagging-motor inverse (see [`plan_to_action`]): the
 /// loop's mean moment demand over the period equals the plan's.
 fn lagged_rate_command(
@@ -121,8 +131,7 @@ fn lagged_rate_command(
 ) -> Vector3<f64> {
     let g = fc.gains();
     let wrench = fc.params().allocation() * rotor;
-    let moments = Vector3::new(wrench[1], wrench[2], wrench[3]);
-    let w_dot = (moments - w.cross(&inertia.component_mul(w))).component_div(inertia);
+    let w_dot = angular_acceleration(&wrench, w, inertia);
     let mean_offset = fc.substep() * (substeps as f64 - 1.0) / 2.0;
     let damping = Vector3::from(g.rate_damping).component_mul(&w_dot);
     w + w_dot * mean_offset + (alpha + damping).component_div(&Vector3::from(g.rate))
