@@ -42,6 +42,7 @@ episode's true plant (its controller is rebuilt when the plant changes).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any, cast
 
 import gymnasium as gym
@@ -55,6 +56,22 @@ __all__ = ["NAMES", "BatchExpert", "Expert", "make"]
 
 #: Expert names accepted by :func:`make`.
 NAMES: tuple[str, ...] = tuple(_native.CONTROLLERS)
+
+
+def _inputs(
+    info: dict[str, Any], as_array: Callable[..., np.ndarray]
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """The expert's inputs from an env's ``info``, as float64 arrays made by ``as_array``: the
+    state it sees (the measurement when there is one), the applied thrust and the rotor
+    speeds (each ``None`` where the info has none)."""
+    state = as_array(info.get("measurement", info["state"]), dtype=np.float64)
+    applied = info.get("thrust")
+    if applied is not None:
+        applied = as_array(applied, dtype=np.float64)
+    speed = info.get("rotor_speed")
+    if speed is not None:
+        speed = as_array(speed, dtype=np.float64)
+    return state, applied, speed
 
 
 class Expert:
@@ -79,13 +96,7 @@ class Expert:
         ``info["rotor_speed"]`` as the rotor thrusts it plans from; ask it once per step.
         Any state gives a finite action: one the controller cannot act on (NaN or inf,
         |theta| beyond its guard) takes the fallback law, counted in :attr:`diagnostics`."""
-        state = np.asarray(info.get("measurement", info["state"]), dtype=np.float64)
-        applied = info.get("thrust")
-        if applied is not None:
-            applied = np.asarray(applied, dtype=np.float64)
-        speed = info.get("rotor_speed")
-        if speed is not None:
-            speed = np.asarray(speed, dtype=np.float64)
+        state, applied, speed = _inputs(info, np.asarray)
         action, _thrust = self._native.act(self._env._native, state, float(info["t"]), applied, speed)
         return action
 
@@ -152,14 +163,8 @@ class BatchExpert:
 
     def act(self, info: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
         """(actions (N, 4), planned rotor thrusts (N, 4) in N) for the vector env's ``info``."""
-        state = np.ascontiguousarray(info.get("measurement", info["state"]), dtype=np.float64)
+        state, applied, speed = _inputs(info, np.ascontiguousarray)
         t = np.ascontiguousarray(info["t"], dtype=np.float64)
-        applied = info.get("thrust")
-        if applied is not None:
-            applied = np.ascontiguousarray(applied, dtype=np.float64)
-        speed = info.get("rotor_speed")
-        if speed is not None:
-            speed = np.ascontiguousarray(speed, dtype=np.float64)
         return self._native.act(self._venv._native, state, t, applied, speed)
 
     def observe(self, applied_thrust: np.ndarray) -> None:
