@@ -487,6 +487,14 @@ def _mean_return(
     return total / episodes
 
 
+def _check_integer(name: str, value: object, least: int) -> None:
+    """Refuses (``ValueError``) a ``value`` that is not an integer (``bool`` is not one) of at
+    least ``least``, 1 (positive) or 0 (non-negative)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < least:
+        kind = "positive" if least == 1 else "non-negative"
+        raise ValueError(f"{name} must be a {kind} integer, got {value!r}")
+
+
 def write(
     dataset_id: str,
     expert: str = "nmpc",
@@ -561,16 +569,12 @@ def write(
         raise ValueError(f"unknown expert {expert!r}; choose one of {list(_experts.NAMES)}")
     if scenario not in SCENARIOS:
         raise ValueError(f"unknown scenario {scenario!r}; choose one of {list(SCENARIOS)}")
-    if isinstance(episodes, bool) or not isinstance(episodes, (int, np.integer)) or episodes < 1:
-        raise ValueError(f"episodes must be a positive integer, got {episodes!r}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-    if isinstance(score_episodes, bool) or not isinstance(score_episodes, (int, np.integer)) or score_episodes < 1:
-        raise ValueError(f"score_episodes must be a positive integer, got {score_episodes!r}")
+    _check_integer("episodes", episodes, 1)
+    _check_integer("seed", seed, 0)
+    _check_integer("score_episodes", score_episodes, 1)
     if data_format not in DATA_FORMATS:
         raise ValueError(f"data_format must be one of {list(DATA_FORMATS)}, got {data_format!r}")
-    if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-        raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+    _check_integer("num_envs", num_envs, 1)
     if dagger_policy is not None and not callable(dagger_policy):
         raise TypeError("dagger_policy must be a callable obs -> action")
     episodes, seed, score_episodes = int(episodes), int(seed), int(score_episodes)
