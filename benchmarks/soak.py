@@ -46,38 +46,42 @@ def growth(samples: list[float]) -> tuple[float, float, float]:
     return warm, samples[-1], samples[-1] / warm - 1
 
 
-def vector_soak(steps: int, num_envs: int = 1024) -> dict:
-    env = gym.make_vec("rotorgym/Hover-v0", num_envs=num_envs, vectorization_mode="vector_entry_point")
-    env.reset(seed=0)
+def random_steps(env, num_envs: int, steps: int, rss) -> tuple[int, list[float], float]:
+    """Steps the reset vector env `env` of `num_envs` envs with uniform random actions for
+    about `steps` env steps, sampling `rss()` about 100 times and at the end: (batches
+    stepped, the samples, the start time)."""
     rng = np.random.default_rng(0)
     batches = max(1, steps // num_envs)
     samples, start = [], time.perf_counter()
     for k in range(batches):
         env.step(rng.uniform(-1, 1, size=(num_envs, 4)).astype(np.float32))
         if k % max(1, batches // 100) == 0:
-            samples.append(rss_mib())
-    samples.append(rss_mib())
+            samples.append(rss())
+    samples.append(rss())
+    return batches, samples, start
+
+
+def stepped_result(env_steps: int, samples: list[float], start: float) -> dict:
+    """The results of a run of `env_steps` env steps begun at `start`, with its RSS samples."""
     warm, end, rel = growth(samples)
-    return {"env_steps": batches * num_envs, "seconds": time.perf_counter() - start,
+    return {"env_steps": env_steps, "seconds": time.perf_counter() - start,
             "rss_warm_mib": warm, "rss_end_mib": end, "growth": rel}
+
+
+def vector_soak(steps: int, num_envs: int = 1024) -> dict:
+    env = gym.make_vec("rotorgym/Hover-v0", num_envs=num_envs, vectorization_mode="vector_entry_point")
+    env.reset(seed=0)
+    batches, samples, start = random_steps(env, num_envs, steps, rss_mib)
+    return stepped_result(batches * num_envs, samples, start)
 
 
 def async_soak(steps: int, workers: int = 2) -> dict:
     env = gym.make_vec("rotorgym/Hover-v0", num_envs=workers, vectorization_mode="async")
     env.reset(seed=0)
     pids = [p.pid for p in env.processes]
-    rng = np.random.default_rng(0)
-    batches = max(1, steps // workers)
-    samples, start = [], time.perf_counter()
-    for k in range(batches):
-        env.step(rng.uniform(-1, 1, size=(workers, 4)).astype(np.float32))
-        if k % max(1, batches // 100) == 0:
-            samples.append(rss_mib() + sum(rss_mib(p) for p in pids))
-    samples.append(rss_mib() + sum(rss_mib(p) for p in pids))
+    batches, samples, start = random_steps(env, workers, steps, lambda: rss_mib() + sum(rss_mib(p) for p in pids))
     env.close()
-    warm, end, rel = growth(samples)
-    return {"env_steps": batches * workers, "seconds": time.perf_counter() - start,
-            "rss_warm_mib": warm, "rss_end_mib": end, "growth": rel}
+    return stepped_result(batches * workers, samples, start)
 
 
 def recording_soak(episodes: int, num_envs: int = 16, manifest: bool = True) -> dict:
