@@ -7,7 +7,10 @@
 //! (`rollout`, `NativeExpert`, `NativeBatchExpert`), [`scenario`] and [`thesis`].
 //! Conversions shared by several live here.
 
-use numpy::PyReadonlyArray1;
+use std::borrow::Cow;
+
+use numpy::ndarray::Dimension;
+use numpy::{Element, PyReadonlyArray, PyReadonlyArray1};
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -27,6 +30,18 @@ mod render;
 mod rollout;
 mod scenario;
 mod thesis;
+
+/// The array's own memory when it is contiguous, else a row-major copy.
+pub(crate) fn contiguous<'a, T, D>(a: &'a PyReadonlyArray<'_, T, D>) -> Cow<'a, [T]>
+where
+    T: Element + Copy,
+    D: Dimension,
+{
+    match a.as_slice() {
+        Ok(s) => Cow::Borrowed(s),
+        Err(_) => Cow::Owned(a.as_array().iter().copied().collect()),
+    }
+}
 
 /// Converts a core error into the Python exception a user expects.
 pub(crate) fn to_py_err(err: Error) -> PyErr {

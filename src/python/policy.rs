@@ -1,6 +1,5 @@
 //! `NativeMlpPolicy`: a dense MLP policy evaluated in Rust (`crate::policy`).
 
-use std::borrow::Cow;
 use std::sync::Mutex;
 
 use numpy::{
@@ -9,7 +8,7 @@ use numpy::{
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-use super::to_py_err;
+use super::{contiguous, to_py_err};
 use crate::policy::{Activation, DenseLayer, MlpPolicy, MlpScratch};
 
 type LayerArrays<'py> = (PyReadonlyArray2<'py, f32>, PyReadonlyArray1<'py, f32>);
@@ -25,17 +24,6 @@ fn bounds(
         _ => Err(PyValueError::new_err(format!(
             "give both {what}_low and {what}_high, or neither"
         ))),
-    }
-}
-
-/// The array's own memory when it is contiguous, else a row-major copy.
-fn contiguous<'a, E>(
-    slice: Result<&'a [f32], E>,
-    copy: impl FnOnce() -> Vec<f32>,
-) -> Cow<'a, [f32]> {
-    match slice {
-        Ok(s) => Cow::Borrowed(s),
-        Err(_) => Cow::Owned(copy()),
     }
 }
 
@@ -113,7 +101,7 @@ impl NativeMlpPolicy {
         py: Python<'py>,
         obs: PyReadonlyArray1<'py, f32>,
     ) -> PyResult<Bound<'py, PyArray1<f32>>> {
-        let obs = contiguous(obs.as_slice(), || obs.as_array().iter().copied().collect());
+        let obs = contiguous(&obs);
         let mut action = vec![0.0f32; self.inner.output_dim()];
         match self.scratch.try_lock() {
             Ok(mut scratch) => self.inner.act_into(&obs, &mut scratch, &mut action),
@@ -140,7 +128,7 @@ impl NativeMlpPolicy {
             )));
         }
         let rows = shape[0];
-        let obs = contiguous(obs.as_slice(), || obs.as_array().iter().copied().collect());
+        let obs = contiguous(&obs);
         let mut actions = vec![0.0f32; rows * self.inner.output_dim()];
         py.detach(|| self.inner.act_batch(&obs, &mut actions))
             .map_err(to_py_err)?;

@@ -18,6 +18,7 @@ use super::config_for;
 use crate::env::batch_output::{batch_fields, FieldKind, BATCH_FIELDS};
 use crate::env::{BatchEnv, BatchOutput, SpareSets};
 use crate::model::state::state_from_slice;
+use crate::python::contiguous;
 use crate::python::{overrides_from_dict, to_py_err};
 
 /// N quadrotor environments stepped together in Rust.
@@ -295,17 +296,10 @@ impl NativeBatchEnv {
                 actions.shape()
             )));
         }
-        let owned;
-        let slice = match actions.as_slice() {
-            Ok(s) => s,
-            Err(_) => {
-                owned = actions.as_array().iter().copied().collect::<Vec<f32>>();
-                &owned[..]
-            }
-        };
+        let slice = contiguous(&actions);
         let arrays = Arrays::take(py, &mut self.spare, n, self.inner.has_measurement());
         let inner = &mut self.inner;
-        arrays.fill(py, |out| inner.step(slice, out))?;
+        arrays.fill(py, |out| inner.step(&slice, out))?;
         self.keep(&arrays);
         arrays.into_record(py, true)
     }

@@ -13,7 +13,7 @@ use pyo3::types::PyDict;
 
 use crate::python::control::options;
 use crate::python::env::NativeBatchEnv;
-use crate::python::to_py_err;
+use crate::python::{contiguous, to_py_err};
 use crate::rollout::{BatchActions, BatchExpert, BatchStates};
 
 type ActionsAndPlans<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<f64>>);
@@ -31,10 +31,7 @@ fn rows<'a>(
             a.shape()
         )));
     }
-    Ok(match a.as_slice() {
-        Ok(s) => std::borrow::Cow::Borrowed(s),
-        Err(_) => std::borrow::Cow::Owned(a.as_array().iter().copied().collect()),
-    })
+    Ok(contiguous(a))
 }
 
 /// One expert per environment of a batch.
