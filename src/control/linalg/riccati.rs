@@ -75,18 +75,6 @@ pub(super) fn doubling_converged(change: f64, norm: f64) -> bool {
     change <= TOL * norm.max(f64::MIN_POSITIVE)
 }
 
-/// Runs `step`, one doubling step that tells whether the iteration has converged, until it
-/// has; [`failure::not_converged`] after [`MAX_DOUBLING`] steps.
-#[inline(always)]
-pub(super) fn until_converged(mut step: impl FnMut() -> Result<bool>) -> Result<()> {
-    for _ in 0..MAX_DOUBLING {
-        if step()? {
-            return Ok(());
-        }
-    }
-    Err(failure::not_converged())
-}
-
 /// The Newton (Hewer) polish of a doubling solution `p` (Frobenius norm `p_norm`): tried
 /// only when p's residual norm exceeds 1e-14 of `p_norm`, and kept only when it lowers it.
 pub(super) fn polished<P>(
@@ -268,7 +256,8 @@ where
     gk = (&gk + gk.transpose()) * 0.5;
     let mut hk = (q + q.transpose()) * 0.5;
     let eye = Square::<D>::identity_generic(n, n);
-    until_converged(|| {
+    let mut converged = false;
+    for _ in 0..MAX_DOUBLING {
         let w = &eye + &gk * &hk;
         let lu = w.lu();
         let wa = lu.solve(&ak).ok_or_else(failure::singular_doubling_step)?;
@@ -285,8 +274,14 @@ where
         hk = (&h_next + h_next.transpose()) * 0.5;
         gk = (&g_next + g_next.transpose()) * 0.5;
         ak = a_next;
-        Ok(doubling_converged(dh, hn))
-    })?;
+        if doubling_converged(dh, hn) {
+            converged = true;
+            break;
+        }
+    }
+    if !converged {
+        return Err(failure::not_converged());
+    }
     Ok(hk)
 }
 

@@ -12,11 +12,10 @@
 
 use nalgebra::SMatrix;
 
-use super::riccati::{
-    doubling_converged, failure, polished, squares_to_zero, until_converged, MAX_DOUBLING,
-};
+use super::riccati::{doubling_converged, failure, polished, squares_to_zero, MAX_DOUBLING};
 use super::small::{
-    add, from_smatrix, identity, mul, norm, sub, symmetric_part, to_smatrix, transpose, Lu, Mat,
+    add, from_smatrix, identity, mul, norm, square, sub, symmetric_part, to_smatrix, transpose, Lu,
+    Mat,
 };
 use crate::error::Result;
 use crate::simd::with_avx2;
@@ -106,7 +105,8 @@ fn doubling<const N: usize>(
     let mut hk = symmetric_part(q);
     let mut ak = *a;
     let eye = identity::<N>();
-    until_converged(|| {
+    let mut converged = false;
+    for _ in 0..MAX_DOUBLING {
         let lu = Lu::new(&add(&eye, &mul(&gk, &hk))).ok_or_else(failure::singular_doubling_step)?;
         let wa = lu.solve(&ak);
         let wg = lu.solve(&gk);
@@ -122,8 +122,14 @@ fn doubling<const N: usize>(
         hk = symmetric_part(&h_next);
         gk = symmetric_part(&g_next);
         ak = a_next;
-        Ok(doubling_converged(dh, hn))
-    })?;
+        if doubling_converged(dh, hn) {
+            converged = true;
+            break;
+        }
+    }
+    if !converged {
+        return Err(failure::not_converged());
+    }
     Ok(hk)
 }
 
@@ -197,5 +203,5 @@ fn hewer_step<const N: usize>(
 /// Whether every eigenvalue of `m` lies strictly inside the unit circle (‖M^(2^j)‖ → 0).
 #[inline(always)]
 fn is_schur<const N: usize>(m: &Mat<N, N>) -> bool {
-    squares_to_zero(*m, norm, |x| mul(x, x))
+    squares_to_zero(*m, norm, square)
 }

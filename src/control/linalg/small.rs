@@ -57,6 +57,12 @@ pub(crate) fn mul<const R: usize, const K: usize, const C: usize>(
     out
 }
 
+/// A A.
+#[inline(always)]
+pub(crate) fn square<const N: usize>(a: &Mat<N, N>) -> Mat<N, N> {
+    mul(a, a)
+}
+
 /// Aᵀ.
 #[inline(always)]
 pub(crate) fn transpose<const R: usize, const C: usize>(a: &Mat<R, C>) -> Mat<C, R> {
