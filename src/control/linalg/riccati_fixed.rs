@@ -12,9 +12,10 @@
 
 use nalgebra::SMatrix;
 
-use super::riccati::{doubling_converged, failure, polished, MAX_DOUBLING};
+use super::riccati::{doubling_converged, failure, polished, squares_to_zero, MAX_DOUBLING};
 use super::small::{
-    add, from_smatrix, identity, mul, norm, sub, symmetric_part, to_smatrix, transpose, Lu, Mat,
+    add, from_smatrix, identity, mul, norm, square, sub, symmetric_part, to_smatrix, transpose, Lu,
+    Mat,
 };
 use crate::error::Result;
 use crate::simd::with_avx2;
@@ -202,16 +203,5 @@ fn hewer_step<const N: usize>(
 /// Whether every eigenvalue of `m` lies strictly inside the unit circle (‖M^(2^j)‖ → 0).
 #[inline(always)]
 fn is_schur<const N: usize>(m: &Mat<N, N>) -> bool {
-    let mut x = *m;
-    for _ in 0..40 {
-        let nrm = norm(&x);
-        if !nrm.is_finite() || nrm > 1e150 {
-            return false;
-        }
-        if nrm < 1e-3 {
-            return true;
-        }
-        x = mul(&x, &x);
-    }
-    false
+    squares_to_zero(*m, norm, square)
 }
