@@ -20,7 +20,7 @@ import rotorgym  # noqa: E402,F401  (registers the environments)
 
 #: Env steps the seed-0 runs were measured to need to meet their criteria, and the budgets
 #: the tests give them.
-HOVER_MEASURED_STEPS = 589_824
+HOVER_MEASURED_STEPS = 557_056
 HOVER_STEP_BUDGET = int(1.25 * HOVER_MEASURED_STEPS)
 TRACK_MEASURED_STEPS = 1_310_720
 TRACK_STEP_BUDGET = int(1.25 * TRACK_MEASURED_STEPS)
