@@ -185,6 +185,65 @@ def info_rows(info: dict[str, Any], envs: Iterable[int]) -> dict[int, dict[str, 
     return rows
 
 
+def _record_step(
+    open_: dict[int, OpenEpisode],
+    obs: Any,
+    labels: Any,
+    acts: Any,
+    reward: Any,
+    terminated: Any,
+    truncated: Any,
+    rows: dict[int, dict[str, Any]],
+) -> list[int]:
+    """Appends a vector step's row of every env to that env's open episode; returns the envs
+    whose episode ended with the step, in the order of ``open_``."""
+    ended = []
+    for i, buf in open_.items():
+        o, a, r, te, tr, rw, ap = buf
+        o.append(obs[i])
+        a.append(np.array(labels[i], dtype=np.float32))
+        r.append(float(reward[i]))
+        te.append(bool(terminated[i]))
+        tr.append(bool(truncated[i]))
+        rw.append(rows[i])
+        ap.append(np.array(acts[i], dtype=np.float32))
+        if terminated[i] or truncated[i]:
+            ended.append(i)
+    return ended
+
+
+def _restart_envs(
+    native: Any,
+    restart: list[int],
+    seeds: list[int],
+    obs: Any,
+    info: dict[str, Any],
+    nan_action: npt.NDArray[np.float32],
+) -> dict[int, OpenEpisode]:
+    """Resets the native vector env's envs ``restart`` with ``seeds``, writes their fresh rows into
+    ``obs`` and ``info``, and returns their new open episodes, in the order of ``restart``."""
+    reset = native.reset_envs(restart, seeds)
+    fields_of_reset = {
+        "obs": reset.observation,
+        "state": reset.state,
+        "t": reset.t,
+        "reference": reset.reference,
+        "thrust": reset.thrust,
+        "quaternion": reset.quaternion,
+        "rotor_speed": reset.rotor_speed,
+        "plant_vector": reset.plant,
+        "measurement": reset.measurement,
+    }
+    fresh = {k: v for k, v in fields_of_reset.items() if v is not None}
+    # The vector env's arrays get the restarted envs' rows, as its autoreset would.
+    for key, value in fresh.items():
+        target = obs if key == "obs" else info.get(key)
+        if target is not None:
+            target[restart] = value
+    new_rows = info_rows({k: v for k, v in fresh.items() if k in info}, restart)
+    return {i: ([fresh["obs"][k]], [], [], [], [], [new_rows[i]], [nan_action]) for k, i in enumerate(restart)}
+
+
 def fly_batched_episodes(
     venv: Any,
     expert: Any,
@@ -212,18 +271,7 @@ def fly_batched_episodes(
         acts = labels if dagger_policy is None else np.asarray(dagger_policy(obs), dtype=np.float32).reshape(n, 4)
         obs, reward, terminated, truncated, info = venv.step(acts)
         rows = info_rows(info, range(n))
-        ended = []
-        for i, buf in open_.items():
-            o, a, r, te, tr, rw, ap = buf
-            o.append(obs[i])
-            a.append(np.array(labels[i], dtype=np.float32))
-            r.append(float(reward[i]))
-            te.append(bool(terminated[i]))
-            tr.append(bool(truncated[i]))
-            rw.append(rows[i])
-            ap.append(np.array(acts[i], dtype=np.float32))
-            if terminated[i] or truncated[i]:
-                ended.append(i)
+        ended = _record_step(open_, obs, labels, acts, reward, terminated, truncated, rows)
         fallback_counts = expert.diagnostics["fallback_count"]
         for i in ended:
             o, a, r, te, tr, rw, ap = open_.pop(i)
@@ -235,28 +283,10 @@ def fly_batched_episodes(
         restart = ended[: max(0, episodes - next_episode)]
         if restart:
             seeds = [seed + next_episode + k for k in range(len(restart))]
-            reset = native.reset_envs(restart, seeds)
-            fields_of_reset = {
-                "obs": reset.observation,
-                "state": reset.state,
-                "t": reset.t,
-                "reference": reset.reference,
-                "thrust": reset.thrust,
-                "quaternion": reset.quaternion,
-                "rotor_speed": reset.rotor_speed,
-                "plant_vector": reset.plant,
-                "measurement": reset.measurement,
-            }
-            fresh = {k: v for k, v in fields_of_reset.items() if v is not None}
-            # The vector env's arrays get the restarted envs' rows, as its autoreset would.
-            for key, value in fresh.items():
-                target = obs if key == "obs" else info.get(key)
-                if target is not None:
-                    target[restart] = value
-            new_rows = info_rows({k: v for k, v in fresh.items() if k in info}, restart)
+            restarted = _restart_envs(native, restart, seeds, obs, info, nan_action)
             for k, i in enumerate(restart):
                 episode_of[i] = next_episode + k
-                open_[i] = ([fresh["obs"][k]], [], [], [], [], [new_rows[i]], [nan_action])
+                open_[i] = restarted[i]
             next_episode += len(restart)
         while next_out in finished:
             fields, ret, cause, fallbacks = finished.pop(next_out)

@@ -55,39 +55,27 @@ def env_keyword(text: str) -> tuple[str, Any]:
         return key, value
 
 
-def table(
-    controllers: Sequence[str] = CONTROLLERS,
-    scenarios: Sequence[str] = SCENARIOS,
-    seed: int = 0,
-    markdown: bool = False,
-    **env_kwargs: Any,
-) -> list[dict[str, Any]]:
-    """Run every controller on every scenario; print and return the rows.
+def _table_row(controller: str, scenario: str, seed: int, env_kwargs: dict[str, Any]) -> dict[str, Any]:
+    """One rollout of ``controller`` on ``scenario``, as a row of :func:`table`."""
+    r = rollout(scenario, controller, seed=seed, **env_kwargs)
+    times = r.solve_time * 1e3
+    thesis = THESIS_RMS.get(controller, {}).get(scenario)
+    return {
+        "controller": controller,
+        "scenario": scenario,
+        "rms": r.rms,
+        "average": r.average_rms,
+        "thesis_average": None if thesis is None else thesis[3],
+        "median_ms": float(np.median(times)),
+        "p99_ms": float(np.percentile(times, 99)),
+        "max_ms": float(times.max()),
+        "completed": not r.terminated,
+        "fallbacks": r.fallbacks,
+    }
 
-    ``env_kwargs`` (e.g. ``action_mode="ctbr"``) override environment parameters of every
-    rollout, as in :func:`rotorgym.rollout`."""
-    rows: list[dict[str, Any]] = []
-    start = time.perf_counter()
-    for c in controllers:
-        for s in scenarios:
-            r = rollout(s, c, seed=seed, **env_kwargs)
-            times = r.solve_time * 1e3
-            thesis = THESIS_RMS.get(c, {}).get(s)
-            rows.append(
-                {
-                    "controller": c,
-                    "scenario": s,
-                    "rms": r.rms,
-                    "average": r.average_rms,
-                    "thesis_average": None if thesis is None else thesis[3],
-                    "median_ms": float(np.median(times)),
-                    "p99_ms": float(np.percentile(times, 99)),
-                    "max_ms": float(times.max()),
-                    "completed": not r.terminated,
-                    "fallbacks": r.fallbacks,
-                }
-            )
-    wall = time.perf_counter() - start
+
+def _print_table_header(markdown: bool) -> None:
+    """Prints the header of :func:`table`'s table, as Markdown or as plain columns."""
     header = [
         "controller",
         "scenario",
@@ -108,19 +96,44 @@ def table(
             f"{'controller':<9} {'scenario':<7} {'x RMS':>8} {'y RMS':>8} {'z RMS':>8} {'avg':>8} {'thesis':>8} "
             f"{'med ms':>7} {'p99 ms':>7} done"
         )
+
+
+def _print_table_row(row: dict[str, Any], markdown: bool) -> None:
+    """Prints one row of :func:`table`'s table, as Markdown or as plain columns."""
+    th = "-" if row["thesis_average"] is None else f"{row['thesis_average']:.4f}"
+    x, y, z = row["rms"]
+    if markdown:
+        print(
+            f"| {row['controller']} | {row['scenario']} | {x:.4f} | {y:.4f} | {z:.4f} | {row['average']:.4f} | "
+            f"{th} | {row['median_ms']:.3f} | {row['p99_ms']:.2f} | {'yes' if row['completed'] else 'no'} |"
+        )
+    else:
+        print(
+            f"{row['controller']:<9} {row['scenario']:<7} {x:8.4f} {y:8.4f} {z:8.4f} {row['average']:8.4f} "
+            f"{th:>8} {row['median_ms']:7.3f} {row['p99_ms']:7.2f} {'yes' if row['completed'] else 'NO'}"
+        )
+
+
+def table(
+    controllers: Sequence[str] = CONTROLLERS,
+    scenarios: Sequence[str] = SCENARIOS,
+    seed: int = 0,
+    markdown: bool = False,
+    **env_kwargs: Any,
+) -> list[dict[str, Any]]:
+    """Run every controller on every scenario; print and return the rows.
+
+    ``env_kwargs`` (e.g. ``action_mode="ctbr"``) override environment parameters of every
+    rollout, as in :func:`rotorgym.rollout`."""
+    rows: list[dict[str, Any]] = []
+    start = time.perf_counter()
+    for c in controllers:
+        for s in scenarios:
+            rows.append(_table_row(c, s, seed, env_kwargs))
+    wall = time.perf_counter() - start
+    _print_table_header(markdown)
     for row in rows:
-        th = "-" if row["thesis_average"] is None else f"{row['thesis_average']:.4f}"
-        x, y, z = row["rms"]
-        if markdown:
-            print(
-                f"| {row['controller']} | {row['scenario']} | {x:.4f} | {y:.4f} | {z:.4f} | {row['average']:.4f} | "
-                f"{th} | {row['median_ms']:.3f} | {row['p99_ms']:.2f} | {'yes' if row['completed'] else 'no'} |"
-            )
-        else:
-            print(
-                f"{row['controller']:<9} {row['scenario']:<7} {x:8.4f} {y:8.4f} {z:8.4f} {row['average']:8.4f} "
-                f"{th:>8} {row['median_ms']:7.3f} {row['p99_ms']:7.2f} {'yes' if row['completed'] else 'NO'}"
-            )
+        _print_table_row(row, markdown)
     settings = ", ".join(f"{k}={v}" for k, v in env_kwargs.items()) or "defaults"
     print(f"wall time for {len(rows)} rollouts: {wall:.1f} s (control period Ts = 10 ms; environment: {settings})")
     return rows
@@ -239,26 +252,8 @@ def dataset(
     )
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m rotorgym", description="rotorgym command line")
-    sub = parser.add_subparsers(dest="command", required=True)
-    t = sub.add_parser("table", help="every controller on every scenario, beside the thesis's figures")
-    t.add_argument("--controllers", nargs="+", default=list(CONTROLLERS), choices=CONTROLLERS)
-    t.add_argument("--scenarios", nargs="+", default=list(SCENARIOS), choices=SCENARIOS)
-    t.add_argument("--seed", type=int, default=0)
-    t.add_argument("--markdown", action="store_true", help="print a Markdown table")
-    f = sub.add_parser("fly", help="one controller on one scenario, optionally logged to an .rrd file")
-    f.add_argument("--controller", default="nmpc", choices=CONTROLLERS)
-    f.add_argument("--scenario", default="helix", choices=TASKS)
-    f.add_argument("--seed", type=int, default=0)
-    f.add_argument("--rrd", default=None, help="write a rerun recording here")
-    d = sub.add_parser(
-        "dataset",
-        help="expert episodes written as a Minari dataset (needs rotorgym[datasets])",
-        description="Fly an expert through the Gymnasium environment and write the episodes as a "
-        "Minari dataset (observations, expert actions, rewards, terminations, "
-        "truncations, infos); load it with minari.load_dataset(id).",
-    )
+def _add_dataset_arguments(d: argparse.ArgumentParser) -> None:
+    """Adds the ``dataset`` sub-command's own options to its parser ``d``."""
     d.add_argument("--expert", default="nmpc", choices=CONTROLLERS)
     d.add_argument(
         "--scenario",
@@ -312,31 +307,87 @@ def main(argv: list[str] | None = None) -> int:
         "on every core (same episodes, same floats; default 1)",
     )
     d.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+
+
+def _add_env_arguments(p: argparse.ArgumentParser) -> None:
+    """Adds the environment options every sub-command takes (``--airframe``, ``--action-mode``,
+    ``--env``) to its parser ``p``."""
+    p.add_argument(
+        "--airframe",
+        choices=tuple(_native.AIRFRAMES),
+        default=None,
+        help="airframe preset (default thesis; cf2x is the Crazyflie 2.x with its motor lag)",
+    )
+    p.add_argument(
+        "--action-mode",
+        choices=ACTION_MODES,
+        default=None,
+        help="action mode of the environment (default motor); the experts' planned thrusts "
+        "are turned into the mode's action",
+    )
+    p.add_argument(
+        "--env",
+        action="extend",
+        nargs="+",
+        type=env_keyword,
+        default=[],
+        metavar="KEY=VALUE",
+        help="environment keywords, values as JSON or plain strings; repeat it or list several "
+        "(e.g. --env airframe=cf2x --env drag=0.1)",
+    )
+
+
+def _parser() -> argparse.ArgumentParser:
+    """The parser of ``python -m rotorgym`` with its sub-commands ``table``, ``fly`` and ``dataset``."""
+    parser = argparse.ArgumentParser(prog="python -m rotorgym", description="rotorgym command line")
+    sub = parser.add_subparsers(dest="command", required=True)
+    t = sub.add_parser("table", help="every controller on every scenario, beside the thesis's figures")
+    t.add_argument("--controllers", nargs="+", default=list(CONTROLLERS), choices=CONTROLLERS)
+    t.add_argument("--scenarios", nargs="+", default=list(SCENARIOS), choices=SCENARIOS)
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--markdown", action="store_true", help="print a Markdown table")
+    f = sub.add_parser("fly", help="one controller on one scenario, optionally logged to an .rrd file")
+    f.add_argument("--controller", default="nmpc", choices=CONTROLLERS)
+    f.add_argument("--scenario", default="helix", choices=TASKS)
+    f.add_argument("--seed", type=int, default=0)
+    f.add_argument("--rrd", default=None, help="write a rerun recording here")
+    d = sub.add_parser(
+        "dataset",
+        help="expert episodes written as a Minari dataset (needs rotorgym[datasets])",
+        description="Fly an expert through the Gymnasium environment and write the episodes as a "
+        "Minari dataset (observations, expert actions, rewards, terminations, "
+        "truncations, infos); load it with minari.load_dataset(id).",
+    )
+    _add_dataset_arguments(d)
     for p in (t, f, d):
-        p.add_argument(
-            "--airframe",
-            choices=tuple(_native.AIRFRAMES),
-            default=None,
-            help="airframe preset (default thesis; cf2x is the Crazyflie 2.x with its motor lag)",
+        _add_env_arguments(p)
+    return parser
+
+
+def _run_dataset(args: argparse.Namespace, env_kwargs: dict[str, Any]) -> int:
+    """Runs the ``dataset`` sub-command on the parsed ``args``; returns the exit code."""
+    try:
+        dataset(
+            args.expert,
+            args.scenario,
+            args.episodes,
+            args.out,
+            args.dataset_id,
+            args.seed,
+            env_kwargs,
+            args.expert_options,
+            args.data_format,
+            args.progress,
+            args.num_envs,
         )
-        p.add_argument(
-            "--action-mode",
-            choices=ACTION_MODES,
-            default=None,
-            help="action mode of the environment (default motor); the experts' planned thrusts "
-            "are turned into the mode's action",
-        )
-        p.add_argument(
-            "--env",
-            action="extend",
-            nargs="+",
-            type=env_keyword,
-            default=[],
-            metavar="KEY=VALUE",
-            help="environment keywords, values as JSON or plain strings; repeat it or list several "
-            "(e.g. --env airframe=cf2x --env drag=0.1)",
-        )
-    args = parser.parse_args(argv)
+    except (ImportError, ValueError, TypeError, RuntimeError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
     json_kwargs = getattr(args, "env_kwargs", None)
     if json_kwargs is not None:
         print("warning: --env-kwargs is deprecated; give environment keywords as --env KEY=VALUE ...", file=sys.stderr)
@@ -346,24 +397,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     if args.command == "dataset":
-        try:
-            dataset(
-                args.expert,
-                args.scenario,
-                args.episodes,
-                args.out,
-                args.dataset_id,
-                args.seed,
-                env_kwargs,
-                args.expert_options,
-                args.data_format,
-                args.progress,
-                args.num_envs,
-            )
-        except (ImportError, ValueError, TypeError, RuntimeError) as e:
-            print(f"error: {e}", file=sys.stderr)
-            return 2
-        return 0
+        return _run_dataset(args, env_kwargs)
     try:
         if args.command == "table":
             table(args.controllers, args.scenarios, args.seed, args.markdown, **env_kwargs)

@@ -66,7 +66,6 @@ from __future__ import annotations
 
 import contextlib
 import importlib.metadata
-import math
 import os
 import shutil
 import warnings
@@ -79,6 +78,15 @@ import numpy as np
 
 from . import _native
 from . import experts as _experts
+from ._dataset_request import (
+    DATA_FORMATS,
+    SCENARIOS,
+    Request,
+    checked,
+    default_dataset_id,
+    is_dataset_id,
+    require_minari,
+)
 from ._episodes import REWARD_TERMS, Progress, fly_batched_episodes, fly_episode, mean_return
 from .envs import QuadrotorEnv
 
@@ -87,12 +95,6 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = ["DATA_FORMATS", "SCENARIOS", "default_dataset_id", "is_dataset_id", "load", "rotorgym_version", "write"]
 
-#: Scenarios :func:`write` accepts: the Track scenarios and ``"hover"`` (``rotorgym/Hover-v0``).
-SCENARIOS: tuple[str, ...] = tuple(_native.TASKS)
-#: Minari storage formats :func:`write` accepts (both need ``pyarrow``, ``minari[arrow]``).
-DATA_FORMATS: tuple[str, ...] = ("arrow", "parquet")
-#: Keywords that only concern rendering; a dataset's environment never records.
-_RENDER_KEYS = frozenset({"render_mode", "rrd_path", "rerun_address", "rrd_manifest"})
 _INFO_DOC = {
     "state": "float64 [x y z phi theta psi u v w p q r] "
     "(world NED position, ZYX Euler angles, body velocity and rates)",
@@ -108,70 +110,12 @@ _INFO_DOC = {
 }
 
 
-def _require_minari() -> Any:
-    try:
-        import minari
-    except ImportError as e:  # pragma: no cover - exercised only without minari
-        raise ImportError(
-            "rotorgym.datasets needs Minari with its arrow extra: pip install 'rotorgym[datasets]' "
-            "(or pip install 'minari[arrow]==0.5.3')"
-        ) from e
-    return minari
-
-
-def is_dataset_id(text: object) -> bool:
-    """Whether ``text`` is a Minari dataset id, ``(namespace/)name-vN`` with its version (which
-    loading needs), as Minari's own parser reads it; needs Minari (``ImportError`` without)."""
-    _require_minari()
-    from minari.dataset.minari_dataset import parse_dataset_id
-
-    if not isinstance(text, str):
-        return False
-    try:
-        _, _, version = parse_dataset_id(text)
-    except (ValueError, TypeError):  # malformed, or no version (int(None))
-        return False
-    return version is not None
-
-
 def rotorgym_version() -> str | None:
     """The installed rotorgym distribution's version, or ``None`` when running from a source tree."""
     try:
         return importlib.metadata.version("rotorgym")
     except importlib.metadata.PackageNotFoundError:
         return None
-
-
-def default_dataset_id(scenario: str = "random", expert: str = "nmpc", dagger: bool = False) -> str:
-    """The id the command line uses when none is given: ``rotorgym/track-<scenario>-<expert>-v0``
-    (``rotorgym/hover-<expert>-v0``; ``-dagger`` before the version in DAgger mode)."""
-    task = "hover" if scenario == "hover" else f"track-{scenario}"
-    return f"rotorgym/{task}-{expert}{'-dagger' if dagger else ''}-v0"
-
-
-def _jsonable(value: Any, where: str) -> Any:
-    """``value`` as plain JSON data (numpy arrays and scalars, tuples converted); raises
-    ``TypeError`` naming ``where`` for anything else."""
-    if isinstance(value, dict):
-        out = {}
-        for k, v in value.items():
-            if not isinstance(k, str):
-                raise TypeError(f"{where}: keys must be strings, got {k!r}")
-            out[k] = _jsonable(v, f"{where}[{k!r}]")
-        return out
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v, f"{where}[{i}]") for i, v in enumerate(value)]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist(), where)
-    if isinstance(value, np.generic):
-        return value.item()
-    if value is None or isinstance(value, (bool, int, str)):
-        return value
-    if isinstance(value, float):
-        if not math.isfinite(value):
-            raise ValueError(f"{where}: {value} is not a finite number")
-        return value
-    raise TypeError(f"{where}: {type(value).__name__} is not JSON-serializable")
 
 
 @contextlib.contextmanager
@@ -194,7 +138,7 @@ def _datasets_root(data_path: str | os.PathLike[str] | None) -> Iterator[None]:
 def load(dataset_id: str, data_path: str | os.PathLike[str] | None = None) -> minari.MinariDataset:
     """``minari.load_dataset(dataset_id)``, looked up under ``data_path`` (a
     ``MINARI_DATASETS_PATH``-style root) when given."""
-    minari = _require_minari()
+    minari = require_minari()
     with _datasets_root(data_path):
         return minari.load_dataset(dataset_id)
 
@@ -222,12 +166,226 @@ def _policy_name(policy: Callable[..., Any]) -> str:
     return f"{module}.{name}" if module else str(name)
 
 
-def _check_integer(name: str, value: object, least: int) -> None:
-    """Refuses (``ValueError``) a ``value`` that is not an integer (``bool`` is not one) of at
-    least ``least``, 1 (positive) or 0 (non-negative)."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < least:
-        kind = "positive" if least == 1 else "non-negative"
-        raise ValueError(f"{name} must be a {kind} integer, got {value!r}")
+def _open_envs(r: Request) -> tuple[gym.Env[Any, Any], gym.Env[Any, Any], gym.vector.VectorEnv[Any, Any, Any] | None]:
+    """The environments :func:`write` flies: the expert's, one for the reference scores, and the
+    native vector env when more than one episode flies at a time (else ``None``)."""
+    env = gym.make(r.env_id, **r.kwargs)
+    random_env = gym.make(r.env_id, **r.kwargs)
+    batch_envs = min(r.num_envs, r.episodes)
+    venv = (
+        gym.make_vec(r.env_id, batch_envs, vectorization_mode="vector_entry_point", **r.kwargs)
+        if batch_envs > 1
+        else None
+    )
+    return env, random_env, venv
+
+
+def _description(r: Request, version: str | None, dagger_name: str | None, info_keys: list[str]) -> str:
+    """The dataset's default description, generated from the settings."""
+    task = "hover" if r.scenario == "hover" else f"scenario {r.scenario!r}"
+    return (
+        f"rotorgym {version or '(source tree)'}: {r.episodes} episodes of {r.env_id} ({task}) flown by the "
+        f"{r.expert} expert (options {r.options or 'default'}), environment keywords "
+        f"{r.env_kwargs or 'default'}; episode k resets with seed {r.seed} + k. "
+        + (
+            f"DAgger: the states are visited by {dagger_name}, whose actions are in "
+            "infos['applied_action']; the stored actions are the expert's labels. "
+            if r.dagger_policy is not None
+            else "The stored actions are the expert's, as applied. "
+        )
+        + "infos: "
+        + ", ".join(info_keys)
+        + "; the layout is in the metadata's 'rotorgym' entry."
+    )
+
+
+def _create_dataset(
+    r: Request, env: gym.Env[Any, Any], algorithm: str, description: str, version: str | None
+) -> minari.MinariDataset:
+    """The empty Minari dataset ``r.dataset_id``, created under ``r.data_path``; refuses
+    (``ValueError``) an id that already exists there."""
+    minari = require_minari()
+    from minari.storage.datasets_root_dir import get_dataset_path
+
+    with _datasets_root(r.data_path):
+        dataset_root = Path(get_dataset_path(r.dataset_id))
+        if dataset_root.exists():
+            raise ValueError(
+                f"a Minari dataset {r.dataset_id!r} already exists at {dataset_root}; "
+                "delete it (minari.delete_dataset) or choose another id or version"
+            )
+        # ref_min_score / ref_max_score are computed by write and set once the episodes are
+        # in, so Minari does not fly its own 100 evaluation episodes.
+        with warnings.catch_warnings():
+            # Advisory notes for metadata the caller chose not to give.
+            for field in ("code_permalink", "author", "author_email"):
+                warnings.filterwarnings("ignore", message=rf"`{field}` is set to None", category=UserWarning)
+            return minari.create_dataset_from_buffers(
+                r.dataset_id,
+                [],
+                env=env,
+                eval_env=env.spec,
+                algorithm_name=algorithm,
+                author=r.author,
+                author_email=r.author_email,
+                code_permalink=r.code_permalink,
+                description=description,
+                data_format=r.data_format,
+                requirements=None if version is None else [f"rotorgym=={version}"],
+            )
+
+
+def _episode_source(
+    r: Request,
+    env: gym.Env[Any, Any],
+    venv: gym.vector.VectorEnv[Any, Any, Any] | None,
+    expert_obj: Any,
+    record_plant: bool,
+) -> Iterator[tuple[int, dict[str, Any], float, str | None, int]]:
+    """The episodes ``(k, fields, return, termination cause, fallbacks)`` in order: from the vector
+    env with a batched expert when there is one, else from ``env`` one at a time."""
+    if venv is not None:
+        batch_expert = _experts.make(r.expert, venv, **r.options)
+        return fly_batched_episodes(venv, batch_expert, r.seed, r.episodes, r.dagger_policy, record_plant)
+    return ((k, *fly_episode(env, expert_obj, r.seed + k, r.dagger_policy, record_plant)) for k in range(r.episodes))
+
+
+def _fill(
+    r: Request,
+    storage: Any,
+    env: gym.Env[Any, Any],
+    venv: gym.vector.VectorEnv[Any, Any, Any] | None,
+    expert_obj: Any,
+    record_plant: bool,
+) -> tuple[list[float], int]:
+    """Flies the episodes into the dataset's ``storage`` with their metadata, showing progress;
+    returns the episodes' returns and their total number of steps."""
+    from minari.data_collector import EpisodeBuffer
+
+    bar = Progress(r.episodes, f"{r.dataset_id}", r.progress)
+    returns: list[float] = []
+    total_steps = 0
+    source = _episode_source(r, env, venv, expert_obj, record_plant)
+    try:
+        for k, fields, ret, cause, fallbacks in source:
+            buffer = EpisodeBuffer(id=k, seed=r.seed + k, **fields)
+            storage.update_episodes([buffer])
+            storage.update_episode_metadata([{"return": ret, "termination": cause, "expert_fallbacks": fallbacks}], [k])
+            returns.append(ret)
+            total_steps += len(fields["rewards"])
+            bar.update(float(np.mean(returns)))
+    finally:
+        bar.close()
+    return returns, total_steps
+
+
+def _reference_scores(r: Request, random_env: gym.Env[Any, Any], returns: list[float]) -> tuple[float, float, int]:
+    """``(ref_min_score, ref_max_score, episodes behind ref_max_score)``; warns when the expert
+    does not beat random actions."""
+    rng = np.random.default_rng(r.seed)
+    ref_min = mean_return(
+        random_env,
+        r.score_episodes,
+        r.seed,
+        lambda obs, info: rng.uniform(-1.0, 1.0, 4).astype(np.float32),
+    )
+    if r.dagger_policy is None:
+        ref_max = float(np.mean(returns))
+        ref_max_episodes = r.episodes
+    else:
+        # The expert reads its reference from the env it was made for: a second one.
+        scorer = _experts.make(r.expert, random_env, **r.options)
+        ref_max = mean_return(random_env, r.score_episodes, r.seed, scorer, reset=scorer.reset)
+        ref_max_episodes = r.score_episodes
+    if not ref_max > ref_min:
+        warnings.warn(
+            f"{r.dataset_id}: the expert's mean return {ref_max:.1f} does not exceed that of random "
+            f"actions {ref_min:.1f}, so normalized scores (minari.get_normalized_score) are not meaningful",
+            UserWarning,
+            stacklevel=4,  # the caller of write
+        )
+    return ref_min, ref_max, ref_max_episodes
+
+
+def _rotorgym_metadata(
+    r: Request,
+    env: gym.Env[Any, Any],
+    version: str | None,
+    dagger_name: str | None,
+    info_keys: list[str],
+    returns: list[float],
+    total_steps: int,
+    ref_max_episodes: int,
+) -> dict[str, Any]:
+    """The dataset metadata's ``rotorgym`` entry: versions, settings, seeds and the info layout."""
+    dagger = r.dagger_policy is not None
+    return {
+        "version": version,
+        "env_id": r.env_id,
+        "task": "hover" if r.scenario == "hover" else "track",
+        "scenario": r.scenario,
+        "env_kwargs": dict(r.env_kwargs or {}),
+        "airframe": str(r.kwargs.get("airframe", "thesis")),
+        "action_mode": cast(QuadrotorEnv, env.unwrapped).action_mode,
+        "expert": r.expert,
+        "expert_options": r.options,
+        "seed": r.seed,
+        "episode_seeds": f"episode k resets with seed {r.seed} + k",
+        "episodes": r.episodes,
+        "total_steps": total_steps,
+        "mean_return": float(np.mean(returns)),
+        "dagger": dagger,
+        "dagger_policy": dagger_name,
+        "actions": "expert labels (the applied actions are infos['applied_action'])"
+        if dagger
+        else "expert actions, as applied",
+        "ref_min_score": f"mean return of uniform random actions over {r.score_episodes} "
+        f"episodes (seeds {r.seed} + k, actions from numpy default_rng({r.seed}))",
+        "ref_max_score": f"mean return of the expert over {ref_max_episodes} episodes "
+        f"(seeds {r.seed} + k)" + ("" if dagger else ", the recorded ones"),
+        "infos": {k: _INFO_DOC[k] for k in info_keys},
+        "reward_terms": list(REWARD_TERMS),
+        "plant_parameters": list(_native.PLANT_PARAMETERS),
+    }
+
+
+def _record(
+    r: Request,
+    env: gym.Env[Any, Any],
+    random_env: gym.Env[Any, Any],
+    venv: gym.vector.VectorEnv[Any, Any, Any] | None,
+) -> minari.MinariDataset:
+    """Flies the expert on the open environments and writes the dataset ``r`` asks for; on an
+    error or an interrupt after the dataset is created, removes it."""
+    minari = require_minari()
+    expert_obj = _experts.make(r.expert, env, **r.options)
+    record_plant = bool(r.kwargs.get("randomize"))
+    _, probe = random_env.reset(seed=r.seed)
+    dagger = r.dagger_policy is not None
+    info_keys = ["state", "t", "reference", "thrust", "quaternion", "reward_terms"]
+    info_keys += [k for k in ("rotor_speed", "measurement") if k in probe]
+    info_keys += ["plant_vector"] * record_plant + ["applied_action"] * dagger
+    dagger_name = None if r.dagger_policy is None else _policy_name(r.dagger_policy)
+    algorithm = _algorithm_name(r.expert, expert_obj, r.options, dagger_name)
+    version = rotorgym_version()
+    description = _description(r, version, dagger_name, info_keys) if r.description is None else r.description
+    storage = _create_dataset(r, env, algorithm, description, version).storage
+    try:
+        returns, total_steps = _fill(r, storage, env, venv, expert_obj, record_plant)
+        ref_min, ref_max, ref_max_episodes = _reference_scores(r, random_env, returns)
+        rotorgym = _rotorgym_metadata(r, env, version, dagger_name, info_keys, returns, total_steps, ref_max_episodes)
+        storage.update_metadata(
+            {
+                "ref_min_score": ref_min,
+                "ref_max_score": ref_max,
+                "num_episodes_average_score": ref_max_episodes,
+                "rotorgym": rotorgym,
+            }
+        )
+    except BaseException:
+        shutil.rmtree(storage.data_path.parent, ignore_errors=True)
+        raise
+    return minari.MinariDataset(storage.data_path)
 
 
 def write(
@@ -290,192 +448,10 @@ def write(
         The written ``minari.MinariDataset``. On an error or an interrupt the partial
         dataset is removed.
     """
-    minari = _require_minari()
-    from minari.data_collector import EpisodeBuffer
-    from minari.storage.datasets_root_dir import get_dataset_path
-
-    # -- validate everything before anything flies or touches the disk
-    if not is_dataset_id(dataset_id):
-        raise ValueError(
-            f"dataset id {dataset_id!r} is not a Minari id: use (namespace/)name-vN, "
-            f"e.g. {default_dataset_id(scenario, expert)!r}"
-        )
-    if expert not in _experts.NAMES:
-        raise ValueError(f"unknown expert {expert!r}; choose one of {list(_experts.NAMES)}")
-    if scenario not in SCENARIOS:
-        raise ValueError(f"unknown scenario {scenario!r}; choose one of {list(SCENARIOS)}")
-    _check_integer("episodes", episodes, 1)
-    _check_integer("seed", seed, 0)
-    _check_integer("score_episodes", score_episodes, 1)
-    if data_format not in DATA_FORMATS:
-        raise ValueError(f"data_format must be one of {list(DATA_FORMATS)}, got {data_format!r}")
-    _check_integer("num_envs", num_envs, 1)
-    if dagger_policy is not None and not callable(dagger_policy):
-        raise TypeError("dagger_policy must be a callable obs -> action")
-    episodes, seed, score_episodes = int(episodes), int(seed), int(score_episodes)
-    kwargs = _jsonable(dict(env_kwargs or {}), "env_kwargs")
-    options = _jsonable(dict(expert_options or {}), "expert_options")
-    bad = sorted(_RENDER_KEYS & set(kwargs))
-    if bad:
-        raise ValueError(f"env_kwargs {bad}: a dataset's environment does not render or record")
-    if "scenario" in kwargs:
-        raise ValueError("give the scenario as scenario=, not in env_kwargs")
-    if "task" in kwargs:
-        raise ValueError("env_kwargs cannot set task; use scenario= ('hover' for Hover-v0)")
-    if scenario == "hover":
-        env_id = "rotorgym/Hover-v0"
-    else:
-        env_id = "rotorgym/Track-v0"
-        kwargs = {"scenario": scenario, **kwargs}
-
-    env = gym.make(env_id, **kwargs)
-    random_env = gym.make(env_id, **kwargs)
-    batch_envs = min(int(num_envs), episodes)
-    venv = (
-        gym.make_vec(env_id, batch_envs, vectorization_mode="vector_entry_point", **kwargs) if batch_envs > 1 else None
-    )
+    r = checked(Request(**locals()))
+    env, random_env, venv = _open_envs(r)
     try:
-        expert_obj = _experts.make(expert, env, **options)
-        record_plant = bool(kwargs.get("randomize"))
-        _, probe = random_env.reset(seed=seed)
-        dagger = dagger_policy is not None
-        info_keys = ["state", "t", "reference", "thrust", "quaternion", "reward_terms"]
-        info_keys += [k for k in ("rotor_speed", "measurement") if k in probe]
-        info_keys += ["plant_vector"] * record_plant + ["applied_action"] * dagger
-        info_doc = {k: _INFO_DOC[k] for k in info_keys}
-        dagger_name = None if dagger_policy is None else _policy_name(dagger_policy)
-        algorithm = _algorithm_name(expert, expert_obj, options, dagger_name)
-        version = rotorgym_version()
-        task = "hover" if scenario == "hover" else f"scenario {scenario!r}"
-        user_kwargs = {k: v for k, v in kwargs.items() if k != "scenario"}
-        if description is None:
-            description = (
-                f"rotorgym {version or '(source tree)'}: {episodes} episodes of {env_id} ({task}) flown by the "
-                f"{expert} expert (options {options or 'default'}), environment keywords "
-                f"{user_kwargs or 'default'}; episode k resets with seed {seed} + k. "
-                + (
-                    f"DAgger: the states are visited by {dagger_name}, whose actions are in "
-                    "infos['applied_action']; the stored actions are the expert's labels. "
-                    if dagger
-                    else "The stored actions are the expert's, as applied. "
-                )
-                + "infos: "
-                + ", ".join(info_keys)
-                + "; the layout is in the metadata's 'rotorgym' entry."
-            )
-
-        with _datasets_root(data_path):
-            dataset_root = Path(get_dataset_path(dataset_id))
-            if dataset_root.exists():
-                raise ValueError(
-                    f"a Minari dataset {dataset_id!r} already exists at {dataset_root}; "
-                    "delete it (minari.delete_dataset) or choose another id or version"
-                )
-            # ref_min_score / ref_max_score are computed here and set once the episodes are
-            # in, so Minari does not fly its own 100 evaluation episodes.
-            with warnings.catch_warnings():
-                # Advisory notes for metadata the caller chose not to give.
-                for field in ("code_permalink", "author", "author_email"):
-                    warnings.filterwarnings("ignore", message=rf"`{field}` is set to None", category=UserWarning)
-                dataset = minari.create_dataset_from_buffers(
-                    dataset_id,
-                    [],
-                    env=env,
-                    eval_env=env.spec,
-                    algorithm_name=algorithm,
-                    author=author,
-                    author_email=author_email,
-                    code_permalink=code_permalink,
-                    description=description,
-                    data_format=data_format,
-                    requirements=None if version is None else [f"rotorgym=={version}"],
-                )
-        storage = dataset.storage
-        try:
-            bar = Progress(episodes, f"{dataset_id}", progress)
-            returns: list[float] = []
-            total_steps = 0
-            if venv is not None:
-                batch_expert = _experts.make(expert, venv, **options)
-                source = fly_batched_episodes(venv, batch_expert, seed, episodes, dagger_policy, record_plant)
-            else:
-                source = (
-                    (k, *fly_episode(env, expert_obj, seed + k, dagger_policy, record_plant)) for k in range(episodes)
-                )
-            try:
-                for k, fields, ret, cause, fallbacks in source:
-                    buffer = EpisodeBuffer(id=k, seed=seed + k, **fields)
-                    storage.update_episodes([buffer])
-                    storage.update_episode_metadata(
-                        [{"return": ret, "termination": cause, "expert_fallbacks": fallbacks}], [k]
-                    )
-                    returns.append(ret)
-                    total_steps += len(fields["rewards"])
-                    bar.update(float(np.mean(returns)))
-            finally:
-                bar.close()
-
-            rng = np.random.default_rng(seed)
-            ref_min = mean_return(
-                random_env,
-                score_episodes,
-                seed,
-                lambda obs, info: rng.uniform(-1.0, 1.0, 4).astype(np.float32),
-            )
-            if dagger_policy is None:
-                ref_max = float(np.mean(returns))
-                ref_max_episodes = episodes
-            else:
-                # The expert reads its reference from the env it was made for: a second one.
-                scorer = _experts.make(expert, random_env, **options)
-                ref_max = mean_return(random_env, score_episodes, seed, scorer, reset=scorer.reset)
-                ref_max_episodes = score_episodes
-            if not ref_max > ref_min:
-                warnings.warn(
-                    f"{dataset_id}: the expert's mean return {ref_max:.1f} does not exceed that of random "
-                    f"actions {ref_min:.1f}, so normalized scores (minari.get_normalized_score) are not meaningful",
-                    UserWarning,
-                    stacklevel=2,
-                )
-            storage.update_metadata(
-                {
-                    "ref_min_score": ref_min,
-                    "ref_max_score": ref_max,
-                    "num_episodes_average_score": ref_max_episodes,
-                    "rotorgym": {
-                        "version": version,
-                        "env_id": env_id,
-                        "task": "hover" if scenario == "hover" else "track",
-                        "scenario": scenario,
-                        "env_kwargs": user_kwargs,
-                        "airframe": str(kwargs.get("airframe", "thesis")),
-                        "action_mode": cast(QuadrotorEnv, env.unwrapped).action_mode,
-                        "expert": expert,
-                        "expert_options": options,
-                        "seed": seed,
-                        "episode_seeds": f"episode k resets with seed {seed} + k",
-                        "episodes": episodes,
-                        "total_steps": total_steps,
-                        "mean_return": float(np.mean(returns)),
-                        "dagger": dagger,
-                        "dagger_policy": dagger_name,
-                        "actions": "expert labels (the applied actions are infos['applied_action'])"
-                        if dagger
-                        else "expert actions, as applied",
-                        "ref_min_score": f"mean return of uniform random actions over {score_episodes} "
-                        f"episodes (seeds {seed} + k, actions from numpy default_rng({seed}))",
-                        "ref_max_score": f"mean return of the expert over {ref_max_episodes} episodes "
-                        f"(seeds {seed} + k)" + ("" if dagger else ", the recorded ones"),
-                        "infos": info_doc,
-                        "reward_terms": list(REWARD_TERMS),
-                        "plant_parameters": list(_native.PLANT_PARAMETERS),
-                    },
-                }
-            )
-        except BaseException:
-            shutil.rmtree(storage.data_path.parent, ignore_errors=True)
-            raise
-        return minari.MinariDataset(storage.data_path)
+        return _record(r, env, random_env, venv)
     finally:
         env.close()
         random_env.close()
