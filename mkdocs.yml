@@ -26,6 +26,7 @@ nav:
   - Experts on every plant: experts-on-every-plant.md
   - Replaying episodes in rerun: rerun.md
   - Training: training.md
+  - Exporting policies: export.md
   - Results:
       - Tracking: results-tracking.md
       - Physics accuracy and substeps: physics.md

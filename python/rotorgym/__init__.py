@@ -11,7 +11,7 @@ from typing import Any
 
 import gymnasium as gym
 
-from . import _native, control, experts, policies
+from . import _native, control, experts, export, policies
 from .envs import HoverEnv, QuadrotorEnv, TrackEnv
 from .rollouts import Rollout, RolloutBatch, rollout, rollout_batch
 from .vector import HoverVectorEnv, QuadrotorVectorEnv, TrackVectorEnv
@@ -38,6 +38,7 @@ __all__ = [
     "control",
     "datasets",
     "experts",
+    "export",
     "policies",
     "rollout",
     "rollout_batch",

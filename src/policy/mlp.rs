@@ -42,6 +42,8 @@ impl Activation {
 pub struct DenseLayer {
     inputs: usize,
     outputs: usize,
+    /// The weights as given, input-major (`weights[i · outputs + j]`).
+    weights: Vec<f32>,
     /// The weights in the order the kernel reads them (`kernels::pack`).
     packed: Vec<f32>,
     bias: Vec<f32>,
@@ -80,8 +82,20 @@ impl DenseLayer {
             inputs,
             outputs,
             packed: pack(&weights, inputs, outputs),
+            weights,
             bias,
         })
+    }
+
+    /// The weights, input-major: `weights()[i · outputs + j]` multiplies input i into
+    /// output j.
+    pub fn weights(&self) -> &[f32] {
+        &self.weights
+    }
+
+    /// The bias, one value per output.
+    pub fn bias(&self) -> &[f32] {
+        &self.bias
     }
 
     /// Number of inputs.
@@ -210,6 +224,26 @@ impl MlpPolicy {
     /// Number of layers.
     pub fn depth(&self) -> usize {
         self.layers.len()
+    }
+
+    /// The layers, first to last.
+    pub fn layers(&self) -> &[DenseLayer] {
+        &self.layers
+    }
+
+    /// The activation after every layer but the last.
+    pub fn hidden_activation(&self) -> Activation {
+        self.hidden_activation
+    }
+
+    /// The box the observation is clipped to, `(low, high)` (infinite where unbounded).
+    pub fn input_box(&self) -> (&[f32], &[f32]) {
+        (&self.input.low, &self.input.high)
+    }
+
+    /// The box the action is clipped to, `(low, high)` (infinite where unbounded).
+    pub fn output_box(&self) -> (&[f32], &[f32]) {
+        (&self.output.low, &self.output.high)
     }
 
     /// Working memory for [`Self::act_into`].
