@@ -3,8 +3,9 @@
 //! A quadrotor gym-environment backend. The quadrotor is a rapier3d rigid body
 //! ([`physics`]); the analytic 6-DoF model of the thesis ([`model`]) is the controllers'
 //! prediction model and the reference the physics is validated against. [`airframe`] holds
-//! the airframe presets, [`scenario`] the reference trajectories, [`env`](mod@env) the Gymnasium-style reset/step, and [`control`] the
-//! expert controllers.
+//! the airframe presets, [`scenario`] the reference trajectories, [`env`](mod@env) the Gymnasium-style reset/step, [`control`] the
+//! expert controllers, [`policy`] learned policies and [`export`] those policies and the
+//! observation they read, written for use outside rotorgym.
 //!
 //! Conventions (fixed): SI units; world frame NED (z down, gravity +g along z, ground at
 //! z = 0); body frame FRD; rotors in plus configuration. The public state is
@@ -14,6 +15,7 @@ pub mod airframe;
 pub mod control;
 pub mod env;
 pub mod error;
+pub mod export;
 pub mod flight;
 pub mod keywords;
 pub mod log;

@@ -23,6 +23,9 @@ __all__ = [
     "NativeRenderer",
     "OBS_DIM",
     "OBS_HIGH",
+    "OBS_PREVIEW_TIMES",
+    "OBS_RATE_SCALE",
+    "OBS_VELOCITY_SCALE",
     "PARAMETERS",
     "PLANT_PARAMETERS",
     "RERUN",
@@ -33,6 +36,8 @@ __all__ = [
     "THESIS_RMS",
     "THESIS_SCENARIOS",
     "dare",
+    "export_c",
+    "export_onnx",
     "lqr",
     "rollout",
     "rollout_batch",
@@ -42,6 +47,9 @@ __version__: str
 OBS_DIM: int
 RERUN: bool
 OBS_HIGH: list[float]
+OBS_PREVIEW_TIMES: list[float]
+OBS_VELOCITY_SCALE: float
+OBS_RATE_SCALE: float
 REWARD_TERMS: list[str]
 PARAMETERS: list[tuple[str, str]]
 CONTROLLERS: list[str]
@@ -238,5 +246,6 @@ class NativeMlpPolicy:
     def output_dim(self) -> int: ...
     @property
     def depth(self) -> int: ...
-    def export_c(self) -> tuple[str, str, int, int]: ...
-    def export_onnx(self) -> bytes: ...
+
+def export_c(policy: NativeMlpPolicy) -> tuple[str, str, int, int]: ...
+def export_onnx(policy: NativeMlpPolicy) -> bytes: ...

@@ -4,6 +4,7 @@ self-contained C99 for a flight controller, and as an ONNX model for inference r
     policy = rotorgym.policies.MlpPolicy(layers, obs_low=lo, obs_high=hi)
     rotorgym.export.c(policy, "firmware/policy")        # rotorgym_policy.h and .c
     rotorgym.export.onnx(policy, "policy.onnx")
+    rotorgym.export.observation_module({"airframe": "cf2x"}, "observation.py")
 
 Both compute what the policy computes: the observation clipped to its box, the layers with
 the hidden activation between them, the action clipped to its box. The C function is
@@ -12,17 +13,25 @@ the hidden activation between them, the action clipped to its box. The C functio
 state, ``tanhf`` the only library call (link with ``-lm``). The ONNX model (opset 13) takes
 ``obs`` float32 ``[batch, obs_dim]`` and returns ``action`` float32 ``[batch, action_dim]``,
 the clips inside the graph. Neither needs rotorgym, numpy or a Python runtime to run.
+
+The observation the policy reads is built outside rotorgym by ``rotorgym_observation`` in
+the C files (from a flight controller's state estimate, with the ENU/FLU to NED/FRD
+conversions beside it) or by the numpy-only module :func:`observation_module` writes.
 """
 
 from __future__ import annotations
 
+import json
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
+from . import _native
 from .policies import MlpPolicy
 
-__all__ = ["CExport", "c", "onnx"]
+__all__ = ["CExport", "c", "observation_module", "onnx"]
 
 #: File names :func:`c` writes.
 C_HEADER, C_SOURCE = "rotorgym_policy.h", "rotorgym_policy.c"
@@ -51,7 +60,7 @@ def _checked(policy: object) -> MlpPolicy:
 def c(policy: MlpPolicy, directory: str | os.PathLike[str]) -> CExport:
     """Writes ``policy`` as ``rotorgym_policy.h`` and ``rotorgym_policy.c`` into
     ``directory`` (created if missing; existing files of those names are replaced)."""
-    header, source, parameter_bytes, stack_bytes = _checked(policy).export_c()
+    header, source, parameter_bytes, stack_bytes = _native.export_c(_checked(policy))
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     (out / C_HEADER).write_text(header)
@@ -61,8 +70,97 @@ def c(policy: MlpPolicy, directory: str | os.PathLike[str]) -> CExport:
 
 def onnx(policy: MlpPolicy, path: str | os.PathLike[str]) -> Path:
     """Writes ``policy`` as the ONNX model ``path`` (replaced if it exists) and returns the path."""
-    model = _checked(policy).export_onnx()
+    model = _native.export_onnx(_checked(policy))
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_bytes(model)
+    return out
+
+
+_OBSERVATION_MODULE = '''"""rotorgym's observation, built outside rotorgym from a state estimate (numpy only; it
+does not import rotorgym). Written by rotorgym.export.observation_module (rotorgym
+{version}) for the environment keywords in ENV_KWARGS.
+
+    obs, memory = build(estimate, setpoint, last_action, memory)
+
+estimate: a dict, all in world NED / body FRD: "position" (m), "velocity" (m/s),
+"quaternion" ([w, x, y, z], attitude body FRD -> world NED), "rates" (gyro p, q, r, rad/s).
+setpoint: the reference position (NED, m) of a set point at rest; or a dict with
+"position", "velocity" (m/s) and "preview" (the reference positions at t + PREVIEW_TIMES,
+shape (4, 3)) for a moving reference. last_action: the action last given to the policy's
+plant (the policy's previous output; zeros at the start). memory: what the observation
+keeps between steps, returned for the next call (None: nothing yet).
+"""
+
+import numpy as np
+
+ENV_KWARGS = {env_kwargs}
+OBS_DIM = {obs_dim}
+OBS_HIGH = np.array({obs_high}, dtype=np.float32)
+PREVIEW_TIMES = {preview_times}
+VELOCITY_SCALE = {velocity_scale!r}
+RATE_SCALE = {rate_scale!r}
+
+
+def rotation(quaternion):
+    """The rotation matrix of a quaternion [w, x, y, z] (normalized here)."""
+    w, x, y, z = np.asarray(quaternion, dtype=np.float64) / np.linalg.norm(quaternion)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def build(estimate, setpoint, last_action, memory=None):
+    """(observation float32 (OBS_DIM,), memory) for one control step."""
+    p = np.asarray(estimate["position"], dtype=np.float64)
+    v = np.asarray(estimate["velocity"], dtype=np.float64)
+    rates = np.asarray(estimate["rates"], dtype=np.float64)
+    if isinstance(setpoint, dict):
+        ref = np.asarray(setpoint["position"], dtype=np.float64)
+        ref_velocity = np.asarray(setpoint.get("velocity", np.zeros(3)), dtype=np.float64)
+        preview = np.asarray(setpoint.get("preview", np.tile(ref, (len(PREVIEW_TIMES), 1))), dtype=np.float64)
+    else:
+        ref = np.asarray(setpoint, dtype=np.float64)
+        ref_velocity = np.zeros(3)
+        preview = np.tile(ref, (len(PREVIEW_TIMES), 1))
+    obs = np.concatenate(
+        [
+            p - ref,
+            (v - ref_velocity) * VELOCITY_SCALE,
+            rotation(estimate["quaternion"]).reshape(9),
+            rates * RATE_SCALE,
+            np.asarray(last_action, dtype=np.float64).reshape(4),
+            (preview.reshape(len(PREVIEW_TIMES), 3) - p).reshape(-1),
+        ]
+    ).astype(np.float32)
+    return np.clip(obs, -OBS_HIGH, OBS_HIGH), memory
+'''
+
+
+def observation_module(env_kwargs: Mapping[str, Any], path: str | os.PathLike[str]) -> Path:
+    """Writes a numpy-only Python module that builds the observation of an environment made
+    with ``env_kwargs`` from a state estimate: ``build(estimate, setpoint, last_action,
+    memory=None) -> (obs, memory)`` (its docstring gives the inputs, NED/FRD). Its output
+    equals the environment's observation for the same state. ``env_kwargs`` are recorded in
+    the module (``ENV_KWARGS``) and must be JSON data."""
+    try:
+        kwargs_text = json.dumps(dict(env_kwargs), sort_keys=True)
+    except TypeError as e:
+        raise TypeError(f"env_kwargs must be JSON data (they are recorded in the module): {e}") from None
+    text = _OBSERVATION_MODULE.format(
+        version=_native.__version__,
+        env_kwargs=repr(json.loads(kwargs_text)),
+        obs_dim=_native.OBS_DIM,
+        obs_high=[float(h) for h in _native.OBS_HIGH],
+        preview_times=tuple(_native.OBS_PREVIEW_TIMES),
+        velocity_scale=_native.OBS_VELOCITY_SCALE,
+        rate_scale=_native.OBS_RATE_SCALE,
+    )
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text)
     return out

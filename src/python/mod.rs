@@ -3,7 +3,7 @@
 //!
 //! One binding module per core module, each adding its classes, functions and constants to
 //! `rotorgym._native` (its `register`): [`airframe`], [`control`], [`env`] (`NativeEnv`,
-//! `NativeBatchEnv`), [`flight`], [`log`], [`model`], [`policy`], [`render`], [`rollout`]
+//! `NativeBatchEnv`), [`export`], [`flight`], [`log`], [`model`], [`policy`], [`render`], [`rollout`]
 //! (`rollout`, `NativeExpert`, `NativeBatchExpert`), [`scenario`] and [`thesis`].
 //! Conversions shared by several live here.
 
@@ -22,6 +22,7 @@ use crate::model::state::state_from_slice;
 mod airframe;
 mod control;
 mod env;
+mod export;
 mod flight;
 mod log;
 mod model;
@@ -102,6 +103,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     airframe::register(m)?;
     control::register(m)?;
     env::register(m)?;
+    export::register(m)?;
     flight::register(m)?;
     log::register(m)?;
     model::register(m)?;

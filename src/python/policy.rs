@@ -7,10 +7,8 @@ use numpy::{
 };
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyBytes;
 
 use super::{contiguous, to_py_err};
-use crate::policy::export::{c_sources, onnx_model};
 use crate::policy::{Activation, DenseLayer, MlpPolicy, MlpScratch};
 
 type LayerArrays<'py> = (PyReadonlyArray2<'py, f32>, PyReadonlyArray1<'py, f32>);
@@ -35,7 +33,7 @@ fn bounds(
 /// `_convert_and_call`.
 #[pyclass(module = "rotorgym._native", frozen, subclass)]
 pub struct NativeMlpPolicy {
-    inner: MlpPolicy,
+    pub(super) inner: MlpPolicy,
     /// Working memory of single calls (a call that finds it taken allocates its own).
     scratch: Mutex<MlpScratch>,
 }
@@ -153,18 +151,6 @@ impl NativeMlpPolicy {
     #[getter]
     fn depth(&self) -> usize {
         self.inner.depth()
-    }
-
-    /// The policy as C99 (`crate::policy::export`): (header, source, bytes of constant
-    /// parameters, bytes of stack buffers during a call).
-    fn export_c(&self) -> (String, String, usize, usize) {
-        let c = c_sources(&self.inner);
-        (c.header, c.source, c.parameter_bytes, c.stack_bytes)
-    }
-
-    /// The policy as a serialized ONNX model (`crate::policy::export`).
-    fn export_onnx<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
-        PyBytes::new(py, &onnx_model(&self.inner))
     }
 }
 

@@ -104,3 +104,152 @@ def test_export_refuses_what_is_not_an_mlp_policy(tmp_path: Path) -> None:
         rotorgym.export.c(lambda obs: obs, tmp_path)  # type: ignore[arg-type]
     with pytest.raises(TypeError, match="MlpPolicy"):
         rotorgym.export.onnx(object(), tmp_path / "x.onnx")  # type: ignore[arg-type]
+
+
+# --- the observation outside rotorgym -------------------------------------------------
+
+#: x east, y north, z up <-> x north, y east, z down (the same map both ways).
+ENU_NED = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+#: body x forward, y left, z up <-> x forward, y right, z down.
+FLU_FRD = np.diag([1.0, -1.0, -1.0])
+
+
+def flown_states(env_kwargs: dict, steps: int = 150, seed: int = 3):
+    """(estimate in NED/FRD, set point, last action, the env's observation) after each step of
+    random actions on Hover-v0, from the env's own truth."""
+    import gymnasium as gym
+
+    env = gym.make("rotorgym/Hover-v0", **env_kwargs)
+    rng = np.random.default_rng(seed)
+    obs, info = env.reset(seed=seed)
+    last = np.zeros(4, np.float32)
+    out = []
+    for _ in range(steps):
+        action = rng.uniform(-0.3, 0.3, 4).astype(np.float32)
+        obs, _, terminated, truncated, info = env.step(action)
+        last = action
+        s, q = info["state"], info["quaternion"]
+        estimate = {"position": s[0:3], "velocity": matrix(q) @ s[6:9], "quaternion": q, "rates": s[9:12]}
+        out.append((estimate, info["reference"], last.copy(), obs))
+        if terminated or truncated:
+            break
+    env.close()
+    return out
+
+
+@pytest.mark.parametrize("env_kwargs", [{}, {"airframe": "cf2x", "action_mode": "ctbr"}])
+def test_observation_module_equals_the_env_observation(tmp_path: Path, env_kwargs: dict) -> None:
+    import importlib.util
+    import sys
+
+    path = rotorgym.export.observation_module(env_kwargs, tmp_path / "observation.py")
+    # It runs where rotorgym is not installed: nothing of rotorgym is imported by it.
+    check = f"import runpy, sys; runpy.run_path({str(path)!r}); assert not [m for m in sys.modules if 'rotorgym' in m]"
+    subprocess.run([sys.executable, "-I", "-c", check], check=True)
+    spec = importlib.util.spec_from_file_location("exported_observation", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.ENV_KWARGS == env_kwargs
+    states = flown_states(env_kwargs)
+    assert len(states) > 100
+    for estimate, setpoint, last, obs in states:
+        built, memory = module.build(estimate, setpoint, last)
+        assert built.dtype == np.float32 and memory is None
+        np.testing.assert_allclose(built, obs, rtol=0, atol=1e-6)
+        # A moving reference given at rest is the set point.
+        still = {"position": setpoint, "velocity": np.zeros(3), "preview": np.tile(setpoint, (4, 1))}
+        np.testing.assert_array_equal(module.build(estimate, still, last)[0], built)
+
+
+#: Half turns: about (1, 1, 0)/sqrt 2 (ENU <-> NED) and about x (FLU <-> FRD).
+Q_ENU_NED = np.array([0.0, 1 / np.sqrt(2), 1 / np.sqrt(2), 0.0])
+Q_X = np.array([0.0, 1.0, 0.0, 0.0])
+
+
+@pytest.mark.parametrize("world", ["enu", "zup_forward"])
+def test_c_observation_equals_the_env_observation_from_z_up_frames(tmp_path: Path, world: str) -> None:
+    policy, _, _, _ = policy_and_layers((34, 64, 64, 4), "tanh")
+    rotorgym.export.c(policy, tmp_path)
+    compile_c(tmp_path)
+    lib = ctypes.CDLL(str(tmp_path / "librotorgym_policy.so"))
+    f = ctypes.POINTER(ctypes.c_float)
+
+    def ptr(a: np.ndarray):
+        return a.ctypes.data_as(f)
+
+    for name in (
+        "rotorgym_enu_to_ned",
+        "rotorgym_flu_to_frd",
+        "rotorgym_quaternion_enu_flu_to_ned_frd",
+        "rotorgym_quaternion_flu_to_frd",
+    ):
+        getattr(lib, name).argtypes = [f, f]
+    lib.rotorgym_observation.argtypes = [f] * 9
+    # The world map (its own inverse), its C helper and the attitude's.
+    if world == "enu":
+        t_world, to_ned, q_to_ned = ENU_NED, lib.rotorgym_enu_to_ned, lib.rotorgym_quaternion_enu_flu_to_ned_frd
+        q_a = Q_ENU_NED
+    else:
+        t_world, to_ned, q_to_ned = FLU_FRD, lib.rotorgym_flu_to_frd, lib.rotorgym_quaternion_flu_to_frd
+        q_a = Q_X
+    for estimate, setpoint, last, obs in flown_states({"airframe": "cf2x", "action_mode": "ctbr"}):
+        # The estimate as a z-up flight stack keeps it (the inverse of the C conversion: the
+        # half turns are their own inverses up to sign), then converted by the C helpers.
+        q_up = quat_product(quat_product(q_a, np.asarray(estimate["quaternion"], np.float64)), Q_X)
+        up = {
+            "position": (t_world @ estimate["position"]).astype(np.float32),
+            "velocity": (t_world @ estimate["velocity"]).astype(np.float32),
+            "rates": (FLU_FRD @ estimate["rates"]).astype(np.float32),
+            "quaternion": q_up.astype(np.float32),
+        }
+        ned = {k: np.empty(4 if k == "quaternion" else 3, np.float32) for k in up}
+        to_ned(ptr(up["position"]), ptr(ned["position"]))
+        to_ned(ptr(up["velocity"]), ptr(ned["velocity"]))
+        lib.rotorgym_flu_to_frd(ptr(up["rates"]), ptr(ned["rates"]))
+        q_to_ned(ptr(up["quaternion"]), ptr(ned["quaternion"]))
+        built = np.empty(34, np.float32)
+        lib.rotorgym_observation(
+            ptr(ned["position"]),
+            ptr(ned["velocity"]),
+            ptr(ned["quaternion"]),
+            ptr(ned["rates"]),
+            ptr(np.asarray(setpoint, np.float32)),
+            None,
+            None,
+            ptr(np.asarray(last, np.float32)),
+            ptr(built),
+        )
+        # Float32 arithmetic on float32 inputs: within a few units in the last place of
+        # entries up to 10.
+        np.testing.assert_allclose(built, obs, rtol=0, atol=2e-6)
+
+
+def quat_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product a * b of quaternions [w, x, y, z]."""
+    w1, v1, w2, v2 = a[0], np.asarray(a[1:]), b[0], np.asarray(b[1:])
+    return np.concatenate([[w1 * w2 - v1 @ v2], w1 * v2 + w2 * v1 + np.cross(v1, v2)])
+
+
+def test_quaternion_conversions_are_the_frame_changes() -> None:
+    """The C conversions' formulas, q_ned_frd = q_enu_to_ned * q * q_frd_to_flu and
+    qx * q * qx, are the frame changes ENU_NED R FLU_FRD and FLU_FRD R FLU_FRD for random
+    attitudes."""
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        enu = quat_product(quat_product(Q_ENU_NED, q), Q_X)
+        np.testing.assert_allclose(matrix(enu), ENU_NED @ matrix(q) @ FLU_FRD, atol=1e-12)
+        zup = quat_product(quat_product(Q_X, q), Q_X)
+        np.testing.assert_allclose(matrix(zup), FLU_FRD @ matrix(q) @ FLU_FRD, atol=1e-12)
+
+
+def matrix(q: np.ndarray) -> np.ndarray:
+    w, x, y, z = q
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )

@@ -60,6 +60,15 @@ pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("OBS_DIM", crate::env::OBS_DIM)?;
     m.add("OBS_HIGH", crate::env::observation::OBS_HIGH.to_vec())?;
     m.add(
+        "OBS_PREVIEW_TIMES",
+        crate::env::observation::PREVIEW_TIMES.to_vec(),
+    )?;
+    m.add(
+        "OBS_VELOCITY_SCALE",
+        crate::env::observation::VELOCITY_SCALE,
+    )?;
+    m.add("OBS_RATE_SCALE", crate::env::observation::RATE_SCALE)?;
+    m.add(
         "REWARD_TERMS",
         crate::env::reward::RewardTerms::NAMES.to_vec(),
     )?;

@@ -1,5 +1,5 @@
-//! An [`MlpPolicy`] as self-contained C99: one header and one source file, float32
-//! throughout, the parameters in `static const` arrays (flash on a microcontroller), two
+//! An [`MlpPolicy`] as self-contained C99: one header and one source file (with the
+//! observation builder of `observation`), float32 throughout, the parameters in `static const` arrays (flash on a microcontroller), two
 //! activation buffers of the widest layer on the stack, no allocation and no state, and
 //! `tanhf` from `<math.h>` the only library call. The function computes what
 //! [`MlpPolicy::act_into`] computes; the sums run input by input, so they round differently
@@ -7,6 +7,7 @@
 
 use std::fmt::Write;
 
+use super::observation;
 use crate::policy::{Activation, MlpPolicy};
 
 /// Name of the exported function: `void rotorgym_policy(const float *obs, float *action)`.
@@ -58,11 +59,13 @@ fn header(policy: &MlpPolicy, shape: &str) -> String {
          #ifdef __cplusplus\nextern \"C\" {{\n#endif\n\n\
          /* action[ROTORGYM_POLICY_ACTION_DIM] for obs[ROTORGYM_POLICY_OBS_DIM]. */\n\
          void {C_FUNCTION}(const float *obs, float *action);\n\n\
+         {observation}\n\
          #ifdef __cplusplus\n}}\n#endif\n\n\
          #endif /* ROTORGYM_POLICY_H */\n",
         version = env!("CARGO_PKG_VERSION"),
         obs = policy.input_dim(),
         act = policy.output_dim(),
+        observation = observation::declarations(),
     )
 }
 
@@ -160,6 +163,8 @@ pub fn c_sources(policy: &MlpPolicy) -> CSources {
          for (int j = 0; j < outputs; ++j) {\n            y[j] += xi * row[j];\n        }\n    }\n}\n\n",
     );
     body(policy, &mut source);
+    source.push('\n');
+    observation::definitions(&mut source);
     CSources {
         header: header(policy, &shape),
         source,
