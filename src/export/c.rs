@@ -26,6 +26,17 @@ pub struct CSources {
     pub stack_bytes: usize,
 }
 
+/// The clip and the affine layer the function calls.
+const HELPERS: &str = "static float clip(float v, float low, float high)\n{\n    \
+         return v < low ? low : (v > high ? high : v);\n}\n\n\
+         /* y = b + x W for an (inputs x outputs) input-major W. */\n\
+         static void dense(const float *w, const float *bias, int inputs, int outputs,\n                  \
+         const float *x, float *y)\n{\n    \
+         for (int j = 0; j < outputs; ++j) {\n        y[j] = bias[j];\n    }\n    \
+         for (int i = 0; i < inputs; ++i) {\n        const float xi = x[i];\n        \
+         const float *row = w + i * outputs;\n        \
+         for (int j = 0; j < outputs; ++j) {\n            y[j] += xi * row[j];\n        }\n    }\n}\n\n";
+
 /// A float32 as a C literal that reads back to the same bits (infinities from `<math.h>`).
 fn literal(v: f32) -> String {
     if v == f32::INFINITY {
@@ -151,17 +162,7 @@ pub fn c_sources(policy: &MlpPolicy) -> CSources {
     }
     array(&mut source, "ACTION_LOW", out_lo);
     array(&mut source, "ACTION_HIGH", out_hi);
-    source.push_str(
-        "static float clip(float v, float low, float high)\n{\n    \
-         return v < low ? low : (v > high ? high : v);\n}\n\n\
-         /* y = b + x W for an (inputs x outputs) input-major W. */\n\
-         static void dense(const float *w, const float *bias, int inputs, int outputs,\n                  \
-         const float *x, float *y)\n{\n    \
-         for (int j = 0; j < outputs; ++j) {\n        y[j] = bias[j];\n    }\n    \
-         for (int i = 0; i < inputs; ++i) {\n        const float xi = x[i];\n        \
-         const float *row = w + i * outputs;\n        \
-         for (int j = 0; j < outputs; ++j) {\n            y[j] += xi * row[j];\n        }\n    }\n}\n\n",
-    );
+    source.push_str(HELPERS);
     body(policy, &mut source);
     source.push('\n');
     observation::definitions(&mut source);

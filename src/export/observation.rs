@@ -10,6 +10,32 @@ use std::fmt::Write;
 
 use crate::env::observation::{slot, OBS_DIM, OBS_HIGH, PREVIEW_TIMES, RATE_SCALE, VELOCITY_SCALE};
 
+/// The frame conversions (ENU/FLU and z-up to NED/FRD) and the quaternion product they use.
+const FRAME_CONVERSIONS: &str =
+    "void rotorgym_enu_to_ned(const float enu[3], float ned[3])\n{\n    \
+         const float e = enu[0], n = enu[1], u = enu[2];\n    \
+         ned[0] = n;\n    ned[1] = e;\n    ned[2] = -u;\n}\n\n\
+         void rotorgym_flu_to_frd(const float flu[3], float frd[3])\n{\n    \
+         const float f = flu[0], l = flu[1], u = flu[2];\n    \
+         frd[0] = f;\n    frd[1] = -l;\n    frd[2] = -u;\n}\n\n\
+         /* a * b, quaternions [w x y z]. */\n\
+         static void quaternion_product(const float a[4], const float b[4], float out[4])\n{\n    \
+         out[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];\n    \
+         out[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];\n    \
+         out[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1];\n    \
+         out[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0];\n}\n\n\
+         void rotorgym_quaternion_enu_flu_to_ned_frd(const float q[4], float out[4])\n{\n    \
+         static const float enu_to_ned[4] = {0.0f, 7.0710678e-1f, 7.0710678e-1f, 0.0f};\n    \
+         static const float frd_to_flu[4] = {0.0f, 1.0f, 0.0f, 0.0f};\n    \
+         float left[4];\n    \
+         quaternion_product(enu_to_ned, q, left);\n    \
+         quaternion_product(left, frd_to_flu, out);\n}\n\n\
+         void rotorgym_quaternion_flu_to_frd(const float q[4], float out[4])\n{\n    \
+         static const float half_turn_x[4] = {0.0f, 1.0f, 0.0f, 0.0f};\n    \
+         float left[4];\n    \
+         quaternion_product(half_turn_x, q, left);\n    \
+         quaternion_product(left, half_turn_x, out);\n}\n";
+
 /// Declarations for the header.
 pub(super) fn declarations() -> String {
     format!(
@@ -73,30 +99,7 @@ pub(super) fn definitions(out: &mut String) {
          for (int i = 0; i < 9; ++i) {{\n        obs[{rot} + i] = r[i];\n    }}\n    \
          for (int i = 0; i < 4; ++i) {{\n        obs[{act} + i] = last_action[i];\n    }}\n    \
          for (int i = 0; i < ROTORGYM_OBSERVATION_DIM; ++i) {{\n        \
-         obs[i] = clip(obs[i], -OBS_BOUND[i], OBS_BOUND[i]);\n    }}\n}}\n\n\
-         void rotorgym_enu_to_ned(const float enu[3], float ned[3])\n{{\n    \
-         const float e = enu[0], n = enu[1], u = enu[2];\n    \
-         ned[0] = n;\n    ned[1] = e;\n    ned[2] = -u;\n}}\n\n\
-         void rotorgym_flu_to_frd(const float flu[3], float frd[3])\n{{\n    \
-         const float f = flu[0], l = flu[1], u = flu[2];\n    \
-         frd[0] = f;\n    frd[1] = -l;\n    frd[2] = -u;\n}}\n\n\
-         /* a * b, quaternions [w x y z]. */\n\
-         static void quaternion_product(const float a[4], const float b[4], float out[4])\n{{\n    \
-         out[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];\n    \
-         out[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];\n    \
-         out[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1];\n    \
-         out[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0];\n}}\n\n\
-         void rotorgym_quaternion_enu_flu_to_ned_frd(const float q[4], float out[4])\n{{\n    \
-         static const float enu_to_ned[4] = {{0.0f, 7.0710678e-1f, 7.0710678e-1f, 0.0f}};\n    \
-         static const float frd_to_flu[4] = {{0.0f, 1.0f, 0.0f, 0.0f}};\n    \
-         float left[4];\n    \
-         quaternion_product(enu_to_ned, q, left);\n    \
-         quaternion_product(left, frd_to_flu, out);\n}}\n\n\
-         void rotorgym_quaternion_flu_to_frd(const float q[4], float out[4])\n{{\n    \
-         static const float half_turn_x[4] = {{0.0f, 1.0f, 0.0f, 0.0f}};\n    \
-         float left[4];\n    \
-         quaternion_product(half_turn_x, q, left);\n    \
-         quaternion_product(left, half_turn_x, out);\n}}\n",
+         obs[i] = clip(obs[i], -OBS_BOUND[i], OBS_BOUND[i]);\n    }}\n}}\n\n",
         high = high.join(", "),
         pos = slot::POSITION_ERROR,
         vel = slot::VELOCITY_ERROR,
@@ -107,4 +110,5 @@ pub(super) fn definitions(out: &mut String) {
         vscale = VELOCITY_SCALE,
         rscale = RATE_SCALE,
     );
+    out.push_str(FRAME_CONVERSIONS);
 }
