@@ -11,7 +11,10 @@ batches on every core with the GIL released), for a student distilled from an ex
     action = policy(obs)                      # (34,) -> (4,) float32
     actions = policy(obs_batch)               # (n, 34) -> (n, 4), rows in parallel
 
-A PyTorch ``nn.Linear`` stores ``weight`` as (outputs, inputs): pass ``weight.T``. The
+A PyTorch ``nn.Linear`` stores ``weight`` as (outputs, inputs): pass ``weight.T``, or let
+:func:`from_torch` (an ``nn.Sequential`` of ``Linear`` and ``Tanh``/``ReLU``) or
+:func:`from_sb3` (a Stable-Baselines3 PPO/A2C ``MlpPolicy``'s deterministic action) read the
+weights. The
 activation follows every layer but the last. Each row of a batch gets the same float32 bits
 as a single call on it. Observations must be finite: a NaN, an infinity or a wrong shape
 raises ``ValueError`` saying which component is wrong.
@@ -27,7 +30,7 @@ import numpy.typing as npt
 
 from . import _native
 
-__all__ = ["MlpPolicy"]
+__all__ = ["MlpPolicy", "from_sb3", "from_torch"]
 
 
 def _box(
@@ -96,3 +99,63 @@ class MlpPolicy(_native.NativeMlpPolicy):
 
     def __repr__(self) -> str:
         return f"MlpPolicy({self.obs_dim} -> {self.action_dim}, {self.depth} layers, {self.activation})"
+
+
+#: PyTorch activation module names and the activation they are.
+_TORCH_ACTIVATIONS = {"Tanh": "tanh", "ReLU": "relu"}
+
+
+def _linears(modules: Sequence[Any], where: str) -> tuple[list[tuple[np.ndarray, np.ndarray]], str | None]:
+    """The (weight.T, bias) of each ``Linear`` in ``modules`` and the one activation between
+    them; refuses any other module, and mixed activations."""
+    layers: list[tuple[np.ndarray, np.ndarray]] = []
+    activations: set[str] = set()
+    for k, module in enumerate(modules):
+        kind = type(module).__name__
+        if kind == "Linear":
+            weight = module.weight.detach().cpu().numpy().astype(np.float32)
+            bias = module.bias
+            b = np.zeros(weight.shape[0], np.float32) if bias is None else bias.detach().cpu().numpy()
+            layers.append((weight.T, b.astype(np.float32)))
+        elif kind in _TORCH_ACTIVATIONS:
+            activations.add(_TORCH_ACTIVATIONS[kind])
+        else:
+            raise ValueError(f"{where}[{k}] is a {kind}: only Linear, Tanh and ReLU layers are exported")
+    if len(activations) > 1:
+        raise ValueError(f"{where} mixes activations {sorted(activations)}: an MlpPolicy has one")
+    return layers, (activations.pop() if activations else None)
+
+
+def from_torch(
+    module: Any,
+    obs_low: npt.ArrayLike | None = None,
+    obs_high: npt.ArrayLike | None = None,
+    action_low: npt.ArrayLike | None = -1.0,
+    action_high: npt.ArrayLike | None = 1.0,
+) -> MlpPolicy:
+    """The :class:`MlpPolicy` of a PyTorch ``nn.Sequential`` of ``Linear`` layers with one kind
+    of activation (``Tanh`` or ``ReLU``) between them; the boxes as in :class:`MlpPolicy`."""
+    layers, activation = _linears(list(module), "module")
+    if not layers:
+        raise ValueError("module has no Linear layer")
+    return MlpPolicy(layers, activation or "tanh", obs_low, obs_high, action_low, action_high)
+
+
+def from_sb3(model: Any) -> MlpPolicy:
+    """The deterministic action of a Stable-Baselines3 on-policy model (PPO, A2C) with an
+    ``MlpPolicy`` on a flat Box observation, as an :class:`MlpPolicy`: the policy branch of
+    its MLP extractor, then its action head, clipped to the action space as
+    ``model.predict(obs, deterministic=True)`` clips. Refuses shared layers, observation
+    normalization inside the policy and anything but ``Linear``/``Tanh``/``ReLU``."""
+    policy = model.policy
+    extractor = policy.mlp_extractor
+    if len(getattr(extractor, "shared_net", [])) > 0:
+        raise ValueError("the SB3 policy has shared layers (net_arch with a shared part): not exported")
+    if len(model.observation_space.shape) != 1:
+        raise ValueError(f"only flat Box observations are exported, not shape {model.observation_space.shape}")
+    if type(policy.features_extractor).__name__ != "FlattenExtractor":
+        raise ValueError(f"the SB3 features extractor is a {type(policy.features_extractor).__name__}: not exported")
+    hidden, activation = _linears(list(extractor.policy_net), "mlp_extractor.policy_net")
+    head, _ = _linears([policy.action_net], "action_net")
+    space = model.action_space
+    return MlpPolicy(hidden + head, activation or "tanh", None, None, space.low, space.high)

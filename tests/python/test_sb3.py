@@ -254,3 +254,51 @@ def test_ppo_learns_with_eval_callback(tmp_path):
     assert len(model.ep_info_buffer) > 0  # VecMonitor's episode infos reached PPO
     env.close()
     eval_env.close()
+
+
+def _random_observations(n=2000, seed=0):
+    env = gym.make("rotorgym/Hover-v0", airframe="cf2x", action_mode="ctbr")
+    rng = np.random.default_rng(seed)
+    obs, _ = env.reset(seed=seed)
+    out = []
+    while len(out) < n:
+        obs, _, terminated, truncated, _ = env.step(rng.uniform(-1, 1, 4).astype(np.float32))
+        out.append(obs)
+        if terminated or truncated:
+            obs, _ = env.reset()
+    env.close()
+    return np.stack(out)
+
+
+def test_from_sb3_equals_the_models_deterministic_action():
+    env = gym.make("rotorgym/Hover-v0", airframe="cf2x", action_mode="ctbr")
+    model = PPO("MlpPolicy", env, n_steps=256, batch_size=64, seed=0, device="cpu")
+    model.learn(512)
+    with torch.no_grad():  # weights far from the initial ones, so every unit matters
+        gen = torch.Generator().manual_seed(0)
+        for p in model.policy.parameters():
+            p.add_(0.3 * torch.randn(p.shape, generator=gen))
+    policy = rotorgym.policies.from_sb3(model)
+    obs = _random_observations()
+    want, _ = model.predict(obs, deterministic=True)
+    got = policy(obs)
+    assert np.abs(want).max() == 1.0 and 0 < np.mean(np.abs(want) < 1.0) < 1, "both clipped and free actions"
+    np.testing.assert_allclose(got, want, rtol=0, atol=2e-6)
+    env.close()
+
+
+def test_from_torch_equals_the_module():
+    torch.manual_seed(0)
+    net = torch.nn.Sequential(torch.nn.Linear(34, 48), torch.nn.ReLU(), torch.nn.Linear(48, 4))
+    obs = _random_observations(500)
+    with torch.no_grad():
+        want = net(torch.as_tensor(obs)).clamp(-1, 1).numpy()
+    np.testing.assert_allclose(rotorgym.policies.from_torch(net)(obs), want, rtol=0, atol=2e-6)
+    with pytest.raises(ValueError, match="Dropout"):
+        rotorgym.policies.from_torch(torch.nn.Sequential(torch.nn.Linear(34, 4), torch.nn.Dropout()))
+    with pytest.raises(ValueError, match="mixes"):
+        rotorgym.policies.from_torch(
+            torch.nn.Sequential(
+                torch.nn.Linear(34, 8), torch.nn.Tanh(), torch.nn.Linear(8, 8), torch.nn.ReLU(), torch.nn.Linear(8, 4)
+            )
+        )
