@@ -130,3 +130,45 @@ fn hover_resets_draw_new_set_points_and_starts() {
     assert_eq!(a.state, again.state);
     assert_eq!(a.reference, again.reference);
 }
+
+#[test]
+fn observation_delay_returns_the_observation_of_d_steps_ago_and_keeps_info_true() {
+    let delay = 3;
+    let mut config = EnvConfig::new(Task::Track(ScenarioName::Helix));
+    config.observation_delay = delay;
+    let mut late = Env::new(config, 0).unwrap();
+    let mut now = track(ScenarioName::Helix);
+    let first = late.reset(Some(5), None);
+    let reset = now.reset(Some(5), None);
+    assert_eq!(first.observation, reset.observation);
+    let mut history = vec![reset.observation];
+    let base = hover_action();
+    for k in 1..=40usize {
+        let wobble = 0.02 * (k as f32 * 0.7).sin();
+        let action = base.map(|a| a + wobble);
+        let (l, _) = late.step(&action).unwrap();
+        let (n, _) = now.step(&action).unwrap();
+        history.push(n.observation);
+        // The truth is the same; the observation is that of step k − d (the reset's before).
+        assert_eq!(l.state, n.state);
+        assert_eq!(l.observation, history[k.saturating_sub(delay)], "step {k}");
+    }
+    late.reset(Some(6), None);
+    let (after, _) = late.step(&base).unwrap();
+    let fresh = now.reset(Some(6), None);
+    assert_eq!(
+        after.observation, fresh.observation,
+        "a reset refills the delay with its own observation"
+    );
+}
+
+#[test]
+fn observation_delay_beyond_its_maximum_is_refused() {
+    let mut config = EnvConfig::new(Task::Hover);
+    config.observation_delay = rotorgym::env::MAX_OBSERVATION_DELAY + 1;
+    let msg = match Env::new(config, 0) {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("a delay of MAX_OBSERVATION_DELAY + 1 was accepted"),
+    };
+    assert!(msg.contains("observation_delay"), "{msg}");
+}

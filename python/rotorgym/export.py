@@ -89,7 +89,10 @@ setpoint: the reference position (NED, m) of a set point at rest; or a dict with
 "position", "velocity" (m/s) and "preview" (the reference positions at t + PREVIEW_TIMES,
 shape (4, 3)) for a moving reference. last_action: the action last given to the policy's
 plant (the policy's previous output; zeros at the start). memory: what the observation
-keeps between steps, returned for the next call (None: nothing yet).
+keeps between steps, returned for the next call: None at the episode's first call (the
+reset), then what the previous call returned. With OBSERVATION_DELAY = d > 0 it holds the
+last d observations, and build returns the one of d calls ago (the first call's until then),
+as the environment does.
 """
 
 import numpy as np
@@ -100,6 +103,7 @@ OBS_HIGH = np.array({obs_high}, dtype=np.float32)
 PREVIEW_TIMES = {preview_times}
 VELOCITY_SCALE = {velocity_scale!r}
 RATE_SCALE = {rate_scale!r}
+OBSERVATION_DELAY = {observation_delay}
 
 
 def rotation(quaternion):
@@ -137,7 +141,12 @@ def build(estimate, setpoint, last_action, memory=None):
             (preview.reshape(len(PREVIEW_TIMES), 3) - p).reshape(-1),
         ]
     ).astype(np.float32)
-    return np.clip(obs, -OBS_HIGH, OBS_HIGH), memory
+    obs = np.clip(obs, -OBS_HIGH, OBS_HIGH)
+    if OBSERVATION_DELAY == 0:
+        return obs, memory
+    queue = [obs] * OBSERVATION_DELAY if memory is None else list(memory)
+    queue.append(obs)
+    return queue.pop(0), tuple(queue)
 '''
 
 
@@ -159,6 +168,7 @@ def observation_module(env_kwargs: Mapping[str, Any], path: str | os.PathLike[st
         preview_times=tuple(_native.OBS_PREVIEW_TIMES),
         velocity_scale=_native.OBS_VELOCITY_SCALE,
         rate_scale=_native.OBS_RATE_SCALE,
+        observation_delay=int(env_kwargs.get("observation_delay", 0)),
     )
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -83,11 +83,18 @@ pub struct EnvConfig {
     pub action: ActionConfig,
     /// Transport delay of the action, whole control steps (0 = none).
     pub action_delay: usize,
+    /// Latency of the observation, whole control steps (0 = none): the observation returned
+    /// after step k is the one of step k − d (the reset's until then); `info` stays the
+    /// truth of step k. At most [`MAX_OBSERVATION_DELAY`].
+    pub observation_delay: usize,
     /// Domain randomization of each episode's plant (empty by default).
     pub randomization: Randomization,
     /// The envelope `random` references are drawn within (Track `random` only).
     pub random_limits: RandomLimits,
 }
+
+/// Largest observation delay, control steps (1 s at the thesis's 10 ms step).
+pub const MAX_OBSERVATION_DELAY: usize = 100;
 
 /// Largest number of environments in one batch.
 pub const MAX_NUM_ENVS: usize = 1 << 17;
@@ -124,6 +131,7 @@ impl EnvConfig {
                 gains: a.gains,
             },
             action_delay: 0,
+            observation_delay: 0,
             randomization: Randomization::default(),
             random_limits: RandomLimits::default(),
         })
@@ -188,6 +196,12 @@ impl EnvConfig {
         self.volume.validate()?;
         self.action.limits.validate()?;
         self.action.gains.validate()?;
+        if self.observation_delay > MAX_OBSERVATION_DELAY {
+            return Err(Error::InvalidParameter(format!(
+                "observation_delay = {} steps exceeds the maximum of {MAX_OBSERVATION_DELAY}",
+                self.observation_delay
+            )));
+        }
         let lagless = self.physics.effects.motor_time_constant == 0.0;
         if self.action.mode != ActionMode::Motor
             && lagless

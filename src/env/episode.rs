@@ -84,6 +84,8 @@ pub struct Episode {
     gust_seed: u64,
     /// Actions waiting out the transport delay, oldest first.
     delayed: VecDeque<[f32; 4]>,
+    /// Observations waiting out the observation delay, oldest first.
+    latent: VecDeque<[f32; OBS_DIM]>,
     reference: Box<dyn Scenario>,
     t: f64,
     steps: u64,
@@ -171,6 +173,7 @@ impl Episode {
             plant,
             gust_seed: 0,
             delayed: VecDeque::new(),
+            latent: VecDeque::new(),
             reference,
             t: 0.0,
             steps: 0,
@@ -339,6 +342,24 @@ impl Episode {
         );
     }
 
+    /// Replaces `observation` by the one `observation_delay` steps old: after a reset the
+    /// queue is filled with the reset's observation.
+    fn delay_observation(&mut self, observation: &mut [f32; OBS_DIM], after_reset: bool) {
+        let delay = self.config.observation_delay;
+        if delay == 0 {
+            return;
+        }
+        if after_reset {
+            self.latent.clear();
+            self.latent.extend(std::iter::repeat_n(*observation, delay));
+            return;
+        }
+        self.latent.push_back(*observation);
+        if let Some(old) = self.latent.pop_front() {
+            *observation = old;
+        }
+    }
+
     /// Measures the body's state and builds the snapshot returned to the user; after a
     /// reset the reported thrust is zero.
     pub fn snapshot(&mut self, body: &BodyReading, after_reset: bool) -> Snapshot {
@@ -346,6 +367,7 @@ impl Episode {
         let measurement = self.measure(&state);
         let mut observation = [0.0f32; OBS_DIM];
         self.observe(&measurement, &mut observation);
+        self.delay_observation(&mut observation, after_reset);
         let q = body.attitude.quaternion();
         Snapshot {
             observation,

@@ -17,7 +17,7 @@ pub mod termination;
 
 pub use batch::BatchEnv;
 pub use batch_output::{BatchBuffers, BatchOutput, SpareSets, BATCH_FIELDS};
-pub use config::{EnvConfig, SensorNoise};
+pub use config::{EnvConfig, SensorNoise, MAX_OBSERVATION_DELAY};
 pub use episode::{action_to_thrust, thrust_to_action, Episode, Snapshot, StepReport};
 pub use observation::OBS_DIM;
 pub use overrides::ParamValue;

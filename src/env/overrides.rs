@@ -13,7 +13,7 @@ use super::config::EnvConfig;
 use super::randomize::Randomization;
 
 /// Names accepted by [`EnvConfig::apply`], with their meaning and unit.
-pub const OVERRIDES: [(&str, &str); 47] = [
+pub const OVERRIDES: [(&str, &str); 48] = [
     (
         "airframe",
         "airframe preset: \"thesis\" (default) or \"cf2x\"; applied before the other keywords",
@@ -40,6 +40,10 @@ pub const OVERRIDES: [(&str, &str); 47] = [
     (
         "action_delay",
         "transport delay of the action, whole control steps",
+    ),
+    (
+        "observation_delay",
+        "latency of the observation, whole control steps (info stays the truth)",
     ),
     (
         "thrust_coefficient",
@@ -207,6 +211,7 @@ impl EnvConfig {
             "rate_damping" => self.action.gains.rate_damping = value.list::<3>(key)?,
             "attitude_gain" => self.action.gains.attitude = value.number(key)?,
             "action_delay" => self.action_delay = value.whole(key)?,
+            "observation_delay" => self.observation_delay = value.whole(key)?,
             _ => return Ok(false),
         }
         Ok(true)

@@ -115,8 +115,8 @@ FLU_FRD = np.diag([1.0, -1.0, -1.0])
 
 
 def flown_states(env_kwargs: dict, steps: int = 150, seed: int = 3):
-    """(estimate in NED/FRD, set point, last action, the env's observation) after each step of
-    random actions on Hover-v0, from the env's own truth."""
+    """(estimate in NED/FRD, set point, last action, the env's observation) at the reset and
+    after each step of random actions on Hover-v0, from the env's own truth."""
     import gymnasium as gym
 
     env = gym.make("rotorgym/Hover-v0", **env_kwargs)
@@ -125,19 +125,20 @@ def flown_states(env_kwargs: dict, steps: int = 150, seed: int = 3):
     last = np.zeros(4, np.float32)
     out = []
     for _ in range(steps):
-        action = rng.uniform(-0.3, 0.3, 4).astype(np.float32)
-        obs, _, terminated, truncated, info = env.step(action)
-        last = action
         s, q = info["state"], info["quaternion"]
         estimate = {"position": s[0:3], "velocity": matrix(q) @ s[6:9], "quaternion": q, "rates": s[9:12]}
         out.append((estimate, info["reference"], last.copy(), obs))
+        last = rng.uniform(-0.3, 0.3, 4).astype(np.float32)
+        obs, _, terminated, truncated, info = env.step(last)
         if terminated or truncated:
             break
     env.close()
     return out
 
 
-@pytest.mark.parametrize("env_kwargs", [{}, {"airframe": "cf2x", "action_mode": "ctbr"}])
+@pytest.mark.parametrize(
+    "env_kwargs", [{}, {"airframe": "cf2x", "action_mode": "ctbr"}, {"airframe": "cf2x", "observation_delay": 3}]
+)
 def test_observation_module_equals_the_env_observation(tmp_path: Path, env_kwargs: dict) -> None:
     import importlib.util
     import sys
@@ -152,13 +153,17 @@ def test_observation_module_equals_the_env_observation(tmp_path: Path, env_kwarg
     assert module.ENV_KWARGS == env_kwargs
     states = flown_states(env_kwargs)
     assert len(states) > 100
+    memory = None
     for estimate, setpoint, last, obs in states:
-        built, memory = module.build(estimate, setpoint, last)
-        assert built.dtype == np.float32 and memory is None
-        np.testing.assert_allclose(built, obs, rtol=0, atol=1e-6)
         # A moving reference given at rest is the set point.
         still = {"position": setpoint, "velocity": np.zeros(3), "preview": np.tile(setpoint, (4, 1))}
-        np.testing.assert_array_equal(module.build(estimate, still, last)[0], built)
+        np.testing.assert_array_equal(
+            module.build(estimate, still, last, memory)[0], module.build(estimate, setpoint, last, memory)[0]
+        )
+        built, memory = module.build(estimate, setpoint, last, memory)
+        assert built.dtype == np.float32
+        assert (memory is None) == (env_kwargs.get("observation_delay", 0) == 0)
+        np.testing.assert_allclose(built, obs, rtol=0, atol=1e-6)
 
 
 #: Half turns: about (1, 1, 0)/sqrt 2 (ENU <-> NED) and about x (FLU <-> FRD).

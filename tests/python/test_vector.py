@@ -138,3 +138,25 @@ def test_single_env_pickles_and_runs_in_sync_and_async_vector_envs():
         asyn.close()
         sync.close()
 
+
+
+def test_observation_delay_is_the_same_single_and_vectorized():
+    kw = {"airframe": "cf2x", "action_mode": "ctbr", "observation_delay": 2}
+    seeds = [1, 2, 3]
+    venv = gym.make_vec("rotorgym/Hover-v0", len(seeds), vectorization_mode="vector_entry_point", **kw)
+    envs = [gym.make("rotorgym/Hover-v0", **kw) for _ in seeds]
+    undelayed = gym.make("rotorgym/Hover-v0", airframe="cf2x", action_mode="ctbr")
+    obs, _ = venv.reset(seed=seeds)
+    singles = [e.reset(seed=s)[0] for e, s in zip(envs, seeds)]
+    history = [undelayed.reset(seed=seeds[0])[0]]
+    np.testing.assert_array_equal(obs, np.stack(singles))
+    rng = np.random.default_rng(0)
+    for k in range(1, 40):
+        actions = rng.uniform(-0.2, 0.2, (len(seeds), 4)).astype(np.float32)
+        obs, _, term, trunc, _ = venv.step(actions)
+        singles = [e.step(a)[0] for e, a in zip(envs, actions)]
+        history.append(undelayed.step(actions[0])[0])
+        assert not term.any() and not trunc.any()
+        np.testing.assert_array_equal(obs, np.stack(singles))
+        np.testing.assert_array_equal(obs[0], history[max(0, k - 2)])
+    venv.close()
