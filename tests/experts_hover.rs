@@ -1,8 +1,9 @@
 //! Every expert reaches and holds the Hover-v0 set point from the task's random starts
 //! (seeds 500–519: up to ~1.7 m away, tilted up to 0.3 rad, moving and turning) on both
 //! airframes as shipped (the Crazyflie with its 0.15 s motor lag) in every action mode,
-//! through the environment (rapier physics): no crash, and the final position error
-//! within 1.25× the worst measured with `examples/expert_plants.rs`
+//! through the environment (rapier physics): no crash, the final position error of every
+//! start within 1.25× the worst measured with `examples/expert_plants.rs` and their mean
+//! within 1.25× the mean this test measured
 //! (`cargo run --release --example expert_plants -- all thesis,cf2x all hover 20`; the
 //! tables of docs/experts-on-every-plant.md). Before the `hover` task had its own weights
 //! and tilt limit (`control::defaults::HOVER_Q`, `HOVER_MAX_TILT`), the SDRE crashed 20 of
@@ -49,6 +50,37 @@ fn measured_worst(expert: &str, airframe: &str, mode: &str) -> f64 {
     }
 }
 
+/// Measured mean final position error (m) over [`SEEDS`].
+fn measured_mean(expert: &str, airframe: &str, mode: &str) -> f64 {
+    match (airframe, mode, expert) {
+        ("thesis", "motor", "mpc") => 0.009554006,
+        ("thesis", "motor", "sdre") => 0.000006537,
+        ("thesis", "motor", "nmpc") => 0.007001172,
+        ("thesis", "motor", "blended") => 0.003215517,
+        ("thesis", "ctbr", "mpc") => 0.008822964,
+        ("thesis", "ctbr", "sdre") => 0.000006519,
+        ("thesis", "ctbr", "nmpc") => 0.006661102,
+        ("thesis", "ctbr", "blended") => 0.003062482,
+        ("thesis", "attitude", "mpc") => 0.007090090,
+        ("thesis", "attitude", "sdre") => 0.000006508,
+        ("thesis", "attitude", "nmpc") => 0.006590608,
+        ("thesis", "attitude", "blended") => 0.003059721,
+        ("cf2x", "motor", "mpc") => 0.006250646,
+        ("cf2x", "motor", "sdre") => 0.000008529,
+        ("cf2x", "motor", "nmpc") => 0.005739751,
+        ("cf2x", "motor", "blended") => 0.004194755,
+        ("cf2x", "ctbr", "mpc") => 0.005692497,
+        ("cf2x", "ctbr", "sdre") => 0.000008305,
+        ("cf2x", "ctbr", "nmpc") => 0.007452792,
+        ("cf2x", "ctbr", "blended") => 0.004021056,
+        ("cf2x", "attitude", "mpc") => 0.010133641,
+        ("cf2x", "attitude", "sdre") => 0.000010303,
+        ("cf2x", "attitude", "nmpc") => 0.007206673,
+        ("cf2x", "attitude", "blended") => 0.003665732,
+        _ => unreachable!("no measurement for {expert} {airframe} {mode}"),
+    }
+}
+
 fn check(airframe: &str, mode: &str) {
     let kw = vec![
         ("airframe".to_string(), ParamValue::Text(airframe.into())),
@@ -64,6 +96,7 @@ fn check(airframe: &str, mode: &str) {
     for expert in ["mpc", "sdre", "nmpc", "blended"] {
         let worst = measured_worst(expert, airframe, mode);
         let runs = rollout_many(&jobs, expert, &ControllerOptions::default()).unwrap();
+        let mut total = 0.0;
         for (d, seed) in runs.iter().zip(SEEDS) {
             assert!(
                 !d.terminated,
@@ -78,7 +111,16 @@ fn check(airframe: &str, mode: &str) {
                 err <= 1.25 * worst,
                 "{expert} {airframe} {mode} seed {seed}: final error {err} m, measured worst {worst} m"
             );
+            total += err;
         }
+        // Each start within 1.25× the worst, and together within 1.25× the mean: a law
+        // that holds the set point several times worse from most starts fails here.
+        let mean = total / runs.len() as f64;
+        let measured = measured_mean(expert, airframe, mode);
+        assert!(
+            mean <= 1.25 * measured,
+            "{expert} {airframe} {mode}: mean final error {mean} m, measured {measured} m"
+        );
     }
 }
 

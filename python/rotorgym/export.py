@@ -28,6 +28,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
+
 from . import _native
 from .policies import MlpPolicy
 
@@ -90,9 +92,11 @@ setpoint: the reference position (NED, m) of a set point at rest; or a dict with
 shape (4, 3)) for a moving reference. last_action: the action last given to the policy's
 plant (the policy's previous output; zeros at the start). memory: what the observation
 keeps between steps, returned for the next call: None at the episode's first call (the
-reset), then what the previous call returned. With OBSERVATION_DELAY = d > 0 it holds the
-last d observations, and build returns the one of d calls ago (the first call's until then),
-as the environment does.
+reset), then what the previous call returned. With a delay d > 0 (OBSERVATION_DELAY, the
+environment's observation_delay, unless delay= says otherwise) it holds the last d
+observations, and build returns the one of d calls ago (the first call's until then), as the
+environment does. The delay stands for the latency of a state estimate: an estimate that
+already arrives late on the drone is built with delay=0, not delayed a second time.
 """
 
 import numpy as np
@@ -118,8 +122,9 @@ def rotation(quaternion):
     )
 
 
-def build(estimate, setpoint, last_action, memory=None):
+def build(estimate, setpoint, last_action, memory=None, delay=None):
     """(observation float32 (OBS_DIM,), memory) for one control step."""
+    delay = OBSERVATION_DELAY if delay is None else int(delay)
     p = np.asarray(estimate["position"], dtype=np.float64)
     v = np.asarray(estimate["velocity"], dtype=np.float64)
     rates = np.asarray(estimate["rates"], dtype=np.float64)
@@ -142,9 +147,9 @@ def build(estimate, setpoint, last_action, memory=None):
         ]
     ).astype(np.float32)
     obs = np.clip(obs, -OBS_HIGH, OBS_HIGH)
-    if OBSERVATION_DELAY == 0:
+    if delay == 0:
         return obs, memory
-    queue = [obs] * OBSERVATION_DELAY if memory is None else list(memory)
+    queue = [obs] * delay if memory is None else list(memory)
     queue.append(obs)
     return queue.pop(0), tuple(queue)
 '''
@@ -155,11 +160,14 @@ def observation_module(env_kwargs: Mapping[str, Any], path: str | os.PathLike[st
     with ``env_kwargs`` from a state estimate: ``build(estimate, setpoint, last_action,
     memory=None) -> (obs, memory)`` (its docstring gives the inputs, NED/FRD). Its output
     equals the environment's observation for the same state. ``env_kwargs`` are recorded in
-    the module (``ENV_KWARGS``) and must be JSON data."""
+    the module (``ENV_KWARGS``) and must be JSON data; keywords the environment refuses are
+    refused here, with its error."""
     try:
         kwargs_text = json.dumps(dict(env_kwargs), sort_keys=True)
     except TypeError as e:
         raise TypeError(f"env_kwargs must be JSON data (they are recorded in the module): {e}") from None
+    env_id = "rotorgym/Track-v0" if "scenario" in env_kwargs else "rotorgym/Hover-v0"
+    gym.make(env_id, **env_kwargs).close()
     text = _OBSERVATION_MODULE.format(
         version=_native.__version__,
         env_kwargs=repr(json.loads(kwargs_text)),

@@ -46,7 +46,8 @@ pub(super) fn declarations() -> String {
          * attitude body FRD -> world NED (any norm), gyro rates p q r (rad/s); the reference\n \
          * position now (m) and its velocity (m/s; NULL for a set point at rest); the reference\n \
          * positions at t + {times} s, x y z each (NULL: all at reference, a set point); the\n \
-         * previous action given to the env (the policy's last output; zeros at the start). */\n\
+         * previous action given to the env (the policy's last output; zeros at the start). No\n \
+         * observation_delay is applied: on the drone the estimate's own latency is that delay. */\n\
          void rotorgym_observation(const float position[3], const float velocity[3],\n    \
          const float quaternion[4], const float rates[3], const float reference[3],\n    \
          const float reference_velocity[3], const float preview[3 * ROTORGYM_PREVIEW_POINTS],\n    \

@@ -69,7 +69,8 @@ def test_c_equals_the_policy(tmp_path: Path, sizes: tuple[int, ...], activation:
     for k in range(N_OBS):
         fn(obs[k].ctypes.data_as(ctypes.POINTER(ctypes.c_float)), out[k].ctypes.data_as(ctypes.POINTER(ctypes.c_float)))
     assert np.max(np.abs(out - policy(obs))) <= 1e-6
-    assert np.max(np.abs(out - reference(layers, obs, lo, hi, activation))) <= 2e-6
+    # Measured 1.13e-6 at most (the 256-wide student), float32 against float64.
+    assert np.max(np.abs(out - reference(layers, obs, lo, hi, activation))) <= 1.25 * 1.13e-6
     # Sizes: every parameter is counted once, and two buffers of the widest layer.
     n_params = sum(w.size + b.size for w, b in layers) + 2 * (sizes[0] + sizes[-1])
     assert written.parameter_bytes == 4 * n_params
@@ -91,12 +92,22 @@ def test_onnx_equals_the_policy(tmp_path: Path, sizes: tuple[int, ...], activati
     (got,) = session.run(None, {"obs": obs})
     assert got.dtype == np.float32 and got.shape == (N_OBS, sizes[-1])
     # onnxruntime's MatMul sums in its own blocked order: both it and MlpPolicy are within
-    # single-precision rounding of the float64 pass (at most 1.4e-6 apart measured on these
+    # single-precision rounding of the float64 pass (at most 1.32e-6 apart measured on these
     # shapes), not within each other's last bits.
-    assert np.max(np.abs(got - policy(obs))) <= 2e-6
-    assert np.max(np.abs(got - reference(layers, obs, lo, hi, activation))) <= 2e-6
+    assert np.max(np.abs(got - policy(obs))) <= 1.25 * 1.32e-6
+    assert np.max(np.abs(got - reference(layers, obs, lo, hi, activation))) <= 1.25 * 1.19e-6
     (one,) = session.run(None, {"obs": obs[:1]})
     np.testing.assert_array_equal(one, got[:1])
+
+
+def test_observation_module_refuses_what_the_env_refuses(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="not_a_keyword"):
+        rotorgym.export.observation_module({"not_a_keyword": 1}, tmp_path / "a.py")
+    with pytest.raises(ValueError, match="observation_delay"):
+        rotorgym.export.observation_module({"observation_delay": 101}, tmp_path / "b.py")
+    with pytest.raises(TypeError, match="JSON"):
+        rotorgym.export.observation_module({"wind": object()}, tmp_path / "c.py")
+    assert not list(tmp_path.iterdir())
 
 
 def test_export_refuses_what_is_not_an_mlp_policy(tmp_path: Path) -> None:
@@ -160,10 +171,14 @@ def test_observation_module_equals_the_env_observation(tmp_path: Path, env_kwarg
         np.testing.assert_array_equal(
             module.build(estimate, still, last, memory)[0], module.build(estimate, setpoint, last, memory)[0]
         )
+        undelayed, _ = module.build(estimate, setpoint, last, None, delay=0)
         built, memory = module.build(estimate, setpoint, last, memory)
+        if module.OBSERVATION_DELAY == 0:
+            np.testing.assert_array_equal(undelayed, built)
         assert built.dtype == np.float32
         assert (memory is None) == (env_kwargs.get("observation_delay", 0) == 0)
-        np.testing.assert_allclose(built, obs, rtol=0, atol=1e-6)
+        # The same float64 arithmetic as the environment's, cast once: equal.
+        np.testing.assert_array_equal(built, obs)
 
 
 #: Half turns: about (1, 1, 0)/sqrt 2 (ENU <-> NED) and about x (FLU <-> FRD).
@@ -224,9 +239,9 @@ def test_c_observation_equals_the_env_observation_from_z_up_frames(tmp_path: Pat
             ptr(np.asarray(last, np.float32)),
             ptr(built),
         )
-        # Float32 arithmetic on float32 inputs: within a few units in the last place of
-        # entries up to 10.
-        np.testing.assert_allclose(built, obs, rtol=0, atol=2e-6)
+        # Float32 arithmetic on float32 inputs against the env's float64 cast once:
+        # measured 1.5e-7 at most.
+        np.testing.assert_allclose(built, obs, rtol=0, atol=1.25 * 1.5e-7)
 
 
 def quat_product(a: np.ndarray, b: np.ndarray) -> np.ndarray:

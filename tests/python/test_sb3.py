@@ -283,7 +283,8 @@ def test_from_sb3_equals_the_models_deterministic_action():
     want, _ = model.predict(obs, deterministic=True)
     got = policy(obs)
     assert np.abs(want).max() == 1.0 and 0 < np.mean(np.abs(want) < 1.0) < 1, "both clipped and free actions"
-    np.testing.assert_allclose(got, want, rtol=0, atol=2e-6)
+    # Float32 rounding apart (torch sums in its own order): measured 1.85e-6 at most.
+    np.testing.assert_allclose(got, want, rtol=0, atol=1.25 * 1.85e-6)
     env.close()
 
 
@@ -293,7 +294,8 @@ def test_from_torch_equals_the_module():
     obs = _random_observations(500)
     with torch.no_grad():
         want = net(torch.as_tensor(obs)).clamp(-1, 1).numpy()
-    np.testing.assert_allclose(rotorgym.policies.from_torch(net)(obs), want, rtol=0, atol=2e-6)
+    # Measured 2.4e-7 at most (float32 rounding).
+    np.testing.assert_allclose(rotorgym.policies.from_torch(net)(obs), want, rtol=0, atol=1.25 * 2.4e-7)
     with pytest.raises(ValueError, match="Dropout"):
         rotorgym.policies.from_torch(torch.nn.Sequential(torch.nn.Linear(34, 4), torch.nn.Dropout()))
     with pytest.raises(ValueError, match="mixes"):

@@ -240,8 +240,9 @@ mod tests {
     }
 
     /// With the rotor lag in the loop, the lag-aware gain is stabilizing (a perturbation of
-    /// the discretized 16-state hover model decays to below 1e-4 in 10 s; measured 1.7e-5),
-    /// while the 12-state law on the same lagging rotors diverges (measured: grown 4e14×).
+    /// the discretized 16-state hover model decays in 10 s to 1.7e-5 of its size, held to
+    /// 1.25× that), while the 12-state law on the same lagging rotors diverges (measured:
+    /// grown 3.9e14×, held to more than 1e12×).
     #[test]
     fn the_lagged_fallback_stabilizes_the_lagging_rotors_and_the_plain_law_does_not() {
         let p = cf2x();
@@ -266,12 +267,9 @@ mod tests {
         let with_lag = decay(&closed(&lagged.k, &lagged.k_rotor.unwrap()));
         let without = decay(&closed(&plain.k, &Matrix4::zeros()));
         assert!(
-            with_lag < 1e-4,
+            with_lag < 1.25 * 1.7e-5,
             "lag-aware law after 10 s: {with_lag} (plain: {without})"
         );
-        assert!(
-            with_lag < without,
-            "lag-aware {with_lag} vs plain {without}"
-        );
+        assert!(without > 1e12, "the plain law on lagging rotors: {without}");
     }
 }
