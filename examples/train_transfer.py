@@ -19,7 +19,14 @@ The recipes (``--recipe``), the ablation of ``docs/transfer.md``:
   controller (``inner_loop="crazyflie"``), with its rate and attitude gains each within
   ±30 %, its loop rate in [250, 500] Hz, the motor time constant in [0.04, 0.15] s (the
   published identifications of the Crazyflie's motors, docs/airframes.md), an action delay
-  of 0 or 1 step, and the BMI088 gyro and a motion-capture estimate in the observation.
+  of 0 or 1 step, and the BMI088 gyro and a motion-capture estimate in the observation;
+  trained with the action-change penalty's weight raised from the env's 0.05 to 3
+  (``reward_action``, training only: the evaluation and ``recipe.json``'s ``env_kwargs``
+  fly the task's own reward). Without it the policy learns to hold its collective in the
+  firmware's thrust cap and to modulate its thrust through chattering rate commands, which
+  a rate loop other than the firmware's does not reproduce (docs/transfer.md).
+
+``recipe.json`` records the training-only reward weights under ``training_reward``.
 """
 
 from __future__ import annotations
@@ -55,6 +62,7 @@ RECIPES: dict[str, dict[str, Any]] = {
             "loop_rate": [250.0, 500.0],
             "action_delay": [0, 1],
         },
+        "reward_action": 3.0,
     },
 }
 
@@ -154,6 +162,7 @@ def train(
         "wall_s": res.wall_s,
         "final_eval": res.final_eval,
         "fold_max_abs_error": fold_error,
+        "training_reward": {k: v for k, v in cfg.env_kwargs.items() if k.startswith("reward_")},
     }
     return write_policy_dir(out, policy, tf.eval_kwargs(cfg), task, meta)
 

@@ -1,6 +1,7 @@
 //! `inner_loop="crazyflie"`: the firmware's rate and attitude PIDs in the physics, held to
-//! the closed-form response of their linearization about hover, and the randomized
-//! inner-loop parameters (gain factors, loop rate) within their ranges, per seed.
+//! the closed-form response of their linearization about hover, with and without the rate
+//! PID's derivative term (`rate_damping_scale`). The randomized inner-loop parameters are
+//! held within their ranges, per seed, by `src/env/randomize.rs`'s tests.
 
 use nalgebra::Vector3;
 use rotorgym::env::{Env, EnvConfig, ParamValue, Task};
@@ -125,6 +126,40 @@ fn roll_rate_step_follows_the_linearized_firmware_loop() {
     // Measured 1.25e-4 rad/s on a 0.5 rad/s step (the √F motor lag and the int16
     // truncations are the nonlinear parts): held to 1.25× that.
     assert!(worst < 1.25 * 1.25e-4, "worst {worst} rad/s");
+}
+
+#[test]
+fn an_undamped_rate_pid_follows_the_linearized_loop_without_its_derivative_term() {
+    // rate_damping_scale = 0 removes pid_rate.roll_kd; the rate loop is then a PI loop.
+    let (mut e, hover, mut linear) = at_hover("ctbr", 0.05, None);
+    let fixed = vec![("rate_damping_scale".to_string(), num(0.0))];
+    e.reset_with_plant(
+        Some(0),
+        Some(hover_state(Vector3::new(0.0, 0.0, -1.0))),
+        &fixed,
+    )
+    .unwrap();
+    linear.rate.kd = 0.0;
+    let damped = LinearRoll {
+        rate: CrazyflieGains::CF2.rate[0],
+        ..linear
+    };
+    let p_cmd = 0.05 * e.episode().config().action.limits.rates[0];
+    let steps = 30;
+    let reference = linear.response(p_cmd, 5 * steps + 1);
+    let with_kd = damped.response(p_cmd, 5 * steps + 1);
+    let (mut worst, mut apart) = (0.0f64, 0.0f64);
+    for k in 1..=steps {
+        let (snap, _) = e.step(&[hover, 0.05, 0.0, 0.0]).unwrap();
+        worst = worst.max((snap.state[idx::P] - reference[5 * k].0).abs());
+        apart = apart.max((with_kd[5 * k].0 - reference[5 * k].0).abs());
+    }
+    // The derivative term matters on this step: the two linear loops differ by far more
+    // than the env differs from the undamped one.
+    assert!(apart > 100.0 * worst, "apart {apart} worst {worst}");
+    // Measured 1.76e-4 rad/s on a 0.5 rad/s step (the linear loops differ by 0.163 rad/s):
+    // held to 1.25× that.
+    assert!(worst < 1.25 * 1.76e-4, "worst {worst} rad/s");
 }
 
 #[test]

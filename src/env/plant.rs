@@ -18,7 +18,8 @@ pub const MAX_ACTION_DELAY: usize = 100;
 /// attitude_gain_scale factors on the inner loops' gains (dimensionless, 1 = nominal);
 /// loop_rate the inner loops' rate, Hz; motor_fall_time_constant s (0 = the same as
 /// motor_time_constant); motor_noise the relative standard deviation of each rotor's
-/// thrust (dimensionless).
+/// thrust (dimensionless); rate_damping_scale a factor on the rate loop's derivative gains
+/// (dimensionless, 1 = nominal, 0 = none).
 pub const PLANT_VECTOR_NAMES: [&str; PLANT_DIM] = [
     "mass",
     "ixx",
@@ -42,10 +43,11 @@ pub const PLANT_VECTOR_NAMES: [&str; PLANT_DIM] = [
     "loop_rate",
     "motor_fall_time_constant",
     "motor_noise",
+    "rate_damping_scale",
 ];
 
 /// Length of the plant vector.
-pub const PLANT_DIM: usize = 22;
+pub const PLANT_DIM: usize = 23;
 
 /// The keys of [`PLANT_KEYS`] that take a list of 3: each sets the three consecutive
 /// entries of the plant vector from the given index of [`PLANT_VECTOR_NAMES`] on
@@ -143,6 +145,7 @@ impl Plant {
             self.inner_loop.loop_rate,
             e.motor_fall_time_constant,
             e.motor_noise,
+            self.inner_loop.rate_damping_scale,
         ]
     }
 
@@ -180,6 +183,7 @@ impl Plant {
             "loop_rate" => self.inner_loop.loop_rate = value,
             "motor_fall_time_constant" => e.motor_fall_time_constant = value,
             "motor_noise" => e.motor_noise = value,
+            "rate_damping_scale" => self.inner_loop.rate_damping_scale = value,
             "action_delay" => {
                 if !(value.is_finite() && value >= 0.0 && value.fract() == 0.0) {
                     return Err(Error::InvalidParameter(format!(

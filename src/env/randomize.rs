@@ -438,6 +438,7 @@ mod tests {
             ("loop_rate", range(250.0, 500.0)),
             ("motor_fall_time_constant", range(0.02, 0.08)),
             ("motor_noise", range(0.0, 0.05)),
+            ("rate_damping_scale", range(0.0, 1.3)),
         ];
         let nom = nominal().values();
         let mut bounds = [(0.0, 0.0); PLANT_DIM];

@@ -78,13 +78,17 @@ impl InnerLoop {
 }
 
 /// How one body's inner loops differ from the nominal ones (domain randomization of the
-/// flight controller): gain factors and the loop rate.
+/// flight controller): gain factors, the rate loop's damping and the loop rate.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LoopVariation {
     /// Factor on every rate-loop gain (dimensionless; 1 = nominal).
     pub rate_gain_scale: f64,
     /// Factor on every attitude-loop gain (dimensionless; 1 = nominal).
     pub attitude_gain_scale: f64,
+    /// Factor on the rate loop's derivative gains, on top of `rate_gain_scale`
+    /// (dimensionless, ≥ 0; 1 = nominal; 0 leaves no derivative action: a P rate loop for
+    /// rotorgym's loops, a PI one for the Crazyflie firmware's).
+    pub rate_damping_scale: f64,
     /// Rate the loops run at, Hz; a rate above the physics substep rate runs them at every
     /// substep.
     pub loop_rate: f64,
@@ -96,17 +100,26 @@ impl LoopVariation {
         Self {
             rate_gain_scale: 1.0,
             attitude_gain_scale: 1.0,
+            rate_damping_scale: 1.0,
             loop_rate,
         }
     }
 
-    /// Whether both gain factors are 1.
+    /// Whether every gain factor is 1.
     pub fn is_gain_nominal(&self) -> bool {
-        self.rate_gain_scale == 1.0 && self.attitude_gain_scale == 1.0
+        self.rate_gain_scale == 1.0
+            && self.attitude_gain_scale == 1.0
+            && self.rate_damping_scale == 1.0
     }
 
-    /// Refuses non-positive or non-finite factors and rates.
+    /// Refuses non-positive or non-finite factors and rates (the damping factor may be 0).
     pub fn validate(&self) -> Result<()> {
+        let d = self.rate_damping_scale;
+        if !(d.is_finite() && d >= 0.0) {
+            return Err(Error::InvalidParameter(format!(
+                "rate_damping_scale must be finite and ≥ 0, got {d}"
+            )));
+        }
         for (name, v) in [
             ("rate_gain_scale", self.rate_gain_scale),
             ("attitude_gain_scale", self.attitude_gain_scale),
@@ -166,12 +179,15 @@ pub struct InnerLoopGains {
 }
 
 impl InnerLoopGains {
-    /// These gains with the rate loop's (`rate`, `rate_damping`) × `v.rate_gain_scale` and
-    /// the attitude loop's × `v.attitude_gain_scale`.
+    /// These gains with the rate loop's (`rate`, `rate_damping`) × `v.rate_gain_scale`,
+    /// `rate_damping` also × `v.rate_damping_scale`, and the attitude loop's ×
+    /// `v.attitude_gain_scale`.
     pub fn scaled(&self, v: &LoopVariation) -> Self {
         Self {
             rate: self.rate.map(|g| g * v.rate_gain_scale),
-            rate_damping: self.rate_damping.map(|g| g * v.rate_gain_scale),
+            rate_damping: self
+                .rate_damping
+                .map(|g| g * v.rate_gain_scale * v.rate_damping_scale),
             attitude: self.attitude * v.attitude_gain_scale,
         }
     }

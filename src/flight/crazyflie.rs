@@ -37,7 +37,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use crate::error::{Error, Result};
 use crate::model::{QuadParams, RotorLayout, Thrust};
 
-use super::command::{InnerLoopGains, RotorCommand};
+use super::command::{InnerLoopGains, LoopVariation, RotorCommand};
 
 /// Largest motor command (the firmware's `UINT16_MAX`): the thrust `THRUST_MAX`.
 pub const MOTOR_COMMAND_MAX: f64 = 65535.0;
@@ -72,11 +72,12 @@ impl PidGains {
         }
     }
 
-    fn scaled(&self, s: f64) -> Self {
+    /// These gains with kp, ki and kd × `s`, and kd also × `damping`.
+    fn scaled(&self, s: f64, damping: f64) -> Self {
         Self {
             kp: self.kp * s,
             ki: self.ki * s,
-            kd: self.kd * s,
+            kd: self.kd * s * damping,
             integration_limit: self.integration_limit,
         }
     }
@@ -287,8 +288,9 @@ impl CrazyflieLoop {
 
     /// One update of the controller: the rotor thrusts (N, on the nominal scale) for
     /// `command` at `attitude` (body FRD → world NED) and gyro `rates` (rad/s, FRD), with
-    /// the rate PIDs' gains × `rate_scale`, the attitude PIDs' × `attitude_scale`, and loop
-    /// period `dt` (s).
+    /// the PIDs' gains varied by `variation` (the rate PIDs' × `rate_gain_scale`, their kd
+    /// also × `rate_damping_scale`, the attitude PIDs' × `attitude_gain_scale`; its loop
+    /// rate is not used here) and loop period `dt` (s).
     ///
     /// The PIDs start (after a reset, or after the motors were stopped) from zero integrals
     /// and the current measurement as the previous one, and the yaw set point from the
@@ -299,7 +301,7 @@ impl CrazyflieLoop {
         attitude: &UnitQuaternion<f64>,
         rates: &Vector3<f64>,
         memory: &mut CrazyflieMemory,
-        scales: (f64, f64),
+        variation: &LoopVariation,
         dt: f64,
     ) -> Thrust {
         let (collective, rate_command, angle_command, yaw_rate) = match *command {
@@ -340,7 +342,7 @@ impl CrazyflieLoop {
         };
         let mut rate_setpoint = [0.0; 3];
         for k in 0..3 {
-            let g = self.gains.attitude[k].scaled(scales.1);
+            let g = self.gains.attitude[k].scaled(variation.attitude_gain_scale, 1.0);
             rate_setpoint[k] = pid_update(
                 &g,
                 desired_angles[k] - angles[k],
@@ -357,7 +359,8 @@ impl CrazyflieLoop {
         }
         let mut out = [0.0; 3];
         for k in 0..3 {
-            let g = self.gains.rate[k].scaled(scales.0);
+            let g =
+                self.gains.rate[k].scaled(variation.rate_gain_scale, variation.rate_damping_scale);
             out[k] = saturate_int16(pid_update(
                 &g,
                 rate_setpoint[k] - gyro[k],

@@ -166,8 +166,8 @@ impl FlightController {
     }
 
     /// [`Self::thrust`] for one body whose loops vary from the nominal by `variation`:
-    /// every rate-loop gain × `rate_gain_scale`, every attitude-loop gain ×
-    /// `attitude_gain_scale`, and the loops run at `loop_rate` Hz (at most once per
+    /// every rate-loop gain × `rate_gain_scale` (its derivative gains also ×
+    /// `rate_damping_scale`), every attitude-loop gain × `attitude_gain_scale`, and the loops run at `loop_rate` Hz (at most once per
     /// substep, holding their rotor thrusts in between; from the first substep after a
     /// reset). With no variation this is [`Self::thrust`] for the rotorgym loops, bit for
     /// bit; the Crazyflie controller always runs at its loop rate.
@@ -201,10 +201,14 @@ impl FlightController {
         };
         let dt = if every_substep { h } else { period };
         let f = match &self.crazyflie {
-            Some(cf) => {
-                let scales = (variation.rate_gain_scale, variation.attitude_gain_scale);
-                cf.update(command, attitude, rates, &mut memory.crazyflie, scales, dt)
-            }
+            Some(cf) => cf.update(
+                command,
+                attitude,
+                rates,
+                &mut memory.crazyflie,
+                variation,
+                dt,
+            ),
             None => {
                 let gains = self.gains.scaled(variation);
                 self.thrust_with(&gains, dt, command, attitude, rates, memory)

@@ -20,7 +20,8 @@ def test_keywords_and_plant_vector_names():
     names = dict(rotorgym.PARAMETERS)
     for key in ("motor_fall_time_constant", "motor_noise", "motor_noise_time", "battery"):
         assert key in names, key
-    assert tuple(rotorgym.PLANT_PARAMETERS[-2:]) == ("motor_fall_time_constant", "motor_noise")
+    names = rotorgym.PLANT_PARAMETERS
+    assert names[names.index("motor_fall_time_constant") + 1] == "motor_noise"
     _, info = gym.make("rotorgym/Hover-v0", **MOTORS).reset(seed=0)
     assert info["plant"]["motor_fall_time_constant"] == 0.1
     assert info["plant"]["motor_noise"] == pytest.approx(0.03)

@@ -76,3 +76,21 @@ def test_the_observation_module_reproduces_the_env(policy_dir):
         obs, _, terminated, truncated, info = env.step(last)
         if terminated or truncated:
             break
+
+
+def test_the_training_reward_reaches_the_env(policy_dir):
+    """recipe.json records the transfer recipe's training-only action-change weight, and the
+    env built with it charges w ‖a − a⁻‖² / 16 (src/env/reward.rs) for a change of action."""
+    tt, _, recipe = policy_dir
+    weights = recipe["training_reward"]
+    assert weights == {k: v for k, v in tt.RECIPES["transfer"].items() if k.startswith("reward_")}
+    assert weights["reward_action"] > 0.05  # above the env's default weight
+    assert not any(k.startswith("reward_") for k in recipe["env_kwargs"])
+    env = gym.make("rotorgym/Hover-v0", **recipe["env_kwargs"], **weights)
+    env.reset(seed=0)
+    first = np.array([0.1, 0.0, 0.0, 0.0], np.float32)
+    second = np.array([-0.2, 0.05, -0.05, 0.1], np.float32)
+    env.step(first)
+    _, _, _, _, info = env.step(second)
+    change = float(np.sum((second.astype(np.float64) - first) ** 2))
+    assert info["reward_terms"]["action"] == pytest.approx(-weights["reward_action"] * change / 16.0, rel=1e-6)
