@@ -73,6 +73,7 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from _transfer_metrics import episode_figures, reference_position, setpoint
 
 Vec = npt.NDArray[np.float64]
 
@@ -484,9 +485,11 @@ def fly(
     rate_limits: Sequence[float],
     rule: CrashRule,
 ) -> dict[str, Any]:
-    """One episode from ``start``: the policy's command held over each control period of
-    ``dt`` s, RotorPy integrating at ``physics_hz``. Errors are ‖p − p_ref‖ after each
-    control step (as rotorgym's info["state"] after each env step)."""
+    """One episode from ``start`` (a Hover-v0 start, or a Track-v0 start with its reference;
+    see ``_transfer_metrics.py``): the policy's command held over each control period of
+    ``dt`` s, RotorPy integrating at ``physics_hz``. Errors are p − p_ref at the start and
+    after each control step (as rotorgym's info["state"] after each env step)."""
+    steps = int(start.get("steps", steps))  # a Track-v0 start has its scenario's length
     substeps = round(dt * physics_hz)
     if substeps < 1 or abs(substeps / physics_hz - dt) > 1e-12:
         raise ValueError(f"dt = {dt} s is not a whole number of {physics_hz:g} Hz physics steps")
@@ -497,19 +500,18 @@ def fly(
     if wind is not None:
         wind.warm_up()
     vehicle = make_vehicle(params, rate_gain, tau_m)
-    setpoint = np.asarray(start["setpoint_ned"], dtype=np.float64)
     state = rotorpy_state(start, hover_rotor_speed(params))
     if wind is not None:
         state["wind"] = wind.sample()
     last_action = np.zeros(4, np.float32)
     memory = None
-    errors: list[float] = []
+    errors: list[Vec] = [enu_to_ned(state["x"]) - reference_position(start, 0)]
     winds: list[Vec] = []
     max_tilt = 0.0
     cause: str | None = None
     saturated = 0
-    for _ in range(steps):
-        obs, memory = observation.build(estimate(state), setpoint, last_action, memory)
+    for k in range(steps):
+        obs, memory = observation.build(estimate(state), setpoint(start, k), last_action, memory)
         action = act(obs)
         control = ctbr_command(action, f_max, rate_limits)
         saturated += int(np.any(np.abs(action) >= 1.0))
@@ -522,18 +524,16 @@ def fly(
         est = estimate(state)
         r = rotation(est["quaternion"])
         max_tilt = max(max_tilt, math.degrees(math.acos(max(-1.0, min(1.0, r[2, 2])))))
-        cause = rule.cause(est["position"], r, setpoint)
-        errors.append(float(np.linalg.norm(est["position"] - setpoint)))
+        ref = reference_position(start, k + 1)
+        cause = rule.cause(est["position"], r, ref)
+        errors.append(est["position"] - ref)
         if cause is not None:
             break
-    half = steps // 2
     out: dict[str, Any] = {
         "seed": seed,
-        "crashed": cause is not None,
-        "cause": cause,
-        "t_end": round(len(errors) * dt, 9),
-        "final_error_m": None if cause else errors[-1],
-        "rms_last_half_m": None if cause else float(np.sqrt(np.mean(np.square(errors[half:])))),
+        **({"scenario": start["scenario"]} if "scenario" in start else {}),
+        **episode_figures(errors, steps, cause),
+        "t_end": round((len(errors) - 1) * dt, 9),
         "max_tilt_deg": max_tilt,
         "saturated_steps": saturated,
     }

@@ -65,6 +65,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
+from _transfer_metrics import episode_figures, reference_position, setpoint
 
 import rotorgym
 
@@ -137,25 +138,53 @@ def estimate_of(info: Mapping[str, Any]) -> dict[str, npt.NDArray[np.float64]]:
     return {"position": s[0:3], "velocity": _rotation(q) @ s[6:9], "quaternion": q, "rates": s[9:12]}
 
 
-def draw_starts(seeds: Sequence[int]) -> list[dict[str, Any]]:
-    """Hover-v0's start and set point for each seed (NED/FRD; the velocity in the world)."""
+def _start(info: Mapping[str, Any], seed: int, steps: int) -> dict[str, Any]:
+    est = estimate_of(info)
+    return {
+        "seed": int(seed),
+        "steps": int(steps),
+        "state": np.asarray(info["state"]).tolist(),
+        "setpoint_ned": np.asarray(info["reference"]).tolist(),
+        "position_ned": est["position"].tolist(),
+        "velocity_ned": est["velocity"].tolist(),
+        "quaternion_ned_frd": est["quaternion"].tolist(),
+        "rates_frd": est["rates"].tolist(),
+    }
+
+
+def draw_starts(seeds: Sequence[int], steps: int) -> list[dict[str, Any]]:
+    """Hover-v0's start and set point for each seed (NED/FRD; the velocity in the world),
+    each flown for ``steps`` control steps."""
     env = gym.make("rotorgym/Hover-v0", **START_KWARGS)
-    starts = []
-    for seed in seeds:
-        _, info = env.reset(seed=seed)
-        est = estimate_of(info)
-        starts.append(
-            {
-                "seed": int(seed),
-                "state": np.asarray(info["state"]).tolist(),
-                "setpoint_ned": np.asarray(info["reference"]).tolist(),
-                "position_ned": est["position"].tolist(),
-                "velocity_ned": est["velocity"].tolist(),
-                "quaternion_ned_frd": est["quaternion"].tolist(),
-                "rates_frd": est["rates"].tolist(),
-            }
-        )
+    starts = [_start(env.reset(seed=seed)[1], seed, steps) for seed in seeds]
     env.close()
+    return starts
+
+
+def draw_track_starts(scenarios: Sequence[str], dt: float) -> list[dict[str, Any]]:
+    """Track-v0's start (``reset(seed=0)``) of each thesis scenario, flown for the
+    scenario's length, with its reference at the start of every control step k = 0..N
+    (``rotorgym.scenario_reference`` at k dt, and at k dt plus the observation's preview
+    times for the preview points)."""
+    preview_times = np.asarray(rotorgym._native.OBS_PREVIEW_TIMES)
+    starts = []
+    for scenario in scenarios:
+        env = gym.make("rotorgym/Track-v0", scenario=scenario, **START_KWARGS)
+        _, info = env.reset(seed=0)
+        env.close()
+        duration = rotorgym.scenario_reference(scenario, [0.0])["duration"]
+        steps = round(duration / dt)
+        t = np.arange(steps + 1) * dt
+        now = rotorgym.scenario_reference(scenario, t)
+        ahead = rotorgym.scenario_reference(scenario, (t[:, None] + preview_times[None, :]).reshape(-1))
+        start = _start(info, 0, steps)
+        start["scenario"] = scenario
+        start["reference"] = {
+            "position": now["position"].tolist(),
+            "velocity": now["velocity"].tolist(),
+            "preview": ahead["position"].reshape(steps + 1, -1).tolist(),
+        }
+        starts.append(start)
     return starts
 
 
@@ -166,16 +195,8 @@ def _tilt_deg(q: npt.ArrayLike) -> float:
     return float(np.degrees(np.arccos(np.clip(_rotation(q)[2, 2], -1.0, 1.0))))
 
 
-def fly_rotorgym(
-    policy_dir: Path,
-    recipe: Mapping[str, Any],
-    starts: Sequence[Mapping[str, Any]],
-    overrides: Mapping[str, Any] | None = None,
-    rate_loop: str = "rotorgym cf2x",
-) -> dict[str, Any]:
-    """The policy in rotorgym, nominal plant (the recipe's keywords without ``randomize``,
-    then ``overrides``), from each start (``options={"initial_state"}``, the set point drawn
-    from the same seed), on the env's own observation."""
+def _load_policy(policy_dir: Path) -> tuple[Any, types.ModuleType]:
+    """The ONNX session (one thread) and the observation module of ``policy_dir``."""
     import onnxruntime as ort
 
     options = ort.SessionOptions()
@@ -185,31 +206,51 @@ def fly_rotorgym(
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
+    return session, module
 
+
+def _start_env(start: Mapping[str, Any], kwargs: Mapping[str, Any]) -> gym.Env:
+    if "scenario" in start:
+        return gym.make("rotorgym/Track-v0", scenario=start["scenario"], **kwargs)
+    return gym.make("rotorgym/Hover-v0", **kwargs)
+
+
+def fly_rotorgym(
+    policy_dir: Path,
+    recipe: Mapping[str, Any],
+    starts: Sequence[Mapping[str, Any]],
+    overrides: Mapping[str, Any] | None = None,
+    rate_loop: str = "rotorgym cf2x",
+) -> dict[str, Any]:
+    """The policy in rotorgym, nominal plant (the recipe's keywords without ``randomize``,
+    then ``overrides``), from each start (``options={"initial_state"}``; Hover-v0's set point
+    drawn from the same seed, or the start's Track-v0 scenario), on the env's own
+    observation; the exported observation module, given the start's set points, is checked
+    against it at every step."""
+    session, module = _load_policy(policy_dir)
     kwargs = {k: v for k, v in recipe["env_kwargs"].items() if k != "randomize"}
     kwargs.update(overrides or {})
-    env = gym.make("rotorgym/Hover-v0", **kwargs)
     tick = time.perf_counter()
     episodes = []
     module_error = 0.0
     for start in starts:
+        env = _start_env(start, kwargs)
         obs, info = env.reset(seed=start["seed"], options={"initial_state": np.asarray(start["state"])})
-        if not np.array_equal(info["reference"], start["setpoint_ned"]):
-            raise RuntimeError(f"seed {start['seed']}: the env drew another set point than the starts' env")
+        if not np.array_equal(info["reference"], reference_position(start, 0)):
+            raise RuntimeError(f"start {start['seed']}: the env's reference is not the start's")
         last_action = np.zeros(4, np.float32)
         memory = None
-        errors: list[float] = []
-        max_tilt, saturated = 0.0, 0
+        errors = [np.asarray(info["state"][:3]) - info["reference"]]
+        max_tilt, saturated, k = 0.0, 0, 0
         cause: str | None = None
         while True:
-            built, memory = module.build(estimate_of(info), info["reference"], last_action, memory)
+            built, memory = module.build(estimate_of(info), setpoint(start, k), last_action, memory)
             module_error = max(module_error, float(np.max(np.abs(built - obs))))
             action = session.run(["action"], {"obs": obs.reshape(1, -1).astype(np.float32)})[0][0]
             saturated += int(np.any(np.abs(action) >= 1.0))
             obs, _, terminated, truncated, info = env.step(action)
-            last_action = action
-            p = np.asarray(info["state"][:3])
-            errors.append(float(np.linalg.norm(p - info["reference"])))
+            last_action, k = action, k + 1
+            errors.append(np.asarray(info["state"][:3]) - info["reference"])
             max_tilt = max(max_tilt, _tilt_deg(info["quaternion"]))
             if terminated:
                 cause = str(info.get("termination", "terminated"))
@@ -217,29 +258,22 @@ def fly_rotorgym(
                 cause = "tilt_over_90"
             if cause is not None or truncated:
                 break
-        half = len(errors) // 2
+        env.close()
         episodes.append(
             {
                 "seed": start["seed"],
-                "crashed": cause is not None,
-                "cause": cause,
+                **({"scenario": start["scenario"]} if "scenario" in start else {}),
+                **episode_figures(errors, int(start["steps"]), cause),
                 "t_end": float(info["t"]),
-                "final_error_m": None if cause else errors[-1],
-                "rms_last_half_m": None if cause else float(np.sqrt(np.mean(np.square(errors[half:])))),
                 "max_tilt_deg": max_tilt,
                 "saturated_steps": saturated,
             }
         )
-    env.close()
+    airframe = rotorgym.AIRFRAMES[kwargs.get("airframe", "cf2x")]["parameters"]
     return {
         "simulator": "rotorgym",
         "rate_loop": rate_loop,
-        "tau_m": float(
-            kwargs.get(
-                "motor_time_constant",
-                rotorgym.AIRFRAMES[kwargs.get("airframe", "cf2x")]["parameters"]["motor_time_constant"],
-            )
-        ),
+        "tau_m": float(kwargs.get("motor_time_constant", airframe["motor_time_constant"])),
         "gust_sigma": 0.0,
         "env_kwargs": kwargs,
         "episodes": episodes,
@@ -271,6 +305,7 @@ def summarize(episodes: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     flown = [e for e in episodes if not e["crashed"]]
     final = np.array([e["final_error_m"] for e in flown]) * 100.0
     rms = np.array([e["rms_last_half_m"] for e in flown]) * 100.0
+    average = np.array([e["rms_average_m"] for e in flown]) * 100.0
 
     def stats(x: npt.NDArray[np.float64]) -> dict[str, float | None]:
         if not len(x):
@@ -288,6 +323,10 @@ def summarize(episodes: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         "crashed_seeds": [e["seed"] for e in episodes if e["crashed"]],
         "final_error_cm": stats(final),
         "rms_last_half_cm": stats(rms),
+        "rms_average_cm": stats(average),
+        "rms_average_cm_by_scenario": {
+            e["scenario"]: None if e["crashed"] else 100.0 * e["rms_average_m"] for e in episodes if "scenario" in e
+        },
         "max_tilt_deg": float(max(e["max_tilt_deg"] for e in episodes)),
     }
 
@@ -296,21 +335,38 @@ def _cm(x: float | None) -> str:
     return "–" if x is None else f"{x:.1f}"
 
 
+def _config(r: Mapping[str, Any]) -> str:
+    gust = f"{r['gust_sigma']:g} m/s" if r["gust_sigma"] else "off"
+    tau = f"{r['tau_m'] * 1000:g} ms" + (" (replaced)" if r.get("tau_m_replaced") else "")
+    return f"| {r['simulator']} | {r['rate_loop']} | {tau} | {gust} "
+
+
 def table(rows: Sequence[Mapping[str, Any]]) -> str:
+    """The markdown table: Hover's final and RMS errors, or Track's RMS per scenario."""
+    head = "| simulator | rate loop | motor τ_m | gusts σ | crashes "
+    scenarios = list(rows[0]["summary"]["rms_average_cm_by_scenario"]) if rows else []
+    if scenarios:
+        lines = [
+            head + "".join(f"| {s}: RMS, axis average (cm) " for s in scenarios) + "| crashed |",
+            "|---|---|---:|---:|---:" + "|---:" * len(scenarios) + "|---|",
+        ]
+        for r in rows:
+            s = r["summary"]
+            by = s["rms_average_cm_by_scenario"]
+            crashed = ", ".join(e["scenario"] for e in r["episodes"] if e["crashed"]) or "–"
+            cells = "".join(f"| {_cm(by[k])} " for k in scenarios)
+            lines.append(_config(r) + f"| {s['crashes']}/{s['episodes']} " + cells + f"| {crashed} |")
+        return "\n".join(lines)
     lines = [
-        "| simulator | rate loop | motor τ_m | gusts σ | crashes | final error, median (cm) "
-        "| final error, worst (cm) | RMS last half, mean (cm) | crashed seeds |",
+        head + "| final error, median (cm) | final error, worst (cm) | RMS last half, mean (cm) | crashed seeds |",
         "|---|---|---:|---:|---:|---:|---:|---:|---|",
     ]
     for r in rows:
         s = r["summary"]
-        gust = f"{r['gust_sigma']:g} m/s" if r["gust_sigma"] else "off"
         seeds = ", ".join(str(k) for k in s["crashed_seeds"]) or "–"
-        tau = f"{r['tau_m'] * 1000:g} ms" + (" (replaced)" if r.get("tau_m_replaced") else "")
         lines.append(
-            f"| {r['simulator']} | {r['rate_loop']} | {tau} | {gust} | {s['crashes']}/{s['episodes']} "
-            f"| {_cm(s['final_error_cm']['median'])} | {_cm(s['final_error_cm']['max'])} "
-            f"| {_cm(s['rms_last_half_cm']['mean'])} | {seeds} |"
+            _config(r) + f"| {s['crashes']}/{s['episodes']} | {_cm(s['final_error_cm']['median'])} "
+            f"| {_cm(s['final_error_cm']['max'])} | {_cm(s['rms_last_half_cm']['mean'])} | {seeds} |"
         )
     return "\n".join(lines)
 
@@ -332,7 +388,10 @@ def benchmark(args: argparse.Namespace) -> dict[str, Any]:
     recipe = read_recipe(policy_dir)
     dt = float(recipe["dt"])
     steps = round(5.0 / dt)  # Hover-v0 lasts 5 s (HoverTask::DURATION)
-    starts = draw_starts(range(args.seed0, args.seed0 + args.episodes))
+    if args.task == "track":
+        starts = draw_track_starts(rotorgym.THESIS_SCENARIOS, dt)
+    else:
+        starts = draw_starts(range(args.seed0, args.seed0 + args.episodes), steps)
     parameters = rotorgym.AIRFRAMES["cf2x"]["parameters"]
     job = {
         "policy_dir": str(policy_dir),
@@ -375,7 +434,8 @@ def benchmark(args: argparse.Namespace) -> dict[str, Any]:
     for row in rows:
         row["summary"] = summarize(row["episodes"])
         # The episode length the RotorPy side flies is Hover-v0's own.
-        assert all(abs(e["t_end"] - steps * dt) < 1e-9 for e in row["episodes"] if not e["crashed"]), row["rate_loop"]
+        for e, start in zip(row["episodes"], starts):
+            assert e["crashed"] or abs(e["t_end"] - start["steps"] * dt) < 1e-9, row["rate_loop"]
     for c in configs:
         r = by_config[tuple(c[k] for k in key)]
         rows.append(
@@ -399,9 +459,10 @@ def benchmark(args: argparse.Namespace) -> dict[str, Any]:
         "rotorpy": info,
         "rotorgym_cf2x": {k: parameters_rg[k] for k in parameters_rg},
         "settings": {
-            "episodes": args.episodes,
+            "task": args.task,
+            "episodes": len(starts),
             "seeds": [s["seed"] for s in starts],
-            "start_env": {"id": "rotorgym/Hover-v0", **START_KWARGS},
+            "start_env": {"id": "rotorgym/Track-v0" if args.task == "track" else "rotorgym/Hover-v0", **START_KWARGS},
             "dt_s": dt,
             "steps": steps,
             "physics_hz": args.physics_hz,
@@ -443,7 +504,13 @@ def main() -> None:
         help="leave out the rotorgym rows whose rate loop and motors are set up as RotorPy's",
     )
     parser.add_argument("--physics-hz", type=float, default=500.0, help="RotorPy integration rate")
-    parser.add_argument("--episodes", type=int, default=20)
+    parser.add_argument(
+        "--task",
+        choices=("hover", "track"),
+        default="hover",
+        help="hover: Hover-v0's random starts; track: the four thesis scenarios of Track-v0",
+    )
+    parser.add_argument("--episodes", type=int, default=20, help="hover: the number of starts")
     parser.add_argument("--seed0", type=int, default=0, help="first Hover-v0 seed")
     parser.add_argument("--jobs", type=int, default=1, help="RotorPy processes in parallel")
     parser.add_argument("--json", type=Path, default=None, help="write every figure here")

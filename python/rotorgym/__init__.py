@@ -10,6 +10,8 @@ from types import ModuleType
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
+import numpy.typing as npt
 
 from . import _native, control, experts, export, policies
 from .envs import HoverEnv, QuadrotorEnv, TrackEnv
@@ -43,6 +45,7 @@ __all__ = [
     "policies",
     "rollout",
     "rollout_batch",
+    "scenario_reference",
 ]
 
 #: The package version: the crate's, which is also the distribution's (pyproject takes it from Cargo.toml).
@@ -68,6 +71,25 @@ CONTROLLERS: tuple[str, ...] = tuple(_native.CONTROLLERS)
 #: The thesis's RMS position errors (m), controller -> scenario -> (x, y, z, average):
 #: Tables 4.2 (SDRE), 5.2 (NMPC) and 6.2 (blend). The linear MPC has no such table.
 THESIS_RMS: dict[str, dict[str, tuple[float, float, float, float]]] = dict(_native.THESIS_RMS)
+
+
+def scenario_reference(scenario: str, times: npt.ArrayLike) -> dict[str, Any]:
+    """The reference trajectory of a thesis scenario (DESIGN §3) at ``times`` (s from its
+    start): ``{"position", "velocity", "acceleration"}``, each ``(N, 3)`` float64 in the world
+    NED frame (m, m/s, m/s²), and ``"duration"`` (s; after it the final point is held at
+    rest, as in ``rotorgym/Track-v0``). At ``t`` plus the observation's preview times (the
+    ``PREVIEW_TIMES`` of the module ``rotorgym.export.observation_module`` writes) the positions
+    are the observation's preview points: what a flight computer needs to build a tracking
+    policy's observation (``rotorgym.export.observation_module``'s ``setpoint`` dict).
+
+    ``"random"`` is refused (its reference is drawn per episode; read ``info["reference"]``);
+    an unknown name, a negative or non-finite time raises ``ValueError``.
+    """
+    t = np.ascontiguousarray(times, dtype=np.float64)
+    if t.ndim != 1:
+        raise ValueError(f"times must be a 1-D array of seconds, got shape {t.shape}")
+    position, velocity, acceleration, duration = _native.scenario_reference(str(scenario), t)
+    return {"position": position, "velocity": velocity, "acceleration": acceleration, "duration": duration}
 
 
 def __getattr__(name: str) -> ModuleType:

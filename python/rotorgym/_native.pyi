@@ -42,6 +42,7 @@ __all__ = [
     "lqr",
     "rollout",
     "rollout_batch",
+    "scenario_reference",
 ]
 
 __version__: str
@@ -269,5 +270,6 @@ class NativeMlpPolicy:
     @property
     def depth(self) -> int: ...
 
+def scenario_reference(name: str, times: npt.NDArray[np.float64]) -> tuple[_F64, _F64, _F64, float]: ...
 def export_c(policy: NativeMlpPolicy) -> tuple[str, str, int, int]: ...
 def export_onnx(policy: NativeMlpPolicy) -> bytes: ...

@@ -224,6 +224,34 @@ pub fn from_name(name: &str, rng: &mut impl rand::Rng) -> Result<Box<dyn Scenari
     Ok(make(name.parse()?, rng))
 }
 
+/// The reference of the thesis scenario `name` (NED world frame) at each of `times` (s from
+/// the scenario's start), and the scenario's duration (s); after the duration the final
+/// point is held at rest, as in the env.
+///
+/// `random` is refused: its reference is drawn per episode (read it from the env's
+/// `info["reference"]`). An unknown name is [`Error::UnknownScenario`]; a negative or
+/// non-finite time is [`Error::InvalidParameter`].
+pub fn thesis_reference(name: &str, times: &[f64]) -> Result<(Vec<RefPoint>, f64)> {
+    let parsed: ScenarioName = name.parse()?;
+    if parsed == ScenarioName::Random {
+        return Err(Error::InvalidParameter(
+            "the random scenario's reference is drawn per episode; sample a thesis scenario \
+             (smooth, helix, lines, spiral) or read an episode's info[\"reference\"]"
+                .into(),
+        ));
+    }
+    if let Some(t) = times.iter().find(|t| !(t.is_finite() && **t >= 0.0)) {
+        return Err(Error::InvalidParameter(format!(
+            "reference times must be finite and ≥ 0 s, got {t}"
+        )));
+    }
+    // The thesis scenarios draw nothing from the generator.
+    let mut unused = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(0);
+    let scenario = make(parsed, &mut unused);
+    let points = times.iter().map(|&t| scenario.reference(t)).collect();
+    Ok((points, scenario.duration()))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
