@@ -173,10 +173,12 @@ fn main() -> rotorgym::Result<()> {
                     let config = physics(&a, substeps, solver_iterations);
                     let mut closed = Worst::default();
                     for m in closed_loop_maneuvers() {
+                        let loops =
+                            FlightController::new(&params, &a.gains, params.dt / substeps as f64);
                         let e = compare_closed_loop(
                             &params,
                             &effects(&a),
-                            &a.gains,
+                            &loops,
                             &m,
                             DURATION,
                             &config,

@@ -4,7 +4,7 @@
 //! Run in release mode: `cargo test --release --test closed_loop_physics`.
 
 use rotorgym::airframe::{airframe, Airframe, AIRFRAME_NAMES};
-use rotorgym::flight::RotorCommand;
+use rotorgym::flight::{FlightController, InnerLoopGains, RotorCommand};
 use rotorgym::model::{QuadParams, RotorLayout};
 use rotorgym::physics::maneuvers::{
     closed_loop_maneuvers, compare, compare_closed_loop, standard_maneuvers, ClosedLoopManeuver,
@@ -43,6 +43,15 @@ fn rk4_per_substep(substeps: usize) -> usize {
     64usize.div_ceil(substeps).max(4)
 }
 
+/// rotorgym's inner loops with `gains` on `params`, run at `substeps` per control period.
+fn rotorgym_loops(
+    params: &QuadParams,
+    gains: &InnerLoopGains,
+    substeps: usize,
+) -> FlightController {
+    FlightController::new(params, gains, params.dt / substeps as f64)
+}
+
 fn closed_loop_error(
     a: &Airframe,
     layout: RotorLayout,
@@ -50,10 +59,11 @@ fn closed_loop_error(
     substeps: usize,
     solver_iterations: usize,
 ) -> (f64, f64) {
+    let params = with_layout(a, layout);
     compare_closed_loop(
-        &with_layout(a, layout),
+        &params,
         &preset_effects(a),
-        &a.gains,
+        &rotorgym_loops(&params, &a.gains, substeps),
         m,
         DURATION,
         &config(substeps, solver_iterations),
@@ -117,7 +127,7 @@ fn the_closed_loop_reference_reproduces_the_open_loop_one_for_thrust_commands() 
     let (pc, ac) = compare_closed_loop(
         &params,
         &PlantEffects::default(),
-        &gains,
+        &rotorgym_loops(&params, &gains, 2),
         &m,
         DURATION,
         &cfg,
@@ -139,5 +149,6 @@ fn the_closed_loop_comparison_refuses_effects_its_reference_does_not_model() {
         ..Default::default()
     };
     let m = &closed_loop_maneuvers()[0];
-    assert!(compare_closed_loop(&a.params, &effects, &a.gains, m, 0.1, &config(2, 2), 4).is_err());
+    let loops = rotorgym_loops(&a.params, &a.gains, 2);
+    assert!(compare_closed_loop(&a.params, &effects, &loops, m, 0.1, &config(2, 2), 4).is_err());
 }

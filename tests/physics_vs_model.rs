@@ -3,6 +3,7 @@
 use nalgebra::Vector3;
 use rotorgym::airframe::{airframe, AIRFRAME_NAMES};
 use rotorgym::env::{EnvConfig, ParamValue, Task};
+use rotorgym::flight::FlightController;
 use rotorgym::model::state::{hover_state, idx};
 use rotorgym::model::{QuadParams, RotorLayout, State, Thrust};
 use rotorgym::physics::maneuvers::{
@@ -134,10 +135,15 @@ fn a_hand_built_crazyflie_plant_tracks_the_model_at_the_substeps_the_env_chooses
     // Its inner loops (thesis gains) at the substeps ctbr and attitude choose.
     let c = hand_built("ctbr");
     for m in closed_loop_maneuvers() {
+        let loops = FlightController::new(
+            &c.params,
+            &c.action.gains,
+            c.params.dt / c.physics.substeps as f64,
+        );
         let (pos, att) = compare_closed_loop(
             &c.params,
             &c.physics.effects,
-            &c.action.gains,
+            &loops,
             &m,
             1.5,
             &c.physics,

@@ -163,7 +163,9 @@ impl EnvConfig {
     /// The substeps the plant's own time scales call for in the configured action mode
     /// ([`crate::physics::substeps`]): [`motor_substeps`] of the nominal plant in `motor`
     /// mode, [`inner_loop_substeps`] with the inner-loop gains and motor time constant in
-    /// `ctbr` and `attitude`. Used whenever `substeps=` is not given.
+    /// `ctbr` and `attitude`, or, under `inner_loop="crazyflie"`, whole substeps per
+    /// firmware update as its loop's damping asks ([`Self::firmware_substeps`]). Used
+    /// whenever `substeps=` is not given.
     ///
     /// [`motor_substeps`]: crate::physics::substeps::motor_substeps
     /// [`inner_loop_substeps`]: crate::physics::substeps::inner_loop_substeps
@@ -171,14 +173,34 @@ impl EnvConfig {
         use crate::physics::substeps::{inner_loop_substeps, motor_substeps};
         match (self.action.mode, self.action.inner_loop) {
             (ActionMode::Motor, _) => motor_substeps(&self.params),
-            // The firmware's loop runs at its own rate: at least one substep per update.
-            (_, InnerLoop::Crazyflie) => motor_substeps(&self.params)
-                .max((self.action.firmware.loop_rate * self.params.dt - 1e-9).ceil() as usize),
+            (_, InnerLoop::Crazyflie) => self.firmware_substeps(),
             _ => inner_loop_substeps(
                 &self.params,
                 &self.action.gains,
                 self.physics.effects.motor_time_constant,
             ),
+        }
+    }
+
+    /// [`firmware_loop_substeps`] of the firmware's loop on the nominal plant, with the
+    /// slower of the motor's rise and fall time constants. Where the firmware's loop cannot
+    /// be built (a plus-layout airframe, which [`Self::validate`] refuses), one substep per
+    /// firmware update, at least [`motor_substeps`].
+    ///
+    /// [`firmware_loop_substeps`]: crate::physics::substeps::firmware_loop_substeps
+    /// [`motor_substeps`]: crate::physics::substeps::motor_substeps
+    fn firmware_substeps(&self) -> usize {
+        use crate::physics::substeps::{firmware_loop_substeps, motor_substeps};
+        let firmware = &self.action.firmware;
+        let e = &self.physics.effects;
+        let tau = e.motor_time_constant.max(e.fall_time_constant());
+        match crate::flight::CrazyflieLoop::new(&self.params, firmware) {
+            Ok(cf) => {
+                let gains = cf.equivalent_gains(&self.params);
+                firmware_loop_substeps(&self.params, &gains, firmware.loop_rate, tau)
+            }
+            Err(_) => motor_substeps(&self.params)
+                .max((firmware.loop_rate * self.params.dt - 1e-9).ceil() as usize),
         }
     }
 

@@ -110,6 +110,15 @@ impl FlightController {
         self.substep
     }
 
+    /// The same loops run every `substep` seconds: what [`Self::with_loop`] builds with
+    /// that substep. The firmware's loop keeps its own rate (at most once per substep).
+    pub fn with_substep(&self, substep: f64) -> Self {
+        Self {
+            substep,
+            ..self.clone()
+        }
+    }
+
     /// Inverse of the nominal plant's allocation matrix.
     pub fn allocation_inverse(&self) -> &Matrix4<f64> {
         &self.allocation_inverse

@@ -2,19 +2,28 @@
 //! RK4): open-loop ones, each an initial state and a thrust schedule F(t) held per control
 //! period ([`compare`]), and closed-loop ones, each an initial state and a rate or attitude
 //! command schedule tracked by the inner loops at every substep ([`compare_closed_loop`]),
-//! and seeded random open-loop ones with the motor lag of the plant ([`random_maneuver`],
-//! [`compare_random`]).
+//! seeded random open-loop ones with the motor lag of the plant ([`random_maneuver`],
+//! [`compare_random`]), and seeded random closed-loop ones under any inner loops, the
+//! Crazyflie firmware's included ([`random_closed_loop_maneuver`],
+//! [`compare_random_closed_loop`]).
 
 use ::nalgebra::{UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::{Error, Result};
-use crate::flight::{FlightController, InnerLoopGains, LoopMemory, RotorCommand};
+use crate::flight::{FlightController, LoopMemory, RotorCommand};
 use crate::model::state::{body_rates, body_to_world, idx};
 use crate::model::{derivative, rk4_integrate, QuadParams, State, Thrust};
 
 use super::{PhysicsConfig, PlantEffects, QuadWorld};
+
+mod random_closed_loop;
+pub use random_closed_loop::{
+    closed_loop_peak_tilt, compare_random_closed_loop, random_closed_loop_maneuver,
+    RandomClosedLoopManeuver, RANDOM_ANGLE_COMMAND, RANDOM_COLLECTIVE_STEP, RANDOM_COMMANDED_TILT,
+    RANDOM_RATE_COMMAND, RANDOM_YAW_RATE_COMMAND,
+};
 
 /// An open-loop test manoeuvre.
 pub struct Maneuver {
@@ -196,83 +205,119 @@ pub fn closed_loop_maneuvers() -> Vec<ClosedLoopManeuver> {
 /// under the same inner loops; returns (position error m, attitude error rad) at the end.
 ///
 /// The physics is a [`QuadWorld`] built with `config` and the plant effects `effects`,
-/// with a [`FlightController`] on `params` and `gains` installed, stepped with the
-/// manoeuvre's commands. The reference repeats exactly what the world does at each of the
-/// `config.substeps` substeps h = dt / substeps of a control period: it evaluates the same
-/// inner loops (its own fresh [`LoopMemory`]) at the reference's attitude and body rates,
-/// holds their command over the substep, and lets each rotor's √F follow it in continuous
-/// time by the exact solution of the motor model (evaluated at every stage time of
-/// `rk4_substeps` RK4 steps of the analytic model). The inner loops are sampled at the
-/// substep rate in both, so the only difference left is rapier's integrator (and how the
-/// world holds the lagged thrust over a substep).
+/// with `controller` installed (any of its inner loops: rotorgym's, or the Crazyflie
+/// firmware's; re-clocked to the world's substep h = dt / `config.substeps` by
+/// [`FlightController::with_substep`]), stepped with the manoeuvre's commands. The
+/// reference repeats exactly what the world does at each substep of a control period: it
+/// evaluates the same controller (its own fresh [`LoopMemory`], so a loop slower than the
+/// substep rate holds its output on the same substeps) at the reference's attitude and
+/// body rates, holds its command over the substep, and lets each rotor's √F follow it in
+/// continuous time by the exact solution of the motor model, rising with
+/// `motor_time_constant` and falling with its fall time constant (evaluated at every stage
+/// time of `rk4_substeps` RK4 steps of the analytic model). Both sides sample the loops
+/// identically, so the only difference left is rapier's integrator (and how the world
+/// holds the lagged thrust over a substep).
 ///
 /// The reference models the motor lag only: any other effect of `effects` (drag, ground
-/// effect, wind, turbulence) is refused.
+/// effect, wind, turbulence, motor noise) is refused.
 pub fn compare_closed_loop(
     params: &QuadParams,
     effects: &PlantEffects,
-    gains: &InnerLoopGains,
+    controller: &FlightController,
     maneuver: &ClosedLoopManeuver,
     duration: f64,
     config: &PhysicsConfig,
     rk4_substeps: usize,
 ) -> Result<(f64, f64)> {
-    check_closed_loop_inputs(effects, gains, rk4_substeps)?;
-    let config = PhysicsConfig {
-        effects: *effects,
-        ..*config
-    };
-    let mut world = QuadWorld::new(params, &config, 1)?;
-    let h = world.substep();
-    let controller = FlightController::new(params, gains, h);
-    world.set_flight_controller(Some(controller.clone()));
-    world.set_state(0, &maneuver.initial);
-
-    let tau = effects.motor_time_constant;
-    let mut memory = LoopMemory::default();
-    let mut speed = Thrust::repeat(params.hover_thrust().sqrt());
-    let mut x = maneuver.initial;
     let steps = (duration / params.dt).round() as usize;
-    for k in 0..steps {
-        let command = (maneuver.command)(params, k);
-        world.step_commands(std::slice::from_ref(&command));
-        for _ in 0..config.substeps {
-            let attitude =
-                UnitQuaternion::from_euler_angles(x[idx::PHI], x[idx::THETA], x[idx::PSI]);
-            let rates = body_rates(&x);
-            let command_n = controller.thrust(&command, &attitude, &rates, &mut memory);
-            let target = command_n.map(|f| f.max(0.0).sqrt());
-            x = rk4_with_motors(
-                params,
-                &x,
-                &command_n,
-                &speed,
-                &target,
-                tau,
-                h,
-                rk4_substeps,
-            );
-            speed = motor_speed(&speed, &target, tau, h);
+    let run = ClosedLoopRun {
+        params,
+        effects,
+        controller,
+        config,
+        rk4_substeps,
+    };
+    run.fly(&maneuver.initial, steps, |k| (maneuver.command)(params, k))
+}
+
+/// One closed-loop comparison: the plant, its effects, the inner loops, the physics and
+/// the reference's RK4 steps per substep.
+pub(crate) struct ClosedLoopRun<'a> {
+    pub params: &'a QuadParams,
+    pub effects: &'a PlantEffects,
+    pub controller: &'a FlightController,
+    pub config: &'a PhysicsConfig,
+    pub rk4_substeps: usize,
+}
+
+impl ClosedLoopRun<'_> {
+    /// Flies `steps` control periods from `initial` with `command(k)` held during period
+    /// `k`, in rapier and in the reference ([`compare_closed_loop`]); returns (position
+    /// error m, attitude error rad) at the end.
+    pub fn fly(
+        &self,
+        initial: &State,
+        steps: usize,
+        command: impl Fn(usize) -> RotorCommand,
+    ) -> Result<(f64, f64)> {
+        let (params, effects) = (self.params, self.effects);
+        check_closed_loop_inputs(effects, self.controller, self.rk4_substeps)?;
+        let config = PhysicsConfig {
+            effects: *effects,
+            ..*self.config
+        };
+        let mut world = QuadWorld::new(params, &config, 1)?;
+        let h = world.substep();
+        let controller = self.controller.with_substep(h);
+        world.set_flight_controller(Some(controller.clone()));
+        world.set_state(0, initial);
+
+        let lag = MotorLag::of(effects);
+        let mut memory = LoopMemory::default();
+        let mut speed = Thrust::repeat(params.hover_thrust().sqrt());
+        let mut x = *initial;
+        for k in 0..steps {
+            let command = command(k);
+            world.step_commands(std::slice::from_ref(&command));
+            for _ in 0..config.substeps {
+                let attitude =
+                    UnitQuaternion::from_euler_angles(x[idx::PHI], x[idx::THETA], x[idx::PSI]);
+                let rates = body_rates(&x);
+                let command_n = controller.thrust(&command, &attitude, &rates, &mut memory);
+                let target = command_n.map(|f| f.max(0.0).sqrt());
+                x = rk4_with_motors(
+                    params,
+                    &x,
+                    &command_n,
+                    &speed,
+                    &target,
+                    lag,
+                    h,
+                    self.rk4_substeps,
+                );
+                speed = motor_speed(&speed, &target, lag, h);
+            }
         }
+        Ok(state_error(&world.state(0), &x))
     }
-    Ok(state_error(&world.state(0), &x))
 }
 
 /// Refuses what [`compare_closed_loop`]'s reference cannot model: any plant effect but
 /// the motor lag, zero RK4 substeps, or invalid inner-loop gains.
 fn check_closed_loop_inputs(
     effects: &PlantEffects,
-    gains: &InnerLoopGains,
+    controller: &FlightController,
     rk4_substeps: usize,
 ) -> Result<()> {
     let ideal = PlantEffects {
         motor_time_constant: effects.motor_time_constant,
+        motor_fall_time_constant: effects.motor_fall_time_constant,
         ..PlantEffects::default()
     };
     if *effects != ideal {
         return Err(Error::InvalidParameter(
             "compare_closed_loop: the analytic reference models the motor lag only; \
-             drag, ground effect, wind and turbulence must be off"
+             drag, ground effect, wind, turbulence and motor noise must be off"
                 .into(),
         ));
     }
@@ -281,26 +326,71 @@ fn check_closed_loop_inputs(
             "compare_closed_loop: rk4_substeps must be at least 1".into(),
         ));
     }
-    gains.validate()?;
+    effects.validate()?;
+    controller.gains().validate()?;
     Ok(())
 }
 
-/// Rotor √F (√N) at `t` (s) after starting at `start` under the constant command √F =
-/// `target`: the exact solution √F(t) = target + (start − target) e^{−t/τ_m} of the motor
-/// model ω̇ = (ω_cmd − ω)/τ_m (`tau` = τ_m in s; 0 = instantaneous).
-fn motor_speed(start: &Thrust, target: &Thrust, tau: f64, t: f64) -> Thrust {
-    if tau == 0.0 {
-        *target
-    } else {
-        target + (start - target) * (-t / tau).exp()
+/// The motor model's time constants, s (0 = instantaneous): √F rises toward its command
+/// with `rise` and falls toward it with `fall`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct MotorLag {
+    rise: f64,
+    fall: f64,
+}
+
+impl MotorLag {
+    /// The same time constant both ways.
+    fn symmetric(tau: f64) -> Self {
+        Self {
+            rise: tau,
+            fall: tau,
+        }
     }
+
+    /// The lag of `effects`: `motor_time_constant` rising, its fall time constant falling.
+    fn of(effects: &PlantEffects) -> Self {
+        Self {
+            rise: effects.motor_time_constant,
+            fall: effects.fall_time_constant(),
+        }
+    }
+
+    fn is_instant(&self) -> bool {
+        self.rise == 0.0 && self.fall == 0.0
+    }
+}
+
+/// Rotor √F (√N) at `t` (s) after starting at `start` under the constant command √F =
+/// `target`: per rotor, the exact solution √F(t) = target + (start − target) e^{−t/τ} of
+/// the motor model ω̇ = (ω_cmd − ω)/τ with τ = `lag.fall` for a rotor commanded below its
+/// start, else `lag.rise` (the solution stays on one side of the command, so one time
+/// constant holds throughout; τ = 0 is instantaneous).
+fn motor_speed(start: &Thrust, target: &Thrust, lag: MotorLag, t: f64) -> Thrust {
+    if lag.rise == lag.fall {
+        let tau = lag.rise;
+        return if tau == 0.0 {
+            *target
+        } else {
+            target + (start - target) * (-t / tau).exp()
+        };
+    }
+    Thrust::from_fn(|i, _| {
+        let (s, c) = (start[i], target[i]);
+        let tau = if c < s { lag.fall } else { lag.rise };
+        if tau == 0.0 {
+            c
+        } else {
+            c + (s - c) * (-t / tau).exp()
+        }
+    })
 }
 
 /// Integrates the analytic model over `duration` (s) with `rk4_substeps` RK4 steps while the
 /// rotors follow the exact motor response from √F = `start` toward `target`
 /// ([`motor_speed`]), evaluated at every stage time; F = (√F)².
 ///
-/// Without motor lag (`tau` = 0) the thrust is `command` itself, held ([`rk4_integrate`]).
+/// Without motor lag the thrust is `command` itself, held ([`rk4_integrate`]).
 #[allow(clippy::too_many_arguments)]
 fn rk4_with_motors(
     params: &QuadParams,
@@ -308,15 +398,15 @@ fn rk4_with_motors(
     command: &Thrust,
     start: &Thrust,
     target: &Thrust,
-    tau: f64,
+    lag: MotorLag,
     duration: f64,
     rk4_substeps: usize,
 ) -> State {
-    if tau == 0.0 {
+    if lag.is_instant() {
         return rk4_integrate(params, x, command, duration, rk4_substeps);
     }
     let thrust_at = |t: f64| {
-        let s = motor_speed(start, target, tau, t);
+        let s = motor_speed(start, target, lag, t);
         s.component_mul(&s)
     };
     let h = duration / rk4_substeps as f64;
@@ -403,12 +493,12 @@ fn max_tilt(params: &QuadParams, m: &RandomManeuver) -> f64 {
     tilt
 }
 
-fn draw_random_maneuver(
-    params: &QuadParams,
-    seed: u64,
-    duration: f64,
-    rng: &mut ChaCha8Rng,
-) -> RandomManeuver {
+/// The initial state of a random manoeuvre ([`random_maneuver`]), drawn from `rng`:
+/// [`RANDOM_START_ALTITUDE`] up within ±0.5 m horizontally (world NED, m), level with a
+/// uniform yaw (rad), a body velocity (m/s) of uniform direction and a magnitude uniform in
+/// [0, [`RANDOM_MAX_SPEED`]], body rates (rad/s) uniform in ±[`RANDOM_MAX_TILT_RATE`]
+/// (roll, pitch) and ±[`RANDOM_MAX_YAW_RATE`] (yaw).
+fn random_initial(rng: &mut ChaCha8Rng) -> State {
     let mut u = |a: f64| rng.random_range(-a..=a);
     let position = [u(0.5), u(0.5), -RANDOM_START_ALTITUDE];
     let yaw = u(std::f64::consts::PI);
@@ -425,7 +515,7 @@ fn draw_random_maneuver(
         u(RANDOM_MAX_TILT_RATE),
         u(RANDOM_MAX_YAW_RATE),
     ];
-    let initial = state([
+    state([
         position[0],
         position[1],
         position[2],
@@ -438,7 +528,17 @@ fn draw_random_maneuver(
         rates[0],
         rates[1],
         rates[2],
-    ]);
+    ])
+}
+
+fn draw_random_maneuver(
+    params: &QuadParams,
+    seed: u64,
+    duration: f64,
+    rng: &mut ChaCha8Rng,
+) -> RandomManeuver {
+    let initial = random_initial(rng);
+    let mut u = |a: f64| rng.random_range(-a..=a);
     let steps = (duration / params.dt).round() as usize;
     let hold = ((RANDOM_HOLD / params.dt).round() as usize).max(1);
     let hover = params.hover_thrust();
@@ -488,6 +588,7 @@ pub fn compare_random(
     world.set_state(0, &maneuver.initial);
     let mut x = maneuver.initial;
     let mut speed = Thrust::repeat(params.hover_thrust().sqrt());
+    let lag = MotorLag::symmetric(motor_time_constant);
     for command in &maneuver.commands {
         world.step(std::slice::from_ref(command));
         let target = command.map(|f| f.max(0.0).sqrt());
@@ -497,11 +598,11 @@ pub fn compare_random(
             command,
             &speed,
             &target,
-            motor_time_constant,
+            lag,
             params.dt,
             rk4_substeps,
         );
-        speed = motor_speed(&speed, &target, motor_time_constant, params.dt);
+        speed = motor_speed(&speed, &target, lag, params.dt);
     }
     Ok(state_error(&world.state(0), &x))
 }

@@ -17,6 +17,15 @@
 //!   complex, the slower real root otherwise (K_p/(1 + K_d) without lag). The rule holds
 //!   h ω_loop ≤ [`INNER_LOOP_STEP`] on top of the open-loop rule.
 //!
+//! * **the firmware loop** (`inner_loop="crazyflie"`): the Crazyflie controller runs at its
+//!   own rate (500 Hz), at most once per substep, so each of its periods is a whole number
+//!   m of substeps. Its roll and pitch rate PIDs through the motors are the loop above with
+//!   the firmware's equivalent gains (K_p ≈ 100 /s, K_d ≈ 1) and a damping ratio
+//!   ζ = (1 + K_d) / (2 √(τ_m K_p)) that falls with the motor time constant: 0.26 on the
+//!   cf2x (τ_m = 0.15 s), 0.45 on the cf21bl (0.057 s). The lightly damped loop amplifies the
+//!   integrator's error, which at a fixed substep grows about as 1/ζ² (as τ_m); the rule
+//!   takes m = ⌈(ζ₀/ζ)²⌉ with ζ₀ = [`FIRMWARE_DAMPING`] (and at least the `motor` rule).
+//!
 //! The constants are calibrated so that the thesis airframe keeps 2 substeps in `motor` mode
 //! and 4 in `ctbr`/`attitude` (its results stay bit for bit), and measured to hold 1 cm and
 //! 0.5° after 1.5 s against the fine-step RK4 model on the random open-loop manoeuvres
@@ -45,6 +54,14 @@ pub const MAX_SUBSTEP: f64 = 5.5e-3;
 /// The thesis rate loop (K_p = 20 /s, no lag) gets h ≤ 2.75 ms, 4 substeps at 100 Hz.
 pub const INNER_LOOP_STEP: f64 = 0.055;
 
+/// Damping ratio of the firmware's roll and pitch rate loops through the motors down to
+/// which one substep per firmware update holds the accuracy contract; a loop damped less
+/// takes ⌈(ζ₀/ζ)²⌉ substeps per update ([`firmware_loop_substeps`]).
+///
+/// Measured on the random closed-loop manoeuvres: the cf21bl (ζ = 0.45) keeps 1 (5 substeps
+/// at 100 Hz), the cf2x_l250 (ζ = 0.27) takes 2 (10) and the cf2x (ζ = 0.26) 3 (15).
+pub const FIRMWARE_DAMPING: f64 = 0.375;
+
 /// Rotational response time t_rot = 1/√α of `params`, s, with α (rad/s²) the largest
 /// angular acceleration one rotor's hover thrust m g / 4 gives: arm d over min(I_x, I_y)
 /// about roll and pitch, yaw coefficient k over I_z about yaw.
@@ -67,6 +84,18 @@ fn rate_loop_frequency(k_p: f64, k_d: f64, tau: f64) -> f64 {
     } else {
         // The slower root (b − √disc)/(2τ), in a form without cancellation (and τ = 0).
         2.0 * k_p / (b + disc.sqrt())
+    }
+}
+
+/// Damping ratio ζ = (1 + K_d) / (2 √(τ K_p)) of the rate loop τ s² + (1 + K_d) s + K_p = 0
+/// with gains `k_p` (1/s), `k_d` (dimensionless) and motor time constant `tau` (s); infinite
+/// without lag or gain (a first-order loop).
+pub fn rate_loop_damping(k_p: f64, k_d: f64, tau: f64) -> f64 {
+    let stiffness = tau * k_p;
+    if stiffness > 0.0 {
+        (1.0 + k_d) / (2.0 * stiffness.sqrt())
+    } else {
+        f64::INFINITY
     }
 }
 
@@ -100,6 +129,48 @@ pub fn inner_loop_substeps(
         .map(|i| rate_loop_frequency(gains.rate[i], gains.rate_damping[i], motor_time_constant))
         .fold(0.0, f64::max);
     motor_substeps(params).max(steps_for(params.dt, INNER_LOOP_STEP / omega))
+}
+
+/// Default rapier steps per control period under the Crazyflie firmware's loop, whose
+/// updates run at `loop_rate` (Hz), at most once per substep: k = ⌈`loop_rate` · dt⌉
+/// substeps per firmware period (one update each) times m = ⌈([`FIRMWARE_DAMPING`]/ζ)²⌉,
+/// with ζ the smaller damping ratio ([`rate_loop_damping`]) of the roll and pitch rate
+/// loops of the firmware's `equivalent` gains
+/// ([`crate::flight::CrazyflieLoop::equivalent_gains`]) through motors of time constant
+/// `motor_time_constant` (s; the slower of the rise and fall ones), and m at least what
+/// [`motor_substeps`] asks for; in 1..=[`MAX_SUBSTEPS`].
+///
+/// The yaw loop (its P gain alone, lightly damped too) is left out: it neither tilts the
+/// thrust nor, measured, sets the error.
+pub fn firmware_loop_substeps(
+    params: &QuadParams,
+    equivalent: &InnerLoopGains,
+    loop_rate: f64,
+    motor_time_constant: f64,
+) -> usize {
+    let per_period = (loop_rate * params.dt - 1e-9).ceil();
+    let per_period = if per_period.is_finite() && per_period >= 1.0 {
+        (per_period as usize).min(MAX_SUBSTEPS)
+    } else {
+        1
+    };
+    let zeta = (0..2)
+        .map(|i| {
+            rate_loop_damping(
+                equivalent.rate[i],
+                equivalent.rate_damping[i],
+                motor_time_constant,
+            )
+        })
+        .fold(f64::INFINITY, f64::min);
+    let per_update = ((FIRMWARE_DAMPING / zeta).powi(2) - 1e-9).ceil();
+    let per_update = if per_update.is_finite() {
+        (per_update.max(1.0) as usize).min(MAX_SUBSTEPS)
+    } else {
+        MAX_SUBSTEPS
+    };
+    let m = per_update.max(motor_substeps(params).div_ceil(per_period));
+    (per_period * m).clamp(1, MAX_SUBSTEPS)
 }
 
 #[cfg(test)]
