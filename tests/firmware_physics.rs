@@ -216,7 +216,11 @@ fn random_closed_loop_manoeuvres_are_deterministic_and_within_their_envelope() {
             assert!((collective / weight - 1.0).abs() <= RANDOM_COLLECTIVE_STEP + 1e-12);
         }
     }
-    // Far below π/2 under every loop: the firmware's peak tilt is 0.52 rad (cf2x, ctbr).
+}
+
+#[test]
+fn the_body_stays_far_below_the_euler_reference_limit() {
+    // Far below π/2: the firmware's peak tilt over the 32 seeds is 0.52 rad (cf2x, ctbr).
     for name in ["cf2x", "cf2x_l250", "cf21bl"] {
         for mode in ["ctbr", "attitude"] {
             let c = config(name, "crazyflie", mode);

@@ -210,4 +210,49 @@ mod tests {
         assert!(rotational_time(&heavy) / STEPS_PER_ROTATIONAL_TIME > 0.01);
         assert_eq!(motor_substeps(&heavy), 2);
     }
+
+    #[test]
+    fn the_firmware_rule_takes_whole_substeps_per_update_as_the_damping_asks() {
+        // ζ = (1 + K_d)/(2√(τ K_p)); no lag or no gain: a first-order loop.
+        assert!((rate_loop_damping(100.0, 1.0, 0.01) - 1.0).abs() < 1e-12);
+        assert_eq!(rate_loop_damping(100.0, 1.0, 0.0), f64::INFINITY);
+        let p = QuadParams {
+            layout: crate::model::RotorLayout::X,
+            ..QuadParams::default()
+        };
+        let gains = InnerLoopGains {
+            rate: [100.0, 100.0, 50.0],
+            rate_damping: [1.0, 1.0, 0.0],
+            attitude: 6.0,
+        };
+        // 500 Hz at 100 Hz: 5 substeps per control period, one per update, while ζ ≥ ζ₀.
+        assert_eq!(firmware_loop_substeps(&p, &gains, 500.0, 0.0), 5);
+        let tau_at = |zeta: f64| (2.0 / (2.0 * zeta)).powi(2) / 100.0;
+        assert_eq!(
+            firmware_loop_substeps(&p, &gains, 500.0, tau_at(FIRMWARE_DAMPING)),
+            5
+        );
+        // ζ₀/√2 < ζ < ζ₀: two substeps per update; ζ₀/2: four.
+        assert_eq!(
+            firmware_loop_substeps(&p, &gains, 500.0, tau_at(0.9 * FIRMWARE_DAMPING)),
+            10
+        );
+        assert_eq!(
+            firmware_loop_substeps(&p, &gains, 500.0, tau_at(0.5 * FIRMWARE_DAMPING)),
+            20
+        );
+        // The yaw loop does not count; a loop slower than the control rate takes whole ones.
+        let soft_yaw = InnerLoopGains {
+            rate: [100.0, 100.0, 1e4],
+            ..gains
+        };
+        assert_eq!(firmware_loop_substeps(&p, &soft_yaw, 500.0, 0.01), 5);
+        assert_eq!(
+            firmware_loop_substeps(&p, &gains, 50.0, 0.0),
+            motor_substeps(&p)
+        );
+        // Degenerate values stay within 1..=MAX_SUBSTEPS.
+        assert_eq!(firmware_loop_substeps(&p, &gains, 500.0, 1e9), MAX_SUBSTEPS);
+        assert_eq!(firmware_loop_substeps(&p, &gains, 1e9, 0.0), MAX_SUBSTEPS);
+    }
 }
