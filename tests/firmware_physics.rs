@@ -25,16 +25,20 @@ const DURATION: f64 = 1.5;
 /// Seeds of the random closed-loop manoeuvres.
 const SEEDS: std::ops::Range<u64> = 0..32;
 
-/// The env's configuration of `airframe` under `inner_loop` in `mode`; the firmware's
-/// motor-stop rule off (`thrust_min` = 0).
-fn config(airframe: &str, inner_loop: &str, mode: &str) -> EnvConfig {
+/// The env's configuration of `airframe` under `inner_loop` in `mode`, as shipped.
+fn shipped(airframe: &str, inner_loop: &str, mode: &str) -> EnvConfig {
     let text = |v: &str| ParamValue::Text(v.into());
     let overrides = vec![
         ("airframe".to_string(), text(airframe)),
         ("inner_loop".to_string(), text(inner_loop)),
         ("action_mode".to_string(), text(mode)),
     ];
-    let mut c = EnvConfig::from_overrides(Task::Hover, &overrides).unwrap();
+    EnvConfig::from_overrides(Task::Hover, &overrides).unwrap()
+}
+
+/// [`shipped`] with the firmware's motor-stop rule off (`thrust_min` = 0).
+fn config(airframe: &str, inner_loop: &str, mode: &str) -> EnvConfig {
+    let mut c = shipped(airframe, inner_loop, mode);
     c.action.firmware.thrust_min = 0.0;
     c
 }
@@ -253,4 +257,44 @@ fn the_comparison_reclocks_the_controller_to_the_worlds_substep() {
         compare_random_closed_loop(&c.params, &c.physics.effects, fc, &m, &c.physics, 8).unwrap()
     };
     assert_eq!(run(&loops(&c, c.physics.substeps)), run(&loops(&c, 3)));
+}
+
+/// Worst error over the standard closed-loop manoeuvres (rate steps, attitude steps) under
+/// the firmware as shipped (motor stop on) at the default substeps (mm, deg), measured.
+const MEASURED_STEPS: [(&str, f64, f64); 3] = [
+    ("cf2x", 0.75, 0.050),
+    ("cf2x_l250", 5.28, 0.193),
+    ("cf21bl", 1.84, 0.115),
+];
+
+#[test]
+fn the_standard_closed_loop_manoeuvres_hold_under_the_firmware_as_shipped() {
+    // Gentler than the random ones (one axis at a time): within the contract even with the
+    // motor-stop rule, which the cf2x_l250's rate steps cross (5.1 mm still at 20 substeps).
+    for (name, mm, deg) in MEASURED_STEPS {
+        let c = shipped(name, "crazyflie", "ctbr");
+        let fc = loops(&c, c.physics.substeps);
+        let rk4 = 64usize.div_ceil(c.physics.substeps);
+        let (mut pos, mut att) = (0.0f64, 0.0f64);
+        for m in closed_loop_maneuvers() {
+            let (p, a) = compare_closed_loop(
+                &c.params,
+                &c.physics.effects,
+                &fc,
+                &m,
+                DURATION,
+                &c.physics,
+                rk4,
+            )
+            .unwrap();
+            pos = pos.max(p * 1e3);
+            att = att.max(a.to_degrees());
+        }
+        let what = format!("{name}: {pos:.2} mm, {att:.3} deg");
+        assert!(
+            pos < POSITION_BOUND_MM && att < ATTITUDE_BOUND_DEG,
+            "{what}"
+        );
+        assert!(pos < 1.25 * mm && att < 1.25 * deg, "{what}");
+    }
 }
