@@ -243,10 +243,16 @@ pub fn compare_closed_loop(
 /// One closed-loop comparison: the plant, its effects, the inner loops, the physics and
 /// the reference's RK4 steps per substep.
 pub(crate) struct ClosedLoopRun<'a> {
+    /// The plant flown (SI units), on both sides.
     pub params: &'a QuadParams,
+    /// Its effects: the motor lag (rise and fall time constants, s) only.
     pub effects: &'a PlantEffects,
+    /// The inner loops, re-clocked to the world's substep.
     pub controller: &'a FlightController,
+    /// rapier's substeps per control period and solver iterations (its effects replaced
+    /// by `effects`).
     pub config: &'a PhysicsConfig,
+    /// RK4 steps of the reference per physics substep (≥ 1).
     pub rk4_substeps: usize,
 }
 
