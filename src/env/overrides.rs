@@ -296,7 +296,8 @@ impl EnvConfig {
         }
         // Unless substeps are given, they follow the plant as configured (preset or hand
         // built): the rotational response time in `motor` mode; in ctbr and attitude, whose
-        // inner loops run at the substep rate, the rate loop through the motors as well.
+        // inner loops run at the substep rate, the rate loop through the motors as well (under
+        // the firmware's loop, whole substeps per update as its rate loop's damping asks).
         if !overrides.iter().any(|(k, _)| k == "substeps") {
             config.physics.substeps = config.default_substeps();
         }
