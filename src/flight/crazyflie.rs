@@ -94,7 +94,10 @@ pub struct CrazyflieGains {
     pub loop_rate: f64,
     /// Thrust of a motor at command 65535 (`THRUST_MAX`), N.
     pub thrust_max: f64,
-    /// Thrust below which a motor is stopped (`THRUST_MIN`), N.
+    /// Thrust below which a motor is stopped (`THRUST_MIN`), N. A jump of the controller's
+    /// output (19 % of hover on the cf2x): two flights that cross it one substep's error
+    /// apart can part by centimetres, so the physics accuracy contract is held with it at 0
+    /// (docs/physics.md, the firmware loop).
     pub thrust_min: f64,
 }
 
