@@ -16,7 +16,9 @@ The recipes (``--recipe``), the ablation of ``docs/transfer.md``:
 * ``none``: the cf2x preset as shipped, nothing randomized;
 * ``plant``: mass, inertia and f_max each within ±20 % (``train_fast.py --randomize``);
 * ``transfer`` (the default): the plant as above, flown through the Crazyflie firmware's
-  controller (``inner_loop="crazyflie"``), with its rate and attitude gains each within
+  controller (``inner_loop="crazyflie"``), with its rate gains × U(0.7, 2.0) and its rate
+  D gains also × U(0, 1.3) (from a retuned soft loop to a stiff one without derivative
+  action: flight controllers other than the stock firmware), its attitude gains within
   ±30 %, its loop rate in [250, 500] Hz, the motor time constant in [0.04, 0.15] s (the
   published identifications of the Crazyflie's motors, docs/airframes.md), an action delay
   of 0 or 1 step, and the BMI088 gyro and a motion-capture estimate in the observation;
@@ -57,7 +59,8 @@ RECIPES: dict[str, dict[str, Any]] = {
         "randomize": {
             **PLANT,
             "motor_time_constant": [0.04, 0.15],
-            "rate_gain_scale": 0.3,
+            "rate_gain_scale": [0.7, 2.0],
+            "rate_damping_scale": [0.0, 1.3],
             "attitude_gain_scale": 0.3,
             "loop_rate": [250.0, 500.0],
             "action_delay": [0, 1],
