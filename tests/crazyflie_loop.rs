@@ -1,6 +1,7 @@
 //! `inner_loop="crazyflie"`: the firmware's rate and attitude PIDs in the physics, held to
 //! the closed-form response of their linearization about hover, with and without the rate
-//! PID's derivative term (`rate_damping_scale`). The randomized inner-loop parameters are
+//! PID's derivative term (`rate_damping_scale`) and with the yaw-rate command given to the
+//! yaw-rate PID (`yaw_rate_loop`). The randomized inner-loop parameters are
 //! held within their ranges, per seed, by `src/env/randomize.rs`'s tests.
 
 use nalgebra::Vector3;
@@ -160,6 +161,43 @@ fn an_undamped_rate_pid_follows_the_linearized_loop_without_its_derivative_term(
     // Measured 1.76e-4 rad/s on a 0.5 rad/s step (the linear loops differ by 0.163 rad/s):
     // held to 1.25× that.
     assert!(worst < 1.25 * 1.76e-4, "worst {worst} rad/s");
+}
+
+#[test]
+fn a_yaw_rate_loop_follows_the_linearized_yaw_rate_pid() {
+    // yaw_rate_loop = 1 gives the yaw-rate command to the yaw-rate PID, as a rate loop; the
+    // firmware's own mode (0) integrates it into a yaw set point for its yaw-angle PID.
+    let (mut e, hover, roll) = at_hover("ctbr", 0.05, None);
+    let p = e.episode().config().params.clone();
+    let fw = CrazyflieGains::CF2;
+    let linear = LinearRoll {
+        rate: fw.rate[2],
+        attitude: None,
+        // Each rotor's command moves by the whole yaw command, its thrust by that / 65535 ×
+        // THRUST_MAX, and each newton of thrust gives yaw_coeff N·m of yaw moment.
+        moment_per_unit: 4.0 * fw.thrust_max / 65535.0 * p.yaw_coeff,
+        ixx: p.inertia[2],
+        ..roll
+    };
+    let r_cmd = 0.05 * e.episode().config().action.limits.rates[2];
+    let steps = 30;
+    let reference = linear.response(r_cmd, 5 * steps + 1);
+    let mut worst = [0.0f64; 2];
+    for (mode, worst) in [1.0, 0.0].into_iter().zip(worst.iter_mut()) {
+        let fixed = vec![("yaw_rate_loop".to_string(), num(mode))];
+        let start = hover_state(Vector3::new(0.0, 0.0, -1.0));
+        e.reset_with_plant(Some(0), Some(start), &fixed).unwrap();
+        for k in 1..=steps {
+            let (snap, _) = e.step(&[hover, 0.0, 0.0, 0.05]).unwrap();
+            *worst = worst.max((snap.state[idx::R] - reference[5 * k].0).abs());
+        }
+    }
+    let [rate_loop, angle_hold] = worst;
+    // The firmware's own mode answers the same command otherwise.
+    assert!(angle_hold > 20.0 * rate_loop, "{angle_hold} vs {rate_loop}");
+    // Measured 1.67e-4 rad/s on a 0.15 rad/s step (the angle hold: 0.161 rad/s): held to
+    // 1.25× that.
+    assert!(rate_loop < 1.25 * 1.67e-4, "worst {rate_loop} rad/s");
 }
 
 #[test]

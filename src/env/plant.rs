@@ -19,7 +19,8 @@ pub const MAX_ACTION_DELAY: usize = 100;
 /// loop_rate the inner loops' rate, Hz; motor_fall_time_constant s (0 = the same as
 /// motor_time_constant); motor_noise the relative standard deviation of each rotor's
 /// thrust (dimensionless); rate_damping_scale a factor on the rate loop's derivative gains
-/// (dimensionless, 1 = nominal, 0 = none).
+/// (dimensionless, 1 = nominal, 0 = none); yaw_rate_loop 0 or 1, how the Crazyflie
+/// firmware's controller takes the yaw-rate command (0 = its yaw-angle hold, 1 = a rate loop).
 pub const PLANT_VECTOR_NAMES: [&str; PLANT_DIM] = [
     "mass",
     "ixx",
@@ -44,10 +45,11 @@ pub const PLANT_VECTOR_NAMES: [&str; PLANT_DIM] = [
     "motor_fall_time_constant",
     "motor_noise",
     "rate_damping_scale",
+    "yaw_rate_loop",
 ];
 
 /// Length of the plant vector.
-pub const PLANT_DIM: usize = 23;
+pub const PLANT_DIM: usize = 24;
 
 /// The keys of [`PLANT_KEYS`] that take a list of 3: each sets the three consecutive
 /// entries of the plant vector from the given index of [`PLANT_VECTOR_NAMES`] on
@@ -146,6 +148,7 @@ impl Plant {
             e.motor_fall_time_constant,
             e.motor_noise,
             self.inner_loop.rate_damping_scale,
+            self.inner_loop.yaw_rate_loop,
         ]
     }
 
@@ -184,6 +187,7 @@ impl Plant {
             "motor_fall_time_constant" => e.motor_fall_time_constant = value,
             "motor_noise" => e.motor_noise = value,
             "rate_damping_scale" => self.inner_loop.rate_damping_scale = value,
+            "yaw_rate_loop" => self.inner_loop.yaw_rate_loop = value,
             "action_delay" => {
                 if !(value.is_finite() && value >= 0.0 && value.fract() == 0.0) {
                     return Err(Error::InvalidParameter(format!(

@@ -72,17 +72,20 @@ fn sample<R: Rng>(spread: Spread, nominal: f64, rng: &mut R) -> f64 {
     }
 }
 
+/// Plant-vector entries drawn as whole numbers, uniformly in lo..=hi: the action delay
+/// (control steps) and the firmware's yaw mode (0 or 1).
+const WHOLE: [&str; 2] = ["action_delay", "yaw_rate_loop"];
+
 /// The spread `value` of the randomized parameter `name`: a number is a relative
 /// half-width h, 0 ≤ h < 1; a list of two numbers an absolute range (see
 /// [`Randomization::parse`]).
 fn parse_spread(name: &'static str, value: &ParamValue) -> Result<Spread> {
     Ok(match value {
-        ParamValue::Number(_) if name == "action_delay" => {
-            return Err(invalid(
-                "randomize action_delay takes a range [lo, hi] of whole control \
-                 steps, not a relative half-width"
-                    .into(),
-            ))
+        ParamValue::Number(_) if WHOLE.contains(&name) => {
+            return Err(invalid(format!(
+                "randomize {name} takes a range [lo, hi] of whole numbers, not a relative \
+                 half-width"
+            )))
         }
         ParamValue::Number(h) if h.is_finite() && (0.0..1.0).contains(h) => Spread::Relative(*h),
         ParamValue::Number(h) => {
@@ -121,9 +124,9 @@ fn parse_range(name: &'static str, lo: f64, hi: f64) -> Result<Spread> {
             "randomize {name}: range [{lo}, {hi}] has lo > hi"
         )));
     }
-    if name == "action_delay" && (lo.fract() != 0.0 || hi.fract() != 0.0) {
+    if WHOLE.contains(&name) && (lo.fract() != 0.0 || hi.fract() != 0.0) {
         return Err(invalid(format!(
-            "randomize action_delay: range [{lo}, {hi}] must be whole control steps"
+            "randomize {name}: range [{lo}, {hi}] must be whole numbers"
         )));
     }
     Ok(Spread::Range(lo, hi))
@@ -310,6 +313,15 @@ impl Randomization {
                         rng.random_range(lo..=hi)
                     };
                 }
+                ("yaw_rate_loop", Spread::Range(lo, hi)) => {
+                    let (lo, hi) = (lo as u32, hi as u32);
+                    let mode = if lo == hi {
+                        lo
+                    } else {
+                        rng.random_range(lo..=hi)
+                    };
+                    plant.inner_loop.yaw_rate_loop = f64::from(mode);
+                }
                 _ => {
                     for &i in slots(name) {
                         let v = sample(spread, nom[i], rng);
@@ -384,6 +396,16 @@ fn check_box_signs(lo: &[f64; PLANT_DIM], hi: &[f64; PLANT_DIM]) -> Result<()> {
             hi[delay]
         )));
     }
+    let yaw = PLANT_VECTOR_NAMES
+        .iter()
+        .position(|n| *n == "yaw_rate_loop")
+        .expect("yaw_rate_loop is a plant parameter");
+    if hi[yaw] > 1.0 {
+        return Err(invalid(format!(
+            "randomize yaw_rate_loop: range up to {} exceeds 1 (it is 0 or 1)",
+            hi[yaw]
+        )));
+    }
     Ok(())
 }
 
@@ -439,6 +461,7 @@ mod tests {
             ("motor_fall_time_constant", range(0.02, 0.08)),
             ("motor_noise", range(0.0, 0.05)),
             ("rate_damping_scale", range(0.0, 1.3)),
+            ("yaw_rate_loop", range(0.0, 1.0)),
         ];
         let nom = nominal().values();
         let mut bounds = [(0.0, 0.0); PLANT_DIM];
@@ -471,6 +494,7 @@ mod tests {
         for seed in 0..500 {
             let plant = r.draw(&nominal(), &mut ChaCha8Rng::seed_from_u64(seed));
             plant.validate().unwrap();
+            assert!(matches!(plant.inner_loop.yaw_rate_loop, 0.0 | 1.0));
             for (i, v) in plant.values().into_iter().enumerate() {
                 let (lo, hi) = bounds[i];
                 assert!(
@@ -490,6 +514,7 @@ mod tests {
             );
         }
         assert_eq!(seen[16], (0.0, 3.0), "action_delay reaches both ends");
+        assert_eq!(seen[23], (0.0, 1.0), "both yaw modes are drawn");
     }
 
     #[test]
@@ -599,6 +624,8 @@ mod tests {
             (ParamValue::List(vec![0.1, 0.2, 0.3]), "drag", "drag"),
             (num(0.1), "action_delay", "action_delay"),
             (range(0.5, 2.0), "action_delay", "action_delay"),
+            (num(0.5), "yaw_rate_loop", "yaw_rate_loop"),
+            (range(0.0, 0.5), "yaw_rate_loop", "yaw_rate_loop"),
         ];
         for (value, key, named) in parse_errors {
             let msg = message(Randomization::parse(&dict(&[(key, value.clone())])).map(|_| ()));
@@ -634,6 +661,7 @@ mod tests {
             ),
             ("action_delay", range(0.0, 101.0), &["action_delay"]),
             ("action_delay", range(-1.0, 2.0), &["action_delay"]),
+            ("yaw_rate_loop", range(0.0, 2.0), &["yaw_rate_loop"]),
         ];
         for (key, value, named) in validate_errors {
             let r = Randomization::parse(&dict(&[(key, value.clone())])).unwrap();

@@ -89,6 +89,11 @@ pub struct LoopVariation {
     /// (dimensionless, ≥ 0; 1 = nominal; 0 leaves no derivative action: a P rate loop for
     /// rotorgym's loops, a PI one for the Crazyflie firmware's).
     pub rate_damping_scale: f64,
+    /// How the Crazyflie firmware's controller takes the yaw-rate command: 0 (the
+    /// firmware's) integrates it into a yaw set point that its yaw-angle PID holds; 1 gives
+    /// it to the yaw-rate PID directly, as a rate (acro) loop does. rotorgym's own loops
+    /// are rate loops on yaw either way.
+    pub yaw_rate_loop: f64,
     /// Rate the loops run at, Hz; a rate above the physics substep rate runs them at every
     /// substep.
     pub loop_rate: f64,
@@ -101,6 +106,7 @@ impl LoopVariation {
             rate_gain_scale: 1.0,
             attitude_gain_scale: 1.0,
             rate_damping_scale: 1.0,
+            yaw_rate_loop: 0.0,
             loop_rate,
         }
     }
@@ -118,6 +124,13 @@ impl LoopVariation {
         if !(d.is_finite() && d >= 0.0) {
             return Err(Error::InvalidParameter(format!(
                 "rate_damping_scale must be finite and ≥ 0, got {d}"
+            )));
+        }
+        if self.yaw_rate_loop != 0.0 && self.yaw_rate_loop != 1.0 {
+            return Err(Error::InvalidParameter(format!(
+                "yaw_rate_loop is 0 (the firmware's yaw-angle hold) or 1 (a yaw-rate loop), \
+                 got {}",
+                self.yaw_rate_loop
             )));
         }
         for (name, v) in [

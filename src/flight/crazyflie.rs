@@ -292,8 +292,9 @@ impl CrazyflieLoop {
     /// One update of the controller: the rotor thrusts (N, on the nominal scale) for
     /// `command` at `attitude` (body FRD → world NED) and gyro `rates` (rad/s, FRD), with
     /// the PIDs' gains varied by `variation` (the rate PIDs' × `rate_gain_scale`, their kd
-    /// also × `rate_damping_scale`, the attitude PIDs' × `attitude_gain_scale`; its loop
-    /// rate is not used here) and loop period `dt` (s).
+    /// also × `rate_damping_scale`, the attitude PIDs' × `attitude_gain_scale`, the yaw-rate
+    /// command to a yaw set point or, with `yaw_rate_loop` = 1, straight to the yaw-rate PID;
+    /// its loop rate is not used here) and loop period `dt` (s).
     ///
     /// The PIDs start (after a reset, or after the motors were stopped) from zero integrals
     /// and the current measurement as the previous one, and the yaw set point from the
@@ -338,7 +339,13 @@ impl CrazyflieLoop {
             };
         }
         let yaw_rate = yaw_rate.to_degrees();
-        memory.yaw_setpoint = wrap_degrees(memory.yaw_setpoint + yaw_rate * dt);
+        let rate_yaw = variation.yaw_rate_loop == 1.0;
+        memory.yaw_setpoint = if rate_yaw {
+            // The yaw-angle PID then sees no error; the rate PID gets the command below.
+            angles[2]
+        } else {
+            wrap_degrees(memory.yaw_setpoint + yaw_rate * dt)
+        };
         let desired_angles = match angle_command {
             Some([r, p]) => [r.to_degrees(), p.to_degrees(), memory.yaw_setpoint],
             None => [angles[0], angles[1], memory.yaw_setpoint],
@@ -359,6 +366,9 @@ impl CrazyflieLoop {
         if let Some([p, q]) = rate_command {
             rate_setpoint[0] = p.to_degrees();
             rate_setpoint[1] = q.to_degrees();
+        }
+        if rate_yaw {
+            rate_setpoint[2] = yaw_rate;
         }
         let mut out = [0.0; 3];
         for k in 0..3 {
