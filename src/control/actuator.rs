@@ -339,8 +339,9 @@ pub struct Actuated {
     hover: Thrust,
     /// Estimated rotor thrusts now, N.
     rotor: Thrust,
-    /// Rotor thrusts measured since the last `act`, N.
-    measured: Option<Thrust>,
+    /// Rotor thrusts measured since the last `act`, N, and whether the estimate's yaw
+    /// moment is kept ([`Controller::set_rotor_thrust_keeping_yaw`]).
+    measured: Option<(Thrust, bool)>,
     /// Commands issued and not yet acting, oldest first (N; `action_delay` of them).
     queue: std::collections::VecDeque<Thrust>,
     /// The (predicted) state and rotor thrusts the last command was planned for.
@@ -379,8 +380,12 @@ impl Controller for Actuated {
     }
 
     fn act(&mut self, state: &State, t: f64, reference: &dyn Scenario) -> Thrust {
-        if let Some(m) = self.measured.take() {
-            self.rotor = m;
+        if let Some((m, keep_yaw)) = self.measured.take() {
+            self.rotor = if keep_yaw {
+                with_yaw_of(&self.model.params, &m, &self.rotor)
+            } else {
+                m
+            };
         }
         let delay = self.queue.len();
         let (x, rotor) = if delay == 0 {
@@ -413,7 +418,13 @@ impl Controller for Actuated {
 
     fn set_rotor_thrust(&mut self, rotor: &Thrust) {
         if rotor.iter().all(|v| v.is_finite()) {
-            self.measured = Some(*rotor);
+            self.measured = Some((*rotor, false));
+        }
+    }
+
+    fn set_rotor_thrust_keeping_yaw(&mut self, rotor: &Thrust) {
+        if rotor.iter().all(|v| v.is_finite()) {
+            self.measured = Some((*rotor, true));
         }
     }
 
@@ -428,6 +439,18 @@ impl Controller for Actuated {
     fn diagnostics(&self) -> &super::controller::Diagnostics {
         self.inner.diagnostics()
     }
+}
+
+/// The rotor thrusts (N) with the collective, roll and pitch moments of `measured` and the
+/// yaw moment of `estimate`, on the airframe `params` (through its allocation matrix).
+fn with_yaw_of(params: &QuadParams, measured: &Thrust, estimate: &Thrust) -> Thrust {
+    let a = params.allocation();
+    let Some(inverse) = a.try_inverse() else {
+        return *measured;
+    };
+    let mut wrench = a * measured;
+    wrench[3] = (a * estimate)[3];
+    inverse * wrench
 }
 
 #[cfg(test)]

@@ -190,6 +190,14 @@ pub trait Controller: Send {
     fn set_rotor_thrust(&mut self, rotor: &Thrust) {
         let _ = rotor;
     }
+    /// [`Controller::set_rotor_thrust`] for the collective and the roll and pitch moments of
+    /// `rotor` only: the yaw moment of the rotor thrusts stays the controller's own
+    /// estimate. For an inner loop that yaws the rotors by its own law (the Crazyflie
+    /// firmware's yaw-angle loop) rather than as the plan's commands: planning from the
+    /// measured yaw moment, the controller fights that loop.
+    fn set_rotor_thrust_keeping_yaw(&mut self, rotor: &Thrust) {
+        self.set_rotor_thrust(rotor);
+    }
     /// For a controller that plans with lagging motors: the state and the rotor thrusts
     /// (N) its last action was planned for (predicted through a delay, if any), which the
     /// action modes' inverse needs (`flight::plan_to_action`). None for instantaneous

@@ -267,6 +267,11 @@ impl Episode {
         Ok(initial_state.unwrap_or(start))
     }
 
+    /// The action of the last step (zeros after a reset), as given to it.
+    pub fn last_action(&self) -> &[f32; 4] {
+        &self.last_action
+    }
+
     /// Validates an action, refusing to step an episode that was never reset or has ended.
     /// Nothing changes on error.
     pub fn prepare_step(&self, action: &[f32]) -> Result<[f32; 4]> {

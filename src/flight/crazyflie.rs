@@ -190,6 +190,24 @@ pub struct CrazyflieMemory {
     running: bool,
 }
 
+impl CrazyflieMemory {
+    /// Integrals of the roll, pitch and yaw rate errors, deg (the rate PIDs' I state).
+    pub fn rate_integral(&self) -> [f64; 3] {
+        self.rate_integral
+    }
+
+    /// Integrals of the roll, pitch and yaw angle errors, deg·s (the attitude PIDs' I state).
+    pub fn attitude_integral(&self) -> [f64; 3] {
+        self.attitude_integral
+    }
+
+    /// The yaw set point, deg in [−180, 180]; None while the controller is not running (it
+    /// then starts from the yaw it measures at its next update).
+    pub fn yaw_setpoint(&self) -> Option<f64> {
+        self.running.then_some(self.yaw_setpoint)
+    }
+}
+
 /// The firmware's controller for one airframe: its gains and the mixer signs of the
 /// nominal plant's rotors.
 #[derive(Clone, Debug, PartialEq)]

@@ -94,6 +94,11 @@ impl FlightController {
         }
     }
 
+    /// The firmware controller, under `inner_loop="crazyflie"`.
+    pub fn crazyflie(&self) -> Option<&CrazyflieLoop> {
+        self.crazyflie.as_ref()
+    }
+
     /// The nominal plant.
     pub fn params(&self) -> &QuadParams {
         &self.params

@@ -85,17 +85,8 @@ pub(super) fn plan_to_action_f64(
     if mode == ActionMode::Motor {
         return Some(std::array::from_fn(|i| clip(2.0 * plan[i] / p.f_max - 1.0)));
     }
-    let wrench = p.allocation() * plan;
-    let a0 = clip(wrench[0] / (2.0 * p.f_max) - 1.0);
-    let w = crate::model::state::body_rates(state);
-    let inertia = Vector3::from(p.inertia);
-    let alpha = angular_acceleration(&wrench, &w, &inertia);
-    let substeps = (p.dt / fc.substep()).round().max(1.0) as usize;
     let cascade = mode == ActionMode::Attitude;
-    let cmd = match rotor {
-        Some(f) => lagged_rate_command(fc, f, &alpha, &w, &inertia, substeps),
-        None => instantaneous_rate_command(fc, plan, &alpha, &w, &inertia, substeps, cascade),
-    };
+    let (a0, cmd) = collective_and_rates(fc, plan, state, rotor, cascade);
     if mode == ActionMode::Ctbr {
         let r = &limits.rates;
         return Some([
@@ -106,6 +97,32 @@ pub(super) fn plan_to_action_f64(
         ]);
     }
     Some(attitude_action(fc, limits, state, &cmd, a0))
+}
+
+/// The collective action a_0 ∈ [−1, 1] and the rate command c (rad/s, FRD) of
+/// [`plan_to_action`] for `plan` (N) from `state`, with `rotor` the rotor thrusts now (N)
+/// of lagging motors; `cascade` for the attitude mode's first-substep command (roll and
+/// pitch closing their attitude error through the period), otherwise the command held
+/// over the period.
+pub(super) fn collective_and_rates(
+    fc: &FlightController,
+    plan: &Thrust,
+    state: &State,
+    rotor: Option<&Thrust>,
+    cascade: bool,
+) -> (f64, Vector3<f64>) {
+    let p = fc.params();
+    let wrench = p.allocation() * plan;
+    let a0 = (wrench[0] / (2.0 * p.f_max) - 1.0).clamp(-1.0, 1.0);
+    let w = crate::model::state::body_rates(state);
+    let inertia = Vector3::from(p.inertia);
+    let alpha = angular_acceleration(&wrench, &w, &inertia);
+    let substeps = (p.dt / fc.substep()).round().max(1.0) as usize;
+    let cmd = match rotor {
+        Some(f) => lagged_rate_command(fc, f, &alpha, &w, &inertia, substeps),
+        None => instantaneous_rate_command(fc, plan, &alpha, &w, &inertia, substeps, cascade),
+    };
+    (a0, cmd)
 }
 
 /// The angular acceleration I⁻¹ (M − ω × I ω) (rad/s²) of the body at rates `w` under the

@@ -9,6 +9,7 @@
 mod allocation;
 mod command;
 pub mod crazyflie;
+mod firmware;
 mod inner_loop;
 mod inverse;
 #[cfg(test)]
@@ -18,7 +19,8 @@ pub use allocation::allocate;
 pub use command::{
     ActionMode, CommandLimits, InnerLoop, InnerLoopGains, LoopVariation, RotorCommand,
 };
-pub use crazyflie::{CrazyflieGains, CrazyflieLoop};
+pub use crazyflie::{CrazyflieGains, CrazyflieLoop, CrazyflieMemory};
+pub use firmware::{plan_to_firmware_action, FirmwareTracker};
 pub use inner_loop::{
     action_to_command, attitude_to_rates, hover_action, rates_to_thrust, FlightController,
     LoopMemory,

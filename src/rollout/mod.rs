@@ -139,7 +139,7 @@ pub fn rollout(
     let direct = config.action.mode == ActionMode::Motor
         && config.action_delay == 0
         && config.randomization.is_empty();
-    let actions = ExpertActions::new(config);
+    let mut actions = ExpertActions::new(config);
     for step in 0..steps {
         let thrust = finite_act(controller, &snap, env.episode())?;
         let diag = controller.diagnostics();

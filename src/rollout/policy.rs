@@ -4,7 +4,9 @@ use crate::control::{make_controller_for, Actuators, Controller, ControllerOptio
 use crate::env::plant::Plant;
 use crate::env::{thrust_to_action, EnvConfig};
 use crate::error::Result;
-use crate::flight::{plan_to_action, ActionMode, FlightController};
+use crate::flight::{
+    plan_to_action, plan_to_firmware_action, ActionMode, FirmwareTracker, FlightController,
+};
 use crate::model::{State, Thrust};
 
 /// An expert acting in an environment: the controller, the mapping of its plan onto the
@@ -27,7 +29,9 @@ use crate::model::{State, Thrust};
 /// the episode's thrust coefficient (F = k_f ω²), replace the controller's own estimate of
 /// the rotor thrusts ([`Controller::set_rotor_thrust`]): under DAgger it plans from the
 /// plant's rotors, not from the echo of its own commands. At an episode's first step the
-/// rotors are at the hover the controller starts from, and the report is not used.
+/// rotors are at the hover the controller starts from, and the report is not used. Under
+/// `inner_loop="crazyflie"` (ctbr, attitude) only their collective, roll and pitch moments
+/// replace the estimate's ([`ExpertActions::firmware_yaw`]).
 pub struct ExpertPolicy {
     name: String,
     options: ControllerOptions,
@@ -91,6 +95,10 @@ impl ExpertPolicy {
         }
         let step = episode.steps();
         self.take_reports(step, t, true_params, true_actuators);
+        if step > 0 {
+            // The firmware's memory follows the action the environment took.
+            self.actions.report_applied(episode.last_action());
+        }
         self.last_call = Some((step, t));
         let plan = self.controller.act(state, t, episode.reference());
         Ok((self.action_of(&plan, state), plan))
@@ -144,20 +152,25 @@ impl ExpertPolicy {
         if new_episode {
             // Nothing has been applied in this episode yet.
             self.controller.reset();
+            self.actions.reset();
         } else if let Some(f) = applied {
             self.controller.observe(&planning(f));
         }
         let kf = true_params.thrust_coefficient;
         if let Some(w) = rotor_speed.filter(|_| step > 0 && true_actuators.lags() && kf > 0.0) {
-            let rotor = Thrust::from_fn(|i, _| kf * w[i] * w[i]);
-            self.controller.set_rotor_thrust(&planning(rotor));
+            let rotor = planning(Thrust::from_fn(|i, _| kf * w[i] * w[i]));
+            if self.actions.firmware_yaw() {
+                self.controller.set_rotor_thrust_keeping_yaw(&rotor);
+            } else {
+                self.controller.set_rotor_thrust(&rotor);
+            }
         }
     }
 
     /// The normalized action in [−1, 1]⁴ for the plan `plan` (N, the plant the controller
     /// plans on) made from `state`: the plan on the nominal thrust scale through the
     /// action mode, clamped, and 0 where not finite.
-    fn action_of(&self, plan: &Thrust, state: &State) -> [f32; 4] {
+    fn action_of(&mut self, plan: &Thrust, state: &State) -> [f32; 4] {
         // Commands are fractions of the thrust bound: a plan in the true plant's newtons
         // maps onto the nominal scale the action modes use.
         let nominal_plan = if self.plant.f_max != self.config.params.f_max {
@@ -217,6 +230,7 @@ impl ExpertPolicy {
     /// Forgets the previous input, the estimate and the diagnostics.
     pub fn reset(&mut self) {
         self.controller.reset();
+        self.actions.reset();
         self.last_call = None;
         self.applied = None;
         self.rotor_speed = None;
@@ -230,17 +244,23 @@ impl ExpertPolicy {
 
 /// Turns an expert's planned rotor thrusts into the action of the environment's action
 /// mode that makes its inner loops reproduce the plan (see [`plan_to_action`]).
+///
+/// Under `inner_loop="crazyflie"` (ctbr and attitude) it follows the firmware controller's
+/// memory from the actions it sends ([`FirmwareTracker`]) and inverts the firmware with it
+/// ([`plan_to_firmware_action`]); it then holds one episode's history: [`Self::reset`] it
+/// at an episode's start, and ask it once per step.
 #[derive(Clone, Debug)]
 pub struct ExpertActions {
     mode: ActionMode,
     limits: crate::flight::CommandLimits,
     inner_loops: FlightController,
+    /// The firmware controller's memory, under `inner_loop="crazyflie"` (not in motor mode).
+    firmware: Option<FirmwareTracker>,
 }
 
 impl ExpertActions {
     /// The mapping for environments of `config`, through the inner loops it flies
-    /// (`inner_loop=`; the firmware's as seen by
-    /// [`crate::flight::CrazyflieLoop::equivalent_gains`]).
+    /// (`inner_loop=`).
     pub fn new(config: &EnvConfig) -> Self {
         let a = &config.action;
         let substep = config.params.dt / config.physics.substeps as f64;
@@ -254,20 +274,44 @@ impl ExpertActions {
         // Only a plus-layout airframe refuses the firmware's loop, and a validated
         // configuration has none: keep rotorgym's loops if it ever did.
         .unwrap_or_else(|_| FlightController::new(&config.params, &a.gains, substep));
+        let firmware = (inner_loops.kind() == crate::flight::InnerLoop::Crazyflie
+            && a.mode != ActionMode::Motor)
+            .then(|| FirmwareTracker::new(&inner_loops, a.mode, config.action_delay));
         Self {
             mode: a.mode,
             limits: a.limits,
             inner_loops,
+            firmware,
+        }
+    }
+
+    /// Whether the rotors' yaw moment is the Crazyflie firmware's own (its yaw-angle loop,
+    /// `inner_loop="crazyflie"` in ctbr and attitude), not the plan's: the expert then
+    /// plans from the measured rotors' collective, roll and pitch moments only
+    /// ([`Controller::set_rotor_thrust_keeping_yaw`]).
+    pub fn firmware_yaw(&self) -> bool {
+        self.firmware.is_some()
+    }
+
+    /// Forgets the episode's history (the firmware's memory as followed).
+    pub fn reset(&mut self) {
+        if let Some(f) = &mut self.firmware {
+            f.reset();
+        }
+    }
+
+    /// Reports the action the environment took at the last step (a student's under
+    /// DAgger), for the firmware's memory to follow it instead of this mapping's own.
+    pub fn report_applied(&mut self, action: &[f32; 4]) {
+        if let Some(f) = &mut self.firmware {
+            f.report_applied(action);
         }
     }
 
     /// The action (each in [−1, 1]) for the planned thrusts `plan` (N) from `state`, for
     /// instantaneous thrust.
-    pub fn action(&self, plan: &Thrust, state: &State) -> [f32; 4] {
-        match self.mode {
-            ActionMode::Motor => thrust_to_action(plan, self.inner_loops.params().f_max),
-            mode => plan_to_action(mode, &self.limits, &self.inner_loops, plan, state, None),
-        }
+    pub fn action(&mut self, plan: &Thrust, state: &State) -> [f32; 4] {
+        self.inverse(plan, state, state, None)
     }
 
     /// The action for the plan `plan` (N, on the nominal thrust scale) that `controller`
@@ -275,7 +319,7 @@ impl ExpertActions {
     /// inverse at the (predicted) state and rotor thrusts it planned for
     /// ([`Controller::planned_for`]; its thrusts times `scale` put them on the nominal scale).
     pub fn action_for(
-        &self,
+        &mut self,
         controller: &dyn Controller,
         plan: &Thrust,
         state: &State,
@@ -283,16 +327,31 @@ impl ExpertActions {
     ) -> [f32; 4] {
         match (self.mode, controller.planned_for()) {
             (ActionMode::Motor, _) | (_, None) => self.action(plan, state),
-            (mode, Some((x, rotor))) => {
+            (_, Some((x, rotor))) => {
                 let rotor = if scale != 1.0 { rotor * scale } else { rotor };
-                plan_to_action(
-                    mode,
-                    &self.limits,
-                    &self.inner_loops,
-                    plan,
-                    &x,
-                    Some(&rotor),
-                )
+                self.inverse(plan, state, &x, Some(&rotor))
+            }
+        }
+    }
+
+    /// The inverse of the plan `plan` at the state `x` it was planned for (with the rotor
+    /// thrusts `rotor` of lagging motors), `state` being the state measured now.
+    fn inverse(
+        &mut self,
+        plan: &Thrust,
+        state: &State,
+        x: &State,
+        rotor: Option<&Thrust>,
+    ) -> [f32; 4] {
+        let (mode, limits, fc) = (self.mode, &self.limits, &self.inner_loops);
+        match (mode, &mut self.firmware) {
+            (ActionMode::Motor, _) => thrust_to_action(plan, fc.params().f_max),
+            (_, None) => plan_to_action(mode, limits, fc, plan, x, rotor),
+            (_, Some(fw)) => {
+                fw.catch_up(fc, mode, limits, state);
+                let a = plan_to_firmware_action(mode, limits, fc, plan, x, rotor, fw.memory());
+                fw.sent(state, &a);
+                a
             }
         }
     }

@@ -121,6 +121,10 @@ impl Controller for Observed {
         self.inner.set_rotor_thrust(rotor);
     }
 
+    fn set_rotor_thrust_keeping_yaw(&mut self, rotor: &Thrust) {
+        self.inner.set_rotor_thrust_keeping_yaw(rotor);
+    }
+
     fn planned_for(&self) -> Option<(State, Thrust)> {
         self.inner.planned_for()
     }
