@@ -4,19 +4,21 @@
 //! Usage: `cargo run --release --example expert_plants [experts] [airframes] [modes] [tasks]
 //! [hover seeds] [KEY=VALUE ...]`, each list comma-separated or `all`; e.g.
 //! `expert_plants nmpc cf2x ctbr hover,helix 20 motor_time_constant=0`. Tasks: `hover`
-//! (seeds 500.., Hover-v0's random starts) and the four thesis scenarios (seed 0). Extra
+//! (seeds 500.., Hover-v0's random starts; `first_seed=N` starts them at N) and the four thesis scenarios (seed 0). Extra
 //! `KEY=VALUE` pairs are env keywords (numbers, or lists as `a;b;c`); `expert.KEY=VALUE`
 //! pairs are expert options (`ControllerOptions` keywords, e.g. `expert.r=1`);
 //! `randomize=mass:0.2/inertia:0.2/f_max:0.2` randomizes the plant, and `known_plant=0|1`
 //! flies the expert as `rotorgym.experts.make(name, env, known_plant=...)` does (planning
-//! on the nominal or on each episode's true plant, told the applied rotor thrusts).
+//! on the nominal or on each episode's true plant, told the applied rotor thrusts);
+//! `user_loop=1` adds the rotor speeds (`info["rotor_speed"]`) a user's
+//! `action = expert(obs, info)` loop also hands the expert (`rollout_user_loop`).
 //! Prints per row: crashes, mean RMS (track: average of the three axes over the whole
 //! scenario; hover: final position error), worst, fallbacks.
 
 use rotorgym::control::ControllerOptions;
 use rotorgym::env::{EnvConfig, Task};
 use rotorgym::keywords::ParamValue;
-use rotorgym::rollout::{rollout_expert, rollout_policy};
+use rotorgym::rollout::{rollout_expert, rollout_policy, rollout_user_loop};
 
 fn list(arg: Option<&String>, all: &[&str]) -> Vec<String> {
     match arg {
@@ -62,10 +64,14 @@ fn main() {
     let mut options = ControllerOptions::default();
     let mut extra = Vec::new();
     let mut known_plant = None;
+    let mut user_loop = false;
+    let mut first_seed = 500;
     for (k, v) in pairs {
         match k.strip_prefix("expert.") {
             Some(key) => options.apply(key, &v).expect("expert option"),
             None if k == "known_plant" => known_plant = Some(v.boolean(&k).expect("0 or 1")),
+            None if k == "user_loop" => user_loop = v.boolean(&k).expect("0 or 1"),
+            None if k == "first_seed" => first_seed = v.number(&k).expect("a seed") as u64,
             None => extra.push((k, v)),
         }
     }
@@ -81,7 +87,7 @@ fn main() {
                 let config = EnvConfig::from_overrides(Task::parse(task).unwrap(), &kw)
                     .expect("env keywords");
                 let seeds: Vec<u64> = if task == "hover" {
-                    (500..500 + hover_seeds).collect()
+                    (first_seed..first_seed + hover_seeds).collect()
                 } else {
                     vec![0]
                 };
@@ -89,6 +95,10 @@ fn main() {
                     let (mut crashes, mut sum, mut worst, mut fallbacks) = (0, 0.0, 0.0f64, 0);
                     for &seed in &seeds {
                         let d = match known_plant {
+                            _ if user_loop => {
+                                let known = known_plant.unwrap_or(false);
+                                rollout_user_loop(&config, expert, &options, known, seed)
+                            }
                             None => rollout_expert(&config, expert, &options, seed),
                             Some(known) => rollout_policy(&config, expert, &options, known, seed),
                         }

@@ -340,3 +340,43 @@ fn plan_to_action_reproduces_the_plan_through_the_inner_loops() {
     let got = action_to_command(ActionMode::Motor, &lim, &a, p.f_max);
     assert_eq!(got, RotorCommand::Thrust(want));
 }
+
+/// The Crazyflie firmware's yaw set point as the experts follow it from the actions they
+/// send equals the firmware's own: it starts from the yaw at the first update and then
+/// sums the yaw-rate commands, whatever the states between the measurements.
+#[test]
+fn the_followed_firmware_yaw_setpoint_is_the_firmwares() {
+    use super::crazyflie::{CrazyflieGains, CrazyflieMemory};
+    use super::firmware::FirmwareTracker;
+    let a = airframe("cf2x").unwrap();
+    let (p, mode) = (&a.params, ActionMode::Ctbr);
+    let h = p.dt / 5.0;
+    let fc =
+        FlightController::with_loop(InnerLoop::Crazyflie, p, &a.gains, &CrazyflieGains::CF2, h)
+            .unwrap();
+    let cf = fc.crazyflie().unwrap();
+    let mut tracker = FirmwareTracker::new(&fc, mode, 0);
+    let mut firmware = CrazyflieMemory::default();
+    let mut state = State::zeros();
+    state[idx::PSI] = 3.1; // near the ±180° wrap
+    for k in 0..40 {
+        tracker.catch_up(&fc, mode, &a.limits, &state);
+        let action = [0.0, 0.1, -0.1, (0.37 * k as f32).sin()];
+        tracker.sent(&state, &action);
+        let command = action_to_command(mode, &a.limits, &action, p.f_max);
+        let q =
+            UnitQuaternion::from_euler_angles(state[idx::PHI], state[idx::THETA], state[idx::PSI]);
+        let w = Vector3::new(state[idx::P], state[idx::Q], state[idx::R]);
+        for _ in 0..5 {
+            cf.update(&command, &q, &w, &mut firmware, (1.0, 1.0), h);
+        }
+        state[idx::PSI] += 0.02 * (0.37 * k as f64).sin();
+        state[idx::R] = 2.0 * (0.37 * k as f64).sin();
+    }
+    tracker.catch_up(&fc, mode, &a.limits, &state);
+    let (followed, own) = (tracker.memory().yaw_setpoint(), firmware.yaw_setpoint());
+    assert!(
+        (followed.unwrap() - own.unwrap()).abs() < 1e-9,
+        "{followed:?} vs {own:?}"
+    );
+}

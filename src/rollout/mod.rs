@@ -203,6 +203,37 @@ pub fn rollout_policy(
     Ok(data)
 }
 
+/// [`rollout_policy`] as a user's `action = expert(obs, info)` loop flies it: before each
+/// action the expert is also told the rotor speeds now (`info["rotor_speed"]`,
+/// [`ExpertPolicy::measure_rotor_speed`]), which on lagging motors it plans from.
+pub fn rollout_user_loop(
+    config: &EnvConfig,
+    name: &str,
+    options: &ControllerOptions,
+    known_plant: bool,
+    seed: u64,
+) -> Result<RolloutData> {
+    let mut policy = ExpertPolicy::new(name, config, options, known_plant)?;
+    let mut env = Env::new(config.clone(), seed)?;
+    let mut snap = env.reset(Some(seed), None);
+    let mut data = RolloutData::default();
+    let mut applied = None;
+    for _ in 0..env.episode().max_steps() {
+        policy.measure_rotor_speed(&snap.rotor_speed);
+        let (action, _) = policy.act_applied(env.episode(), &snap.measurement, snap.t, applied)?;
+        let (next, report) = env.step(&action)?;
+        let ended = data.push_step(&snap, &next, &report, 0.0);
+        applied = Some(next.thrust);
+        snap = next;
+        if ended {
+            break;
+        }
+    }
+    data.final_state = snap.state;
+    data.fallbacks = policy.controller().diagnostics().fallback_count;
+    Ok(data)
+}
+
 /// [`rollout`] with the expert built by name and no recording.
 pub fn rollout_expert(
     config: &EnvConfig,
