@@ -139,7 +139,7 @@ pub fn rollout(
     let direct = config.action.mode == ActionMode::Motor
         && config.action_delay == 0
         && config.randomization.is_empty();
-    let actions = ExpertActions::new(config);
+    let mut actions = ExpertActions::new(config);
     for step in 0..steps {
         let thrust = finite_act(controller, &snap, env.episode())?;
         let diag = controller.diagnostics();
@@ -189,6 +189,37 @@ pub fn rollout_policy(
     let mut data = RolloutData::default();
     let mut applied = None;
     for _ in 0..env.episode().max_steps() {
+        let (action, _) = policy.act_applied(env.episode(), &snap.measurement, snap.t, applied)?;
+        let (next, report) = env.step(&action)?;
+        let ended = data.push_step(&snap, &next, &report, 0.0);
+        applied = Some(next.thrust);
+        snap = next;
+        if ended {
+            break;
+        }
+    }
+    data.final_state = snap.state;
+    data.fallbacks = policy.controller().diagnostics().fallback_count;
+    Ok(data)
+}
+
+/// [`rollout_policy`] as a user's `action = expert(obs, info)` loop flies it: before each
+/// action the expert is also told the rotor speeds now (`info["rotor_speed"]`,
+/// [`ExpertPolicy::measure_rotor_speed`]), which on lagging motors it plans from.
+pub fn rollout_user_loop(
+    config: &EnvConfig,
+    name: &str,
+    options: &ControllerOptions,
+    known_plant: bool,
+    seed: u64,
+) -> Result<RolloutData> {
+    let mut policy = ExpertPolicy::new(name, config, options, known_plant)?;
+    let mut env = Env::new(config.clone(), seed)?;
+    let mut snap = env.reset(Some(seed), None);
+    let mut data = RolloutData::default();
+    let mut applied = None;
+    for _ in 0..env.episode().max_steps() {
+        policy.measure_rotor_speed(&snap.rotor_speed);
         let (action, _) = policy.act_applied(env.episode(), &snap.measurement, snap.t, applied)?;
         let (next, report) = env.step(&action)?;
         let ended = data.push_step(&snap, &next, &report, 0.0);
