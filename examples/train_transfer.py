@@ -16,12 +16,10 @@ The recipes (``--recipe``), the ablation of ``docs/transfer.md``:
 * ``none``: the cf2x preset as shipped, nothing randomized;
 * ``plant``: mass, inertia and f_max each within ±20 % (``train_fast.py --randomize``);
 * ``transfer`` (the default): the plant as above, flown through the Crazyflie firmware's
-  controller (``inner_loop="crazyflie"``), with its rate gains × U(0.7, 2.0) and its rate
-  D gains also × U(0, 1.3) (from a retuned soft loop to a stiff one without derivative
-  action: flight controllers other than the stock firmware), the yaw-rate command held as
-  a yaw set point (the firmware) or tracked as a rate (a rate loop) with equal chance, its
-  attitude gains within ±30 %, its loop rate in [250, 500] Hz, the motor time constant in [0.04, 0.15] s (the
-  published identifications of the Crazyflie's motors, docs/airframes.md), an action delay
+  controller (``inner_loop="crazyflie"``), with its rate and attitude gains each within
+  ±30 %, the yaw-rate command held as a yaw set point (the firmware) or tracked as a rate
+  (a rate loop, as other flight controllers do) with equal chance, its loop rate in
+  [250, 500] Hz, the motor time constant in [0.04, 0.15] s (the published identifications of the Crazyflie's motors, docs/airframes.md), an action delay
   of 0 or 1 step, and the BMI088 gyro and a motion-capture estimate in the observation;
   trained with the action-change penalty's weight raised from the env's 0.05 to 3
   (``reward_action``, training only: the evaluation and ``recipe.json``'s ``env_kwargs``
@@ -60,8 +58,7 @@ RECIPES: dict[str, dict[str, Any]] = {
         "randomize": {
             **PLANT,
             "motor_time_constant": [0.04, 0.15],
-            "rate_gain_scale": [0.7, 2.0],
-            "rate_damping_scale": [0.0, 1.3],
+            "rate_gain_scale": 0.3,
             "yaw_rate_loop": [0, 1],
             "attitude_gain_scale": 0.3,
             "loop_rate": [250.0, 500.0],

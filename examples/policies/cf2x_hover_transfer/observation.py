@@ -20,7 +20,7 @@ already arrives late on the drone is built with delay=0, not delayed a second ti
 
 import numpy as np
 
-ENV_KWARGS = {'action_mode': 'ctbr', 'airframe': 'cf2x', 'estimator': 'mocap', 'imu': 'bmi088', 'inner_loop': 'crazyflie', 'randomize': {'action_delay': [0, 1], 'attitude_gain_scale': 0.3, 'f_max': 0.2, 'inertia': 0.2, 'loop_rate': [250.0, 500.0], 'mass': 0.2, 'motor_time_constant': [0.04, 0.15], 'rate_gain_scale': 0.3}}
+ENV_KWARGS = {'action_mode': 'ctbr', 'airframe': 'cf2x', 'estimator': 'mocap', 'imu': 'bmi088', 'inner_loop': 'crazyflie', 'randomize': {'action_delay': [0, 1], 'attitude_gain_scale': 0.3, 'f_max': 0.2, 'inertia': 0.2, 'loop_rate': [250.0, 500.0], 'mass': 0.2, 'motor_time_constant': [0.04, 0.15], 'rate_gain_scale': 0.3, 'yaw_rate_loop': [0, 1]}}
 OBS_DIM = 34
 OBS_HIGH = np.array([10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 10.0, 10.0, 10.0, 1.0, 1.0, 1.0, 1.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0], dtype=np.float32)
 PREVIEW_TIMES = (0.1, 0.25, 0.5, 1.0)
