@@ -56,26 +56,28 @@ fn hovers(airframe: &str, mode: &str, worst: [f64; 4]) {
     }
 }
 
-/// Measured worst final error over Hover-v0 seeds 0–9, cf2x, ctbr (m): MPC 1.15 cm,
-/// SDRE 0.014 cm, NMPC 1.41 cm, blend 0.46 cm.
+/// Measured worst final error over Hover-v0 seeds 0–9, cf2x, ctbr (m): MPC 1.72 cm,
+/// SDRE 0.014 cm, NMPC 10.31 cm, blend 0.48 cm (the NMPC's from seed 0, a start 1.17 m off:
+/// its recovery still swings about the set point, down to about 10 cm, when the episode
+/// ends; at 5 substeps the swing's phase gave 1.41 cm; its other starts end within 0.85 cm).
 #[test]
 fn experts_hover_the_cf2x_through_the_firmware_loop_in_ctbr() {
-    hovers("cf2x", "ctbr", [0.01146, 0.00014, 0.01406, 0.00456]);
+    hovers("cf2x", "ctbr", [0.01718, 0.00014, 0.10308, 0.00476]);
 }
 
-/// Measured worst final error over Hover-v0 seeds 0–9, cf2x, attitude (m): MPC 3.48 cm,
-/// SDRE 0.015 cm, NMPC 3.03 cm, blend 0.50 cm.
+/// Measured worst final error over Hover-v0 seeds 0–9, cf2x, attitude (m): MPC 3.89 cm,
+/// SDRE 0.015 cm, NMPC 3.01 cm, blend 0.48 cm.
 #[test]
 fn experts_hover_the_cf2x_through_the_firmware_loop_in_attitude_mode() {
-    hovers("cf2x", "attitude", [0.03475, 0.00015, 0.03027, 0.00501]);
+    hovers("cf2x", "attitude", [0.03892, 0.00015, 0.03011, 0.00477]);
 }
 
 /// The spiral (seed 0) on the cf2x in ctbr: no crash, average RMS within 1.25× the
-/// measured MPC 1.30 cm, SDRE 2.65 cm, NMPC 0.85 cm, blend 0.65 cm (under the default
+/// measured MPC 1.29 cm, SDRE 2.64 cm, NMPC 0.85 cm, blend 0.65 cm (under the default
 /// rotorgym loop the same experts fly 1.30, 2.65, 0.85 and 0.64 cm).
 #[test]
 fn experts_track_the_spiral_on_the_cf2x_through_the_firmware_loop() {
-    let measured = [0.01296, 0.02649, 0.00851, 0.00648];
+    let measured = [0.01286, 0.02638, 0.00850, 0.00648];
     for (expert, rms) in EXPERTS.iter().zip(measured) {
         let d = fly("cf2x", "ctbr", "spiral", expert, 0);
         assert!(!d.terminated, "{expert} crashed the spiral");

@@ -94,6 +94,17 @@ impl FlightController {
         }
     }
 
+    /// The period between the loops' updates without variation, s: one substep for the
+    /// rotorgym loops; the firmware's loop period under `inner_loop="crazyflie"` (at least
+    /// one substep: the firmware runs at most once per substep, holding its rotor thrusts
+    /// over the substeps in between).
+    pub fn loop_step(&self) -> f64 {
+        match &self.crazyflie {
+            Some(cf) => (1.0 / cf.gains().loop_rate).max(self.substep),
+            None => self.substep,
+        }
+    }
+
     /// The firmware controller, under `inner_loop="crazyflie"`.
     pub fn crazyflie(&self) -> Option<&CrazyflieLoop> {
         self.crazyflie.as_ref()

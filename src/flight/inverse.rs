@@ -15,27 +15,28 @@ use super::inner_loop::{attitude_to_rates, hover_action, FlightController};
 /// planned moments M = (L, M, N rows of A) · plan ask for the angular acceleration
 /// α = I⁻¹ (M − ω × I ω) at the current rates ω.
 ///
-/// The command is held for the whole control period while the rate loop runs at each of
-/// its n = dt / substep substeps and the body's rates move, so the moment the loop asks for
-/// shrinks through the period (by (1 − h K_p) per substep in ctbr; faster in attitude mode,
-/// where the attitude error closes as well). A command that gives the plan's α only at the
-/// first substep (ω_cmd = ω + α / K_p) therefore under-delivers the plan by about h K_p / 2
-/// (5 % on the thesis airframe). Instead the command is chosen so that the *period-average*
-/// angular acceleration equals the plan's α — which, with the motor mode's held moment,
-/// also makes the rates at the end of the period equal the plan's. The prediction is the
-/// per-axis linear model of the loops over the n substeps, with symplectic-Euler rotation
-/// (as the physics integrates): α_k = K_p (c_k − ω_k), ω_{k+1} = ω_k + h α_k,
-/// d_{k+1} = d_k + h ω_{k+1}, with c_k = c_0 in ctbr and, for roll and pitch in attitude
-/// mode, c_k = c_0 − K_att d_k (the attitude error closes by the rotation d_k since the
-/// period's start). It is affine in the first rate command c_0, which is solved for
-/// exactly. The model leaves out the rate loop's damping term K_d (0 on the thesis, which
-/// has no motor lag), motor lag and the change of ω × I ω within the period; when its slope
-/// is not positive (h K_p ≥ 1) the first-substep inverse ω + α / K_p is used. The step
-/// from the first-substep inverse to the period-average command raises the first substep's
-/// moments; only the largest share λ ∈ [0, 1] of it that keeps that substep's rotor thrusts
-/// (plan + the extra moments through A⁻¹) in [0, f_max] is taken, so a plan with a rotor at
-/// a bound (the experts saturate on sharp manoeuvres) keeps its collective instead of
-/// meeting the allocation's saturation priority.
+/// The command is held for the whole control period while the rate loop runs at each of its
+/// n = dt / h updates (h = [`FlightController::loop_step`]: the substep for rotorgym's
+/// loops, the firmware's loop period for the firmware's) and the body's rates move, so the
+/// moment the loop asks for shrinks through the period (by (1 − h K_p) per update in ctbr;
+/// faster in attitude mode, where the attitude error closes as well). A command that gives
+/// the plan's α only at the first update (ω_cmd = ω + α / K_p) therefore under-delivers the
+/// plan by about h K_p / 2 (5 % on the thesis airframe). Instead the command is chosen so
+/// that the *period-average* angular acceleration equals the plan's α — which, with the
+/// motor mode's held moment, also makes the rates at the end of the period equal the
+/// plan's. The prediction is the per-axis linear model of the loops over the n updates,
+/// with symplectic-Euler rotation (as the physics integrates): α_k = K_p (c_k − ω_k),
+/// ω_{k+1} = ω_k + h α_k, d_{k+1} = d_k + h ω_{k+1}, with c_k = c_0 in ctbr and, for roll
+/// and pitch in attitude mode, c_k = c_0 − K_att d_k (the attitude error closes by the
+/// rotation d_k since the period's start). It is affine in the first rate command c_0,
+/// which is solved for exactly. The model leaves out the rate loop's damping term K_d (0 on
+/// the thesis, which has no motor lag), motor lag and the change of ω × I ω within the
+/// period; when its slope is not positive (h K_p ≥ 1) the first-update inverse ω + α / K_p
+/// is used. The step from the first-update inverse to the period-average command raises the
+/// first update's moments; only the largest share λ ∈ [0, 1] of it that keeps that update's
+/// rotor thrusts (plan + the extra moments through A⁻¹) in [0, f_max] is taken, so a plan
+/// with a rotor at a bound (the experts saturate on sharp manoeuvres) keeps its collective
+/// instead of meeting the allocation's saturation priority.
 ///
 /// Ctbr: a_{1..3} = c_0 / limits.rates. Attitude: the attitude loop is inverted for the
 /// roll/pitch rate command c_0 starting from the small-angle guess
@@ -49,8 +50,8 @@ use super::inner_loop::{attitude_to_rates, hover_action, FlightController};
 /// rate loop outputs that command over the period. The rotors' thrust, not the command,
 /// moves the body: the angular acceleration is ω̇₀ = I⁻¹ (M(F) − ω × I ω) from the present
 /// thrusts, and a lag of τ_m ≫ Ts keeps it nearly constant over the period, so the rates at
-/// the loop's k-th substep are ω + k h ω̇₀. The loop's moment demand
-/// I (K_p (c − ω_k) − K_d ω̇₀) + ω × I ω averaged over the n substeps equals the plan's
+/// the loop's k-th update are ω + k h ω̇₀. The loop's moment demand
+/// I (K_p (c − ω_k) − K_d ω̇₀) + ω × I ω averaged over the n updates equals the plan's
 /// moments M(plan) for the rate command
 /// c = ω + ω̇₀ h (n − 1)/2 + (α + K_d ⊙ ω̇₀) / K_p, α = I⁻¹ (M(plan) − ω × I ω). The
 /// attitude mode inverts its attitude loop for that c as below.
@@ -117,7 +118,9 @@ pub(super) fn collective_and_rates(
     let w = crate::model::state::body_rates(state);
     let inertia = Vector3::from(p.inertia);
     let alpha = angular_acceleration(&wrench, &w, &inertia);
-    let substeps = (p.dt / fc.substep()).round().max(1.0) as usize;
+    // The loops' updates in the period: the substeps for rotorgym's loops, the firmware's
+    // updates (one every few substeps) for the firmware's.
+    let substeps = (p.dt / fc.loop_step()).round().max(1.0) as usize;
     let cmd = match rotor {
         Some(f) => lagged_rate_command(fc, f, &alpha, &w, &inertia, substeps),
         None => instantaneous_rate_command(fc, plan, &alpha, &w, &inertia, substeps, cascade),
@@ -149,7 +152,7 @@ fn lagged_rate_command(
     let g = fc.gains();
     let wrench = fc.params().allocation() * rotor;
     let w_dot = angular_acceleration(&wrench, w, inertia);
-    let mean_offset = fc.substep() * (substeps as f64 - 1.0) / 2.0;
+    let mean_offset = fc.loop_step() * (substeps as f64 - 1.0) / 2.0;
     let damping = Vector3::from(g.rate_damping).component_mul(&w_dot);
     w + w_dot * mean_offset + (alpha + damping).component_div(&Vector3::from(g.rate))
 }
@@ -174,7 +177,7 @@ fn instantaneous_rate_command(
         } else {
             0.0
         };
-        period_rate_command(alpha[i], w[i], k_rate[i], k_att, fc.substep(), substeps)
+        period_rate_command(alpha[i], w[i], k_rate[i], k_att, fc.loop_step(), substeps)
     });
     // The boost over the first-substep inverse raises the first substep's rotor thrusts by
     // δ = A⁻¹ [0, I K_p (period − first)]; keep only the share λ that leaves them in
