@@ -232,8 +232,8 @@ def test_rate_damping_without_motor_lag_is_refused():
 
 def test_the_sdre_hovers_the_crazyflie_through_the_firmware_controller():
     """Hover-v0, seeds 0-4, ctbr through inner_loop="crazyflie": measured 0 crashes and a
-    worst final error of 0.0142 cm (0.48 cm before the firmware-aware inverse); held to
-    1.25x that."""
+    worst final error of 0.0141 cm at the firmware loop's default 15 substeps (0.0142 cm at
+    its former 5; 0.48 cm before the firmware-aware inverse); held to 1.25x that."""
     worst = 0.0
     for seed in range(5):
         env = gym.make("rotorgym/Hover-v0", airframe="cf2x", action_mode="ctbr", inner_loop="crazyflie")
@@ -244,4 +244,4 @@ def test_the_sdre_hovers_the_crazyflie_through_the_firmware_controller():
             obs, _, terminated, truncated, info = env.step(expert(obs, info))
         assert not terminated, seed
         worst = max(worst, float(np.linalg.norm(np.asarray(info["state"][:3]) - np.asarray(info["reference"]))))
-    assert worst < 1.25 * 0.000142, worst
+    assert worst < 1.25 * 0.000141, worst
