@@ -183,24 +183,7 @@ pub fn rollout_policy(
     known_plant: bool,
     seed: u64,
 ) -> Result<RolloutData> {
-    let mut policy = ExpertPolicy::new(name, config, options, known_plant)?;
-    let mut env = Env::new(config.clone(), seed)?;
-    let mut snap = env.reset(Some(seed), None);
-    let mut data = RolloutData::default();
-    let mut applied = None;
-    for _ in 0..env.episode().max_steps() {
-        let (action, _) = policy.act_applied(env.episode(), &snap.measurement, snap.t, applied)?;
-        let (next, report) = env.step(&action)?;
-        let ended = data.push_step(&snap, &next, &report, 0.0);
-        applied = Some(next.thrust);
-        snap = next;
-        if ended {
-            break;
-        }
-    }
-    data.final_state = snap.state;
-    data.fallbacks = policy.controller().diagnostics().fallback_count;
-    Ok(data)
+    fly_policy(config, name, options, known_plant, seed, false)
 }
 
 /// [`rollout_policy`] as a user's `action = expert(obs, info)` loop flies it: before each
@@ -213,13 +196,28 @@ pub fn rollout_user_loop(
     known_plant: bool,
     seed: u64,
 ) -> Result<RolloutData> {
+    fly_policy(config, name, options, known_plant, seed, true)
+}
+
+/// The loop of [`rollout_policy`] and [`rollout_user_loop`]: `rotor_speeds` tells the
+/// expert the rotor speeds before each action.
+fn fly_policy(
+    config: &EnvConfig,
+    name: &str,
+    options: &ControllerOptions,
+    known_plant: bool,
+    seed: u64,
+    rotor_speeds: bool,
+) -> Result<RolloutData> {
     let mut policy = ExpertPolicy::new(name, config, options, known_plant)?;
     let mut env = Env::new(config.clone(), seed)?;
     let mut snap = env.reset(Some(seed), None);
     let mut data = RolloutData::default();
     let mut applied = None;
     for _ in 0..env.episode().max_steps() {
-        policy.measure_rotor_speed(&snap.rotor_speed);
+        if rotor_speeds {
+            policy.measure_rotor_speed(&snap.rotor_speed);
+        }
         let (action, _) = policy.act_applied(env.episode(), &snap.measurement, snap.t, applied)?;
         let (next, report) = env.step(&action)?;
         let ended = data.push_step(&snap, &next, &report, 0.0);
