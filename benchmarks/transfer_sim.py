@@ -473,7 +473,9 @@ def benchmark(args: argparse.Namespace) -> dict[str, Any]:
             "extra_tau_m_s": args.extra_tau_m,
             "crash_rule": job["crash_rule"],
         },
-        "starts": starts,
+        # A Track start's per-step reference is rotorgym.scenario_reference's, which
+        # rebuilds it; it is not repeated in the record.
+        "starts": [{k: v for k, v in start.items() if k != "reference"} for start in starts],
         "rows": rows,
     }
 
